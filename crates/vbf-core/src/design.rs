@@ -1,0 +1,384 @@
+//! A feeder design: the keys of the design file, their defaults and checks, and the
+//! conversion from the file's units (degrees, Hz) to SI.
+//!
+//! The design is held as a fixed array of numbers, one per key in [`KEYS`] order
+//! ([`DesignValues`]), so that a sweep can vary any key per point without allocating;
+//! [`Design::from_values`] checks every value and converts it to SI.
+
+use crate::bowl::{drive_wrench, BowlInertia};
+use crate::error::{require_count, require_finite, require_positive, Result, VbfError};
+use crate::spring::{pack_stiffness, stack_stiffness, symmetric_stiffness, Leaf, Torsion};
+use nalgebra::{Matrix6, Vector3, Vector6};
+use std::f64::consts::PI;
+
+/// What values a key takes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Kind {
+    /// A finite real number.
+    Real,
+    /// A whole number ≥ the minimum.
+    Count(usize),
+    /// One of the strings; held as its index.
+    Choice(&'static [&'static str]),
+    /// A real number or the string "inf" (a pure torque).
+    Pitch,
+}
+
+/// The default of a key, when it has one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Default {
+    Required,
+    Value(f64),
+    /// The value of another key (spacing defaults to the thickness).
+    SameAs(usize),
+}
+
+/// One key of the design file.
+#[derive(Debug, Clone, Copy)]
+pub struct Key {
+    pub name: &'static str,
+    pub kind: Kind,
+    pub default: Default,
+    pub unit: &'static str,
+    pub description: &'static str,
+}
+
+/// Indices into [`KEYS`] and [`DesignValues`].
+pub mod index {
+    pub const MASS: usize = 0;
+    pub const RADIUS_OF_GYRATION: usize = 1;
+    pub const RADIUS_OF_GYRATION_TILT: usize = 2;
+    pub const COM_HEIGHT: usize = 3;
+    pub const TRACK_RADIUS: usize = 4;
+    pub const TRACK_ANGLE_DEG: usize = 5;
+    pub const SPRING_COUNT: usize = 6;
+    pub const SPRING_RADIUS: usize = 7;
+    pub const INCLINE_DEG: usize = 8;
+    pub const LEAF_LENGTH: usize = 9;
+    pub const LEAF_THICKNESS: usize = 10;
+    pub const LEAF_WIDTH: usize = 11;
+    pub const LEAF_COUNT: usize = 12;
+    pub const LEAF_SPACING: usize = 13;
+    pub const YOUNGS_MODULUS: usize = 14;
+    pub const SHEAR_MODULUS: usize = 15;
+    pub const TORSION: usize = 16;
+    pub const FREQUENCY_HZ: usize = 17;
+    pub const AMPLITUDE: usize = 18;
+    pub const PITCH: usize = 19;
+    pub const DAMPING: usize = 20;
+}
+
+pub const N_KEYS: usize = 21;
+
+/// Every key of the design file, in file order.
+pub const KEYS: [Key; N_KEYS] = [
+    Key { name: "bowl.mass", kind: Kind::Real, default: Default::Required, unit: "kg", description: "m, mass of the vibrating bowl" },
+    Key { name: "bowl.radius_of_gyration", kind: Kind::Real, default: Default::Required, unit: "m", description: "k, radius of gyration about the bowl axis" },
+    Key { name: "bowl.radius_of_gyration_tilt", kind: Kind::Real, default: Default::Required, unit: "m", description: "k1, radius of gyration about horizontal axes through the origin" },
+    Key { name: "bowl.com_height", kind: Kind::Real, default: Default::Required, unit: "m", description: "c_z, height of the centre of mass above the origin" },
+    Key { name: "bowl.track_radius", kind: Kind::Real, default: Default::Required, unit: "m", description: "R, radius of the track point" },
+    Key { name: "bowl.track_angle_deg", kind: Kind::Real, default: Default::Value(0.0), unit: "deg", description: "θt, helix angle of the track" },
+    Key { name: "springs.count", kind: Kind::Count(2), default: Default::Required, unit: "", description: "n, number of spring stacks" },
+    Key { name: "springs.radius", kind: Kind::Real, default: Default::Required, unit: "m", description: "r, radius of the stacks' centres" },
+    Key { name: "springs.incline_deg", kind: Kind::Real, default: Default::Required, unit: "deg", description: "β, incline of the stacks about the radial axis" },
+    Key { name: "springs.leaf.length", kind: Kind::Real, default: Default::Required, unit: "m", description: "l, free length of a leaf" },
+    Key { name: "springs.leaf.thickness", kind: Kind::Real, default: Default::Required, unit: "m", description: "v, thickness of a leaf" },
+    Key { name: "springs.leaf.width", kind: Kind::Real, default: Default::Required, unit: "m", description: "w, width of a leaf" },
+    Key { name: "springs.leaf.count", kind: Kind::Count(1), default: Default::Required, unit: "", description: "L, leaves per stack" },
+    Key { name: "springs.leaf.spacing", kind: Kind::Real, default: Default::SameAs(index::LEAF_THICKNESS), unit: "m", description: "h, centre-to-centre spacing of the leaves" },
+    Key { name: "springs.leaf.youngs_modulus", kind: Kind::Real, default: Default::Value(206e9), unit: "Pa", description: "E, Young's modulus (default: spring steel)" },
+    Key { name: "springs.leaf.shear_modulus", kind: Kind::Real, default: Default::Value(79.3e9), unit: "Pa", description: "G, shear modulus (default: steel)" },
+    Key { name: "springs.leaf.torsion", kind: Kind::Choice(&Torsion::NAMES), default: Default::Value(0.0), unit: "", description: "torsion constant: saint-venant (exact) or polar (the paper's eq. 18)" },
+    Key { name: "drive.frequency_hz", kind: Kind::Real, default: Default::Required, unit: "Hz", description: "f, drive frequency" },
+    Key { name: "drive.amplitude", kind: Kind::Real, default: Default::Required, unit: "N", description: "A, drive force along the axis (N·m of torque when pitch = inf)" },
+    Key { name: "drive.pitch", kind: Kind::Pitch, default: Default::Required, unit: "m", description: "p, pitch of the drive wrench, or \"inf\" for a pure torque" },
+    Key { name: "drive.damping", kind: Kind::Real, default: Default::Required, unit: "s", description: "ν, proportional damping: C = νK" },
+];
+
+/// The embedded default design, in file units (see docs/default-design.md for the sources).
+pub const DEFAULT_VALUES: DesignValues = DesignValues([
+    12.0, 0.16, 0.14, 0.05, 0.15, 3.0, // bowl
+    3.0, 0.17, 20.0, // springs
+    0.15, 0.004, 0.05, 4.0, 0.0045, 206e9, 79.3e9, 0.0, // leaf
+    100.0, 200.0, 0.0, 6e-5, // drive
+]);
+
+/// Index of a key by its dotted name.
+pub fn key_index(name: &str) -> Result<usize> {
+    KEYS.iter().position(|k| k.name == name).ok_or_else(|| VbfError::UnknownKey {
+        key: name.to_string(),
+        valid: KEYS.iter().map(|k| k.name.to_string()).collect(),
+    })
+}
+
+/// A value as it appears in a design file.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    Number(f64),
+    Text(String),
+}
+
+/// One number per key, in file units: degrees, Hz; choices as their index, an infinite
+/// pitch as `f64::INFINITY`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DesignValues(pub [f64; N_KEYS]);
+
+impl DesignValues {
+    /// From `(dotted key, value)` pairs: unknown keys and missing required keys are
+    /// errors, defaults fill in the rest, strings are converted. Values are not yet
+    /// range-checked: that is [`Design::from_values`].
+    pub fn from_pairs<'a>(pairs: impl IntoIterator<Item = (&'a str, Value)>) -> Result<DesignValues> {
+        let mut given: [Option<f64>; N_KEYS] = [None; N_KEYS];
+        for (name, value) in pairs {
+            let i = key_index(name)?;
+            given[i] = Some(Self::number(i, value)?);
+        }
+        let mut values = [0.0; N_KEYS];
+        for i in 0..N_KEYS {
+            values[i] = match (given[i], KEYS[i].default) {
+                (Some(v), _) => v,
+                (None, Default::Value(v)) => v,
+                (None, Default::SameAs(j)) => given[j].ok_or_else(|| VbfError::MissingKey { key: KEYS[j].name.into() })?,
+                (None, Default::Required) => return Err(VbfError::MissingKey { key: KEYS[i].name.into() }),
+            };
+        }
+        Ok(DesignValues(values))
+    }
+
+    fn number(i: usize, value: Value) -> Result<f64> {
+        let key = &KEYS[i];
+        match (key.kind, value) {
+            (Kind::Choice(choices), Value::Text(s)) => choices.iter().position(|c| *c == s).map(|p| p as f64).ok_or_else(|| {
+                VbfError::InvalidChoice { key: key.name.into(), value: s, allowed: choices.iter().map(|c| c.to_string()).collect() }
+            }),
+            (Kind::Choice(choices), Value::Number(v)) => Err(VbfError::invalid(
+                key.name,
+                v,
+                format!("must be one of {}", choices.iter().map(|c| format!("{c:?}")).collect::<Vec<_>>().join(", ")),
+            )),
+            (Kind::Pitch, Value::Text(s)) if s == "inf" => Ok(f64::INFINITY),
+            (Kind::Pitch, Value::Text(s)) => {
+                Err(VbfError::InvalidChoice { key: key.name.into(), value: s, allowed: vec!["a number (m)".into(), "inf".into()] })
+            }
+            (_, Value::Text(s)) => Err(VbfError::InvalidChoice { key: key.name.into(), value: s, allowed: vec!["a number".into()] }),
+            (_, Value::Number(v)) => Ok(v),
+        }
+    }
+
+    /// The value of a key, by its dotted name.
+    pub fn get(&self, name: &str) -> Result<f64> {
+        Ok(self.0[key_index(name)?])
+    }
+
+    /// A copy with one key changed (file units).
+    pub fn with(&self, index: usize, value: f64) -> DesignValues {
+        let mut v = *self;
+        v.0[index] = value;
+        v
+    }
+
+    /// `(dotted key, value)` pairs in file form: choices as their strings, an infinite
+    /// pitch as "inf".
+    pub fn to_pairs(&self) -> Vec<(&'static str, Value)> {
+        KEYS.iter()
+            .zip(self.0.iter())
+            .map(|(key, &v)| {
+                let value = match key.kind {
+                    Kind::Choice(choices) => Value::Text(choices[v as usize].to_string()),
+                    Kind::Pitch if v == f64::INFINITY => Value::Text("inf".into()),
+                    _ => Value::Number(v),
+                };
+                (key.name, value)
+            })
+            .collect()
+    }
+}
+
+/// A checked design in SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Design {
+    pub bowl: BowlInertia,
+    /// R, m
+    pub track_radius: f64,
+    /// θt, rad
+    pub track_angle: f64,
+    /// n
+    pub spring_count: usize,
+    /// r, m
+    pub spring_radius: f64,
+    /// β, rad
+    pub incline: f64,
+    pub leaf: Leaf,
+    /// L
+    pub leaf_count: usize,
+    /// h, m
+    pub leaf_spacing: f64,
+    /// ω, rad/s
+    pub drive_omega: f64,
+    /// A, N (N·m for a pure torque)
+    pub drive_amplitude: f64,
+    /// p, m (may be +∞)
+    pub drive_pitch: f64,
+    /// ν, s
+    pub damping: f64,
+}
+
+fn angle(key: &str, degrees: f64) -> Result<f64> {
+    require_finite(key, degrees)?;
+    if degrees.abs() >= 90.0 {
+        return Err(VbfError::invalid(key, degrees, "must be in (-90, 90) degrees"));
+    }
+    Ok(degrees.to_radians())
+}
+
+impl Design {
+    /// Checks every value (naming the key in the error) and converts to SI.
+    pub fn from_values(values: &DesignValues) -> Result<Design> {
+        use index::*;
+        let v = &values.0;
+        let name = |i: usize| KEYS[i].name;
+        let torsion_index = v[TORSION];
+        let torsion = match torsion_index {
+            x if x == 0.0 => Torsion::SaintVenant,
+            x if x == 1.0 => Torsion::Polar,
+            x => return Err(VbfError::invalid(name(TORSION), x, "must be one of \"saint-venant\", \"polar\"")),
+        };
+        let bowl = BowlInertia {
+            mass: v[MASS],
+            radius_of_gyration: v[RADIUS_OF_GYRATION],
+            radius_of_gyration_tilt: v[RADIUS_OF_GYRATION_TILT],
+            com_height: v[COM_HEIGHT],
+        };
+        bowl.validate()?;
+        let leaf = Leaf {
+            length: v[LEAF_LENGTH],
+            thickness: v[LEAF_THICKNESS],
+            width: v[LEAF_WIDTH],
+            youngs_modulus: v[YOUNGS_MODULUS],
+            shear_modulus: v[SHEAR_MODULUS],
+            torsion,
+        };
+        leaf.validate("springs.leaf.")?;
+        let leaf_count = require_count(name(LEAF_COUNT), v[LEAF_COUNT], 1)?;
+        let leaf_spacing = require_positive(name(LEAF_SPACING), v[LEAF_SPACING])?;
+        if leaf_spacing < leaf.thickness {
+            return Err(VbfError::invalid(
+                name(LEAF_SPACING),
+                leaf_spacing,
+                format!("must be ≥ springs.leaf.thickness = {:?} (leaves cannot overlap)", leaf.thickness),
+            ));
+        }
+        let frequency = require_positive(name(FREQUENCY_HZ), v[FREQUENCY_HZ])?;
+        let pitch = v[PITCH];
+        if pitch.is_nan() || pitch == f64::NEG_INFINITY {
+            return Err(VbfError::invalid(name(PITCH), pitch, "must be finite or \"inf\""));
+        }
+        Ok(Design {
+            bowl,
+            track_radius: require_positive(name(TRACK_RADIUS), v[TRACK_RADIUS])?,
+            track_angle: angle(name(TRACK_ANGLE_DEG), v[TRACK_ANGLE_DEG])?,
+            spring_count: require_count(name(SPRING_COUNT), v[SPRING_COUNT], 2)?,
+            spring_radius: require_positive(name(SPRING_RADIUS), v[SPRING_RADIUS])?,
+            incline: angle(name(INCLINE_DEG), v[INCLINE_DEG])?,
+            leaf,
+            leaf_count,
+            leaf_spacing,
+            drive_omega: 2.0 * PI * frequency,
+            // A zero drive moves nothing and leaves the ellipse undefined.
+            drive_amplitude: require_positive(name(AMPLITUDE), v[AMPLITUDE])?,
+            drive_pitch: pitch,
+            // ν > 0 keeps Z(ω) = K(1 + iων) − ω²N invertible at every real ω (its imaginary
+            // part ων K is positive definite), so every steady state and resonance exists.
+            damping: require_positive(name(DAMPING), v[DAMPING])?,
+        })
+    }
+
+    pub fn default_design() -> Design {
+        Design::from_values(&DEFAULT_VALUES).expect("the embedded default design is valid")
+    }
+
+    /// Stiffness of one stack of leaves about its own centre.
+    pub fn pack_stiffness(&self) -> Result<Matrix6<f64>> {
+        pack_stiffness(&self.leaf, self.leaf_count, self.leaf_spacing)
+    }
+
+    /// K0, the stack at azimuth 0 (on the +x axis).
+    pub fn stack_stiffness(&self) -> Result<Matrix6<f64>> {
+        Ok(stack_stiffness(&self.pack_stiffness()?, self.spring_radius, self.incline))
+    }
+
+    /// K, the stiffness of all stacks about the origin (eq. 9).
+    pub fn stiffness(&self) -> Result<Matrix6<f64>> {
+        symmetric_stiffness(&self.stack_stiffness()?, self.spring_count)
+    }
+
+    /// N, the bowl's inertia about the origin (eqs. 29–31).
+    pub fn inertia(&self) -> Result<Matrix6<f64>> {
+        self.bowl.matrix()
+    }
+
+    /// The amplitude of the drive wrench (eq. 32).
+    pub fn drive_wrench(&self) -> Result<Vector6<f64>> {
+        drive_wrench(self.drive_amplitude, self.drive_pitch)
+    }
+
+    /// The track point q = (R, 0, 0).
+    pub fn track_point(&self) -> Vector3<f64> {
+        Vector3::new(self.track_radius, 0.0, 0.0)
+    }
+
+    pub fn drive_frequency_hz(&self) -> f64 {
+        self.drive_omega / (2.0 * PI)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pairs(extra: &[(&'static str, Value)]) -> Vec<(&'static str, Value)> {
+        let mut p: Vec<(&'static str, Value)> = DEFAULT_VALUES.to_pairs();
+        for (k, v) in extra {
+            p.retain(|(n, _)| n != k);
+            p.push((k, v.clone()));
+        }
+        p
+    }
+
+    #[test]
+    fn defaults_round_trip_through_pairs() {
+        let v = DesignValues::from_pairs(DEFAULT_VALUES.to_pairs()).unwrap();
+        assert_eq!(v, DEFAULT_VALUES);
+        assert!(Design::from_values(&v).is_ok());
+    }
+
+    #[test]
+    fn spacing_defaults_to_thickness() {
+        let mut p = pairs(&[("springs.leaf.thickness", Value::Number(0.003))]);
+        p.retain(|(n, _)| *n != "springs.leaf.spacing");
+        let v = DesignValues::from_pairs(p).unwrap();
+        assert_eq!(v.get("springs.leaf.spacing").unwrap(), 0.003);
+    }
+
+    #[test]
+    fn messages_name_the_key_and_value() {
+        let check = |k: &'static str, value: Value, expected: &str| {
+            let v = DesignValues::from_pairs(pairs(&[(k, value)])).and_then(|v| Design::from_values(&v));
+            let msg = v.unwrap_err().to_string();
+            assert!(msg.contains(expected), "{msg:?} lacks {expected:?}");
+        };
+        check("springs.leaf.thickness", Value::Number(-0.004), "springs.leaf.thickness = -0.004: must be > 0");
+        check("springs.leaf.count", Value::Number(2.5), "springs.leaf.count = 2.5: must be an integer ≥ 1");
+        check("springs.count", Value::Number(1.0), "springs.count = 1.0: must be an integer ≥ 2");
+        check("springs.leaf.spacing", Value::Number(0.001), "springs.leaf.spacing = 0.001: must be ≥ springs.leaf.thickness");
+        check("bowl.mass", Value::Number(f64::NAN), "bowl.mass = NaN: must be finite");
+        check("springs.leaf.torsion", Value::Text("warping".into()), "springs.leaf.torsion = \"warping\": must be one of");
+        check("drive.pitch", Value::Text("infinite".into()), "drive.pitch = \"infinite\"");
+        check("springs.incline_deg", Value::Number(95.0), "must be in (-90, 90) degrees");
+        let unknown = DesignValues::from_pairs(pairs(&[("bowl.colour", Value::Number(1.0))])).unwrap_err().to_string();
+        assert!(unknown.starts_with("unknown key \"bowl.colour\"; valid keys: bowl.mass"), "{unknown}");
+        let mut p = pairs(&[]);
+        p.retain(|(n, _)| *n != "bowl.mass");
+        assert_eq!(DesignValues::from_pairs(p).unwrap_err().to_string(), "bowl.mass is required but missing");
+    }
+}

@@ -1,0 +1,29 @@
+//! vbf-core: a first-principles model of vibratory bowl feeders, in pure Rust.
+//!
+//! One module per concept, each following a section of the paper
+//! (`shared/reference/vibratory-bowl-feeders-paper.txt`, corrected where it errs:
+//! see `docs/errata.md`):
+//! - [`screw`]: twists, wrenches, adjoint transforms (§II)
+//! - [`spring`]: leaves, stacks and their symmetric placement (§III, §IV)
+//! - [`bowl`]: inertia and drive wrench (§V)
+//! - [`response`]: modes and steady states (§V)
+//! - [`track`]: the track ellipse and the hop check (§VI, §VII)
+//! - [`resonance`]: the frequency of maximal track motion (§VI)
+//! - [`design`], [`model`], [`analysis`]: a design file's keys, its linear model, and
+//!   the report of `vbf analyze`.
+
+pub mod analysis;
+pub mod bowl;
+pub mod design;
+pub mod error;
+pub mod model;
+pub mod numeric;
+pub mod resonance;
+pub mod response;
+pub mod screw;
+pub mod spring;
+pub mod track;
+
+pub use analysis::{analyze, frequency_response, Analysis};
+pub use design::{Design, DesignValues};
+pub use error::{Result, VbfError};

@@ -1,0 +1,142 @@
+//! Resonance in the paper's sense (§VI): the drive frequency at which the track ellipse
+//! is largest, `max_ω ab(ω)` (eq. 49 and the text after it), and where the actual drive
+//! sits relative to the axial modes.
+
+use crate::error::{Result, VbfError};
+use crate::model::Model;
+use crate::numeric::brent_root;
+use crate::response::{dynamic_stiffness, C64};
+use nalgebra::DMatrix;
+use std::f64::consts::PI;
+
+/// `ab(ω)` and its derivative `d(ab)/dω`, exact (no finite differences):
+/// `X = Z⁻¹W`, `X' = −Z⁻¹ Z' X` with `Z' = iνK − 2ωN`, and `ab = |Im(d̄y dz)|`.
+pub fn axes_product_and_slope(model: &Model, omega: f64) -> Result<(f64, f64)> {
+    let z = dynamic_stiffness(&model.inertia, &model.stiffness, model.damping, omega);
+    let n = z.nrows();
+    let lu = z.lu();
+    let w = model.wrench.map(|v| C64::new(v, 0.0));
+    let singular = || VbfError::model(format!("the dynamic stiffness is singular at ω = {omega} rad/s"));
+    let x = lu.solve(&w).ok_or_else(singular)?;
+    let dz: DMatrix<C64> = DMatrix::from_fn(n, n, |i, j| {
+        C64::new(-2.0 * omega * model.inertia[(i, j)], model.damping * model.stiffness[(i, j)])
+    });
+    let dx = lu.solve(&(-(dz * &x))).ok_or_else(singular)?;
+    let twist = |v: &nalgebra::DVector<C64>| nalgebra::Vector6::from_iterator(v.iter().take(6).copied());
+    let d = model.track_displacement(&twist(&x));
+    let dd = model.track_displacement(&twist(&dx));
+    let h = (d.y.conj() * d.z).im;
+    let dh = (dd.y.conj() * d.z + d.y.conj() * dd.z).im;
+    Ok((h.abs(), h.signum() * dh))
+}
+
+/// Which side of the nearest axial mode the drive sits on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// The drive frequency is below the mode (the mode is tuned above the drive).
+    Below,
+    Above,
+}
+
+impl Side {
+    pub fn name(self) -> &'static str {
+        match self {
+            Side::Below => "below",
+            Side::Above => "above",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Resonance {
+    /// The frequency of the global maximum of ab, Hz.
+    pub frequency_hz: f64,
+    /// ab at that frequency, m².
+    pub peak_axes_product: f64,
+    /// The axial mode nearest the drive frequency, Hz.
+    pub nearest_mode_hz: f64,
+    pub side: Side,
+    /// f_mode / f_drive − 1
+    pub margin: f64,
+}
+
+/// Sample frequencies (Hz) on (0, f_max]: a uniform grid plus, around each natural
+/// frequency f_n, geometric offsets from 10⁻⁴ to 10² half-power bandwidths
+/// (`Δf = 2ζ f_n = ν ω_n f_n` for proportional damping), so a peak however sharp is
+/// bracketed by samples.
+pub fn search_grid(f_max: f64, natural_hz: &[f64], damping: f64) -> Vec<f64> {
+    const UNIFORM: usize = 2000;
+    let mut grid: Vec<f64> = (1..=UNIFORM).map(|i| f_max * i as f64 / UNIFORM as f64).collect();
+    for &f in natural_hz {
+        if !(f > 0.0 && f <= f_max) {
+            continue;
+        }
+        grid.push(f);
+        let bandwidth = damping * 2.0 * PI * f * f;
+        for k in -32..=16 {
+            let offset = bandwidth * 10f64.powf(k as f64 / 8.0);
+            for candidate in [f - offset, f + offset] {
+                if candidate > 0.0 && candidate <= f_max {
+                    grid.push(candidate);
+                }
+            }
+        }
+    }
+    grid.sort_by(f64::total_cmp);
+    grid.dedup();
+    grid
+}
+
+/// The frequency (Hz) of the global maximum of ab over (0, f_max]: the best sample of
+/// [`search_grid`], refined to round-off as the root of the exact d(ab)/dω between its
+/// neighbours.
+pub fn peak_frequency(model: &Model, f_max: f64, natural_hz: &[f64]) -> Result<(f64, f64)> {
+    let grid = search_grid(f_max, natural_hz, model.damping);
+    let mut values = Vec::with_capacity(grid.len());
+    for &f in &grid {
+        values.push(axes_product_and_slope(model, 2.0 * PI * f)?);
+    }
+    let (best, _) = values
+        .iter()
+        .enumerate()
+        .fold((0, f64::NEG_INFINITY), |acc, (i, (ab, _))| if *ab > acc.1 { (i, *ab) } else { acc });
+    let slope = |f: f64| axes_product_and_slope(model, 2.0 * PI * f).map(|v| v.1).unwrap_or(f64::NAN);
+    let (f_best, (ab_best, s_best)) = (grid[best], values[best]);
+    // The peak lies toward the rising side; try it first, then the other.
+    let mut brackets = Vec::new();
+    if best + 1 < grid.len() {
+        brackets.push(best + 1);
+    }
+    if best > 0 {
+        brackets.push(best - 1);
+    }
+    if s_best < 0.0 {
+        brackets.reverse();
+    }
+    for j in brackets {
+        let (f_other, s_other) = (grid[j], values[j].1);
+        if s_best.signum() != s_other.signum() && s_best.is_finite() && s_other.is_finite() {
+            let (lo, hi, slo, shi) = if f_other < f_best { (f_other, f_best, s_other, s_best) } else { (f_best, f_other, s_best, s_other) };
+            let f = brent_root(slope, lo, hi, slo, shi, 0.0);
+            let ab = axes_product_and_slope(model, 2.0 * PI * f)?.0;
+            if ab >= ab_best {
+                return Ok((f, ab));
+            }
+        }
+    }
+    // No interior stationary point next to the best sample: the maximum is the sample
+    // itself (at the end of the range).
+    Ok((f_best, ab_best))
+}
+
+/// Resonance of the model: the peak of ab over 0 < f ≤ 2 × the higher axial mode, and
+/// the drive's side of and margin to the nearest axial mode.
+pub fn resonance(model: &Model, axial_hz: [f64; 2], all_hz: &[f64], drive_hz: f64) -> Result<Resonance> {
+    let f_max = 2.0 * axial_hz[1];
+    let mut natural: Vec<f64> = axial_hz.to_vec();
+    natural.extend_from_slice(all_hz);
+    let (frequency_hz, peak_axes_product) = peak_frequency(model, f_max, &natural)?;
+    let nearest_mode_hz = if (axial_hz[0] - drive_hz).abs() <= (axial_hz[1] - drive_hz).abs() { axial_hz[0] } else { axial_hz[1] };
+    let side = if drive_hz < nearest_mode_hz { Side::Below } else { Side::Above };
+    Ok(Resonance { frequency_hz, peak_axes_product, nearest_mode_hz, side, margin: nearest_mode_hz / drive_hz - 1.0 })
+}
