@@ -653,7 +653,7 @@ def eq53_printed(m0, alpha, omega, g=STANDARD_GRAVITY):
 
 def eq53(alpha, omega, g=STANDARD_GRAVITY):
     """Eq. (53) corrected: parts stay in contact iff ``b < g cos α/ω²``; returns the
-    bound, m.  Independent of the part mass: ≈ 99.3 µm · cos α at 50 Hz,
+    bound, m.  Independent of the part mass: ≈ 99.4 µm · cos α at 50 Hz,
     ≈ 24.8 µm · cos α at 100 Hz -- not "a few microns"."""
     return g / omega**2 * math.cos(alpha)
 

@@ -62,6 +62,86 @@ pub fn transform_stiffness(
     h_inv.transpose() * stiffness * h_inv
 }
 
+/// Batched forms over contiguous row-major arrays (`(k, 3, 3)` rotations, `(k, 3)`
+/// translations, `(k, 6, 6)` matrices), run in parallel: the kernels behind the Python
+/// functions of the same names.
+pub mod batch {
+    use super::*;
+    use crate::error::{Result, VbfError};
+    use rayon::prelude::*;
+
+    fn count(name: &str, data: &[f64], per_item: usize) -> Result<usize> {
+        if data.len() % per_item != 0 {
+            return Err(VbfError::shape(name, format!("length {} is not a multiple of {per_item}", data.len())));
+        }
+        Ok(data.len() / per_item)
+    }
+
+    fn same_count(a: (&str, usize), b: (&str, usize)) -> Result<usize> {
+        if a.1 != b.1 {
+            return Err(VbfError::shape(a.0, format!("has {} items but {} has {}", a.1, b.0, b.1)));
+        }
+        Ok(a.1)
+    }
+
+    fn write_rows<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>, out: &mut [f64]) {
+        for i in 0..R {
+            for j in 0..C {
+                out[i * C + j] = m[(i, j)];
+            }
+        }
+    }
+
+    /// `[v]×` for each 3-vector.
+    pub fn skew(vectors: &[f64]) -> Result<Vec<f64>> {
+        count("v", vectors, 3)?;
+        let mut out = vec![0.0; vectors.len() * 3];
+        out.par_chunks_mut(9).zip(vectors.par_chunks(3)).for_each(|(o, v)| {
+            write_rows(&super::skew(&Vector3::from_column_slice(v)), o);
+        });
+        Ok(out)
+    }
+
+    fn per_motion(
+        rotations: &[f64],
+        translations: &[f64],
+        f: impl Fn(&Matrix3<f64>, &Vector3<f64>) -> Matrix6<f64> + Sync,
+    ) -> Result<Vec<f64>> {
+        let k = same_count(("rotation", count("rotation", rotations, 9)?), ("translation", count("translation", translations, 3)?))?;
+        let mut out = vec![0.0; k * 36];
+        out.par_chunks_mut(36).zip(rotations.par_chunks(9).zip(translations.par_chunks(3))).for_each(|(o, (r, t))| {
+            write_rows(&f(&Matrix3::from_row_slice(r), &Vector3::from_column_slice(t)), o);
+        });
+        Ok(out)
+    }
+
+    pub fn adjoint(rotations: &[f64], translations: &[f64]) -> Result<Vec<f64>> {
+        per_motion(rotations, translations, super::adjoint)
+    }
+
+    pub fn adjoint_inverse(rotations: &[f64], translations: &[f64]) -> Result<Vec<f64>> {
+        per_motion(rotations, translations, super::adjoint_inverse)
+    }
+
+    pub fn coadjoint(rotations: &[f64], translations: &[f64]) -> Result<Vec<f64>> {
+        per_motion(rotations, translations, super::coadjoint)
+    }
+
+    /// `H⁻ᵀ K H⁻¹` for each (K, R, t).
+    pub fn transform_stiffness(stiffness: &[f64], rotations: &[f64], translations: &[f64]) -> Result<Vec<f64>> {
+        let k = same_count(("stiffness", count("stiffness", stiffness, 36)?), ("rotation", count("rotation", rotations, 9)?))?;
+        same_count(("translation", count("translation", translations, 3)?), ("rotation", k))?;
+        let mut out = vec![0.0; k * 36];
+        out.par_chunks_mut(36)
+            .zip(stiffness.par_chunks(36).zip(rotations.par_chunks(9).zip(translations.par_chunks(3))))
+            .for_each(|(o, (km, (r, t)))| {
+                let m = super::transform_stiffness(&Matrix6::from_row_slice(km), &Matrix3::from_row_slice(r), &Vector3::from_column_slice(t));
+                write_rows(&m, o);
+            });
+        Ok(out)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -88,6 +168,30 @@ mod tests {
         assert!((adjoint_inverse(&r1, &t1) * adjoint(&r1, &t1) - Matrix6::identity()).norm() < 1e-14);
         let inverse = adjoint(&r1, &t1).try_inverse().unwrap();
         assert!((coadjoint(&r1, &t1) - inverse.transpose()).norm() < 1e-13);
+    }
+
+    #[test]
+    fn batches_equal_single_calls() {
+        let (r, t) = motion(0.4, -1.1, [0.2, -0.5, 1.5]);
+        let mut rows = Vec::new();
+        for i in 0..3 {
+            for j in 0..3 {
+                rows.push(r[(i, j)]);
+            }
+        }
+        let two_r: Vec<f64> = rows.iter().chain(rows.iter()).copied().collect();
+        let two_t: Vec<f64> = t.iter().chain(t.iter()).copied().collect();
+        let out = batch::adjoint(&two_r, &two_t).unwrap();
+        let h = adjoint(&r, &t);
+        for k in 0..2 {
+            for i in 0..6 {
+                for j in 0..6 {
+                    assert_eq!(out[k * 36 + i * 6 + j], h[(i, j)]);
+                }
+            }
+        }
+        assert!(batch::adjoint(&two_r, &t.iter().copied().collect::<Vec<_>>()).is_err());
+        assert!(batch::skew(&[1.0, 2.0]).is_err());
     }
 
     #[test]

@@ -1,1 +1,430 @@
+//! `vbf._core`: the thin pyo3 layer over vbf-core. It converts arrays and errors and
+//! nothing else: every computation lives in vbf-core.
 
+use numpy::ndarray::{ArrayD, IxDyn};
+use numpy::{Complex64, IntoPyArray, PyArrayDyn, PyReadonlyArrayDyn};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyComplex, PyDict, PyFloat, PyInt, PyList, PyString};
+use vbf_core::design::{Default as KeyDefault, Design, DesignValues, Kind, Value, KEYS};
+use vbf_core::response::C64;
+use vbf_core::VbfError;
+
+fn value_error(e: VbfError) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// A contiguous f64 copy of an array-like argument, with its shape.
+fn array_arg(name: &str, a: &Bound<'_, PyAny>) -> PyResult<(Vec<f64>, Vec<usize>)> {
+    let arr: PyReadonlyArrayDyn<'_, f64> = a.extract().map_err(|_| {
+        PyTypeError::new_err(format!("{name}: expected a float64 array, got {}", a.get_type().name().map(|n| n.to_string()).unwrap_or_default()))
+    })?;
+    let view = arr.as_array();
+    let shape = view.shape().to_vec();
+    let data: Vec<f64> = view.iter().copied().collect();
+    Ok((data, shape))
+}
+
+fn to_array<'py, T: numpy::Element>(py: Python<'py>, data: Vec<T>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
+    let arr = ArrayD::from_shape_vec(IxDyn(shape), data).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok(arr.into_pyarray(py))
+}
+
+fn expect_trailing(name: &str, shape: &[usize], trailing: &[usize]) -> PyResult<Vec<usize>> {
+    let n = shape.len();
+    if n < trailing.len() || shape[n - trailing.len()..] != *trailing {
+        return Err(PyValueError::new_err(format!("{name}: expected shape (..., {}), got {shape:?}", trailing.iter().map(|t| t.to_string()).collect::<Vec<_>>().join(", "))));
+    }
+    Ok(shape[..n - trailing.len()].to_vec())
+}
+
+fn matrix_to_py<'py, const R: usize, const C: usize>(py: Python<'py>, m: &nalgebra::SMatrix<f64, R, C>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let mut data = Vec::with_capacity(R * C);
+    for i in 0..R {
+        for j in 0..C {
+            data.push(m[(i, j)]);
+        }
+    }
+    to_array(py, data, &[R, C])
+}
+
+fn dmatrix_to_py<'py>(py: Python<'py>, m: &nalgebra::DMatrix<f64>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let data: Vec<f64> = (0..m.nrows()).flat_map(|i| (0..m.ncols()).map(move |j| m[(i, j)])).collect();
+    to_array(py, data, &[m.nrows(), m.ncols()])
+}
+
+fn square_arg(name: &str, a: &Bound<'_, PyAny>) -> PyResult<nalgebra::DMatrix<f64>> {
+    let (data, shape) = array_arg(name, a)?;
+    if shape.len() != 2 || shape[0] != shape[1] {
+        return Err(PyValueError::new_err(format!("{name}: expected a square matrix, got shape {shape:?}")));
+    }
+    Ok(nalgebra::DMatrix::from_row_slice(shape[0], shape[1], &data))
+}
+
+// ---------------------------------------------------------------- screw algebra
+
+#[pyfunction]
+fn skew<'py>(py: Python<'py>, v: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let (data, shape) = array_arg("v", v)?;
+    let lead = expect_trailing("v", &shape, &[3])?;
+    let out = py.detach(|| vbf_core::screw::batch::skew(&data)).map_err(value_error)?;
+    to_array(py, out, &[lead, vec![3, 3]].concat())
+}
+
+fn motion_fn<'py>(
+    py: Python<'py>,
+    rotation: &Bound<'py, PyAny>,
+    translation: &Bound<'py, PyAny>,
+    f: fn(&[f64], &[f64]) -> vbf_core::Result<Vec<f64>>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let (r, rs) = array_arg("rotation", rotation)?;
+    let (t, ts) = array_arg("translation", translation)?;
+    let lead = expect_trailing("rotation", &rs, &[3, 3])?;
+    let lead_t = expect_trailing("translation", &ts, &[3])?;
+    if lead != lead_t {
+        return Err(PyValueError::new_err(format!("rotation (shape {rs:?}) and translation (shape {ts:?}) must have the same leading shape")));
+    }
+    let out = py.detach(|| f(&r, &t)).map_err(value_error)?;
+    to_array(py, out, &[lead, vec![6, 6]].concat())
+}
+
+#[pyfunction]
+fn adjoint<'py>(py: Python<'py>, rotation: &Bound<'py, PyAny>, translation: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    motion_fn(py, rotation, translation, vbf_core::screw::batch::adjoint)
+}
+
+#[pyfunction]
+fn adjoint_inverse<'py>(py: Python<'py>, rotation: &Bound<'py, PyAny>, translation: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    motion_fn(py, rotation, translation, vbf_core::screw::batch::adjoint_inverse)
+}
+
+#[pyfunction]
+fn coadjoint<'py>(py: Python<'py>, rotation: &Bound<'py, PyAny>, translation: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    motion_fn(py, rotation, translation, vbf_core::screw::batch::coadjoint)
+}
+
+#[pyfunction]
+fn transform_stiffness<'py>(
+    py: Python<'py>,
+    stiffness: &Bound<'py, PyAny>,
+    rotation: &Bound<'py, PyAny>,
+    translation: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let (k, ks) = array_arg("stiffness", stiffness)?;
+    let (r, rs) = array_arg("rotation", rotation)?;
+    let (t, ts) = array_arg("translation", translation)?;
+    let lead = expect_trailing("stiffness", &ks, &[6, 6])?;
+    if lead != expect_trailing("rotation", &rs, &[3, 3])? || lead != expect_trailing("translation", &ts, &[3])? {
+        return Err(PyValueError::new_err(format!("stiffness {ks:?}, rotation {rs:?} and translation {ts:?} must have the same leading shape")));
+    }
+    let out = py.detach(|| vbf_core::screw::batch::transform_stiffness(&k, &r, &t)).map_err(value_error)?;
+    to_array(py, out, &[lead, vec![6, 6]].concat())
+}
+
+// ---------------------------------------------------------------- leaf springs
+
+fn torsion_arg(torsion: &str) -> PyResult<vbf_core::spring::Torsion> {
+    torsion.parse().map_err(value_error)
+}
+
+fn leaf_arg(length: f64, thickness: f64, width: f64, youngs_modulus: f64, shear_modulus: f64, torsion: &str) -> PyResult<vbf_core::spring::Leaf> {
+    Ok(vbf_core::spring::Leaf { length, thickness, width, youngs_modulus, shear_modulus, torsion: torsion_arg(torsion)? })
+}
+
+#[pyfunction]
+#[pyo3(signature = (thickness, width, method = "saint-venant"))]
+fn torsion_constant(thickness: f64, width: f64, method: &str) -> PyResult<f64> {
+    vbf_core::spring::torsion_constant(thickness, width, torsion_arg(method)?).map_err(value_error)
+}
+
+#[pyfunction]
+#[pyo3(signature = (length, thickness, width, youngs_modulus, shear_modulus, torsion = "saint-venant"))]
+fn leaf_stiffness<'py>(
+    py: Python<'py>,
+    length: f64,
+    thickness: f64,
+    width: f64,
+    youngs_modulus: f64,
+    shear_modulus: f64,
+    torsion: &str,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let leaf = leaf_arg(length, thickness, width, youngs_modulus, shear_modulus, torsion)?;
+    matrix_to_py(py, &leaf.stiffness().map_err(value_error)?)
+}
+
+#[pyfunction]
+#[pyo3(signature = (length, thickness, width, count, spacing, youngs_modulus, shear_modulus, torsion = "saint-venant"))]
+#[allow(clippy::too_many_arguments)]
+fn pack_stiffness<'py>(
+    py: Python<'py>,
+    length: f64,
+    thickness: f64,
+    width: f64,
+    count: &Bound<'py, PyAny>,
+    spacing: f64,
+    youngs_modulus: f64,
+    shear_modulus: f64,
+    torsion: &str,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let leaf = leaf_arg(length, thickness, width, youngs_modulus, shear_modulus, torsion)?;
+    let count = vbf_core::error::require_count("count", number("count", count)?, 1).map_err(value_error)?;
+    matrix_to_py(py, &vbf_core::spring::pack_stiffness(&leaf, count, spacing).map_err(value_error)?)
+}
+
+// ---------------------------------------------------------------- designs
+
+fn number(name: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
+    if v.is_instance_of::<PyBool>() {
+        return Err(PyTypeError::new_err(format!("{name} = {v}: must be a number, not a bool")));
+    }
+    if v.is_instance_of::<PyInt>() || v.is_instance_of::<PyFloat>() {
+        return v.extract::<f64>();
+    }
+    v.extract::<f64>().map_err(|_| PyTypeError::new_err(format!("{name} = {}: must be a number", v.repr().map(|r| r.to_string()).unwrap_or_default())))
+}
+
+/// A flat `{dotted key: value}` dict into checked design values.
+fn design_values(flat: &Bound<'_, PyDict>) -> PyResult<(DesignValues, Design)> {
+    let mut pairs: Vec<(String, Value)> = Vec::with_capacity(flat.len());
+    for (k, v) in flat.iter() {
+        let key: String = k.extract().map_err(|_| PyTypeError::new_err(format!("design keys must be strings, got {k}")))?;
+        let value = if v.is_instance_of::<PyString>() {
+            Value::Text(v.extract()?)
+        } else {
+            Value::Number(number(&key, &v)?)
+        };
+        pairs.push((key, value));
+    }
+    let values = DesignValues::from_pairs(pairs.iter().map(|(k, v)| (k.as_str(), v.clone()))).map_err(value_error)?;
+    let design = Design::from_values(&values).map_err(value_error)?;
+    Ok((values, design))
+}
+
+fn pairs_to_dict<'py>(py: Python<'py>, values: &DesignValues) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (key, value) in values.to_pairs() {
+        let kind = KEYS[vbf_core::design::key_index(key).map_err(value_error)?].kind;
+        match value {
+            Value::Text(s) => d.set_item(key, s)?,
+            Value::Number(x) if matches!(kind, Kind::Count(_)) => d.set_item(key, x as i64)?,
+            Value::Number(x) => d.set_item(key, x)?,
+        }
+    }
+    Ok(d)
+}
+
+/// The design-file keys: a list of dicts (name, kind, default, unit, description).
+#[pyfunction]
+fn design_keys<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+    let list = PyList::empty(py);
+    for key in KEYS.iter() {
+        let d = PyDict::new(py);
+        d.set_item("name", key.name)?;
+        match key.kind {
+            Kind::Real => d.set_item("kind", "real")?,
+            Kind::Count(min) => {
+                d.set_item("kind", "count")?;
+                d.set_item("minimum", min)?;
+            }
+            Kind::Choice(choices) => {
+                d.set_item("kind", "choice")?;
+                d.set_item("choices", choices.to_vec())?;
+            }
+            Kind::Pitch => d.set_item("kind", "pitch")?,
+        }
+        match key.default {
+            KeyDefault::Required => d.set_item("default", py.None())?,
+            KeyDefault::Value(v) => match key.kind {
+                Kind::Choice(choices) => d.set_item("default", choices[v as usize])?,
+                _ => d.set_item("default", v)?,
+            },
+            KeyDefault::SameAs(j) => d.set_item("default", format!("= {}", KEYS[j].name))?,
+        }
+        d.set_item("unit", key.unit)?;
+        d.set_item("description", key.description)?;
+        list.append(d)?;
+    }
+    Ok(list)
+}
+
+/// The embedded default design as a flat dict.
+#[pyfunction]
+fn default_design<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    pairs_to_dict(py, &vbf_core::design::DEFAULT_VALUES)
+}
+
+/// Checks a flat design dict and returns it complete (defaults filled in).
+#[pyfunction]
+fn normalize_design<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyDict>> {
+    let (values, _) = design_values(design)?;
+    pairs_to_dict(py, &values)
+}
+
+#[pyfunction]
+fn stiffness<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let (_, d) = design_values(design)?;
+    matrix_to_py(py, &d.stiffness().map_err(value_error)?)
+}
+
+#[pyfunction]
+fn stack_stiffness<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let (_, d) = design_values(design)?;
+    matrix_to_py(py, &d.stack_stiffness().map_err(value_error)?)
+}
+
+#[pyfunction]
+fn inertia<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let (_, d) = design_values(design)?;
+    matrix_to_py(py, &d.inertia().map_err(value_error)?)
+}
+
+#[pyfunction]
+fn drive_wrench<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let (_, d) = design_values(design)?;
+    let w = d.drive_wrench().map_err(value_error)?;
+    to_array(py, w.iter().copied().collect(), &[6])
+}
+
+// ---------------------------------------------------------------- dynamics
+
+#[pyfunction]
+fn modes<'py>(py: Python<'py>, inertia: &Bound<'py, PyAny>, stiffness: &Bound<'py, PyAny>) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+    let n = square_arg("inertia", inertia)?;
+    let k = square_arg("stiffness", stiffness)?;
+    if n.shape() != k.shape() {
+        return Err(PyValueError::new_err(format!("inertia {:?} and stiffness {:?} must have the same shape", n.shape(), k.shape())));
+    }
+    let m = vbf_core::response::modes(&n, &k).map_err(value_error)?;
+    let len = m.frequencies_hz.len();
+    Ok((to_array(py, m.frequencies_hz, &[len])?, dmatrix_to_py(py, &m.shapes)?))
+}
+
+#[pyfunction]
+fn steady_state<'py>(
+    py: Python<'py>,
+    inertia: &Bound<'py, PyAny>,
+    stiffness: &Bound<'py, PyAny>,
+    wrench: &Bound<'py, PyAny>,
+    damping: f64,
+    omega: f64,
+) -> PyResult<Bound<'py, PyArrayDyn<Complex64>>> {
+    let n = square_arg("inertia", inertia)?;
+    let k = square_arg("stiffness", stiffness)?;
+    let (w, ws) = array_arg("wrench", wrench)?;
+    if ws.len() != 1 {
+        return Err(PyValueError::new_err(format!("wrench: expected a vector, got shape {ws:?}")));
+    }
+    if n.shape() != k.shape() {
+        return Err(PyValueError::new_err(format!("inertia {:?} and stiffness {:?} must have the same shape", n.shape(), k.shape())));
+    }
+    let x = vbf_core::response::steady_state(&n, &k, &nalgebra::DVector::from_vec(w), damping, omega).map_err(value_error)?;
+    let len = x.len();
+    to_array(py, x.iter().map(|c| Complex64::new(c.re, c.im)).collect(), &[len])
+}
+
+fn complex(c: C64) -> Complex64 {
+    Complex64::new(c.re, c.im)
+}
+
+/// Everything `vbf analyze` reports, as nested dicts (the `--json` layout) plus extras
+/// under keys beginning with an underscore.
+#[pyfunction]
+fn analyze<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyDict>> {
+    let (_, d) = design_values(design)?;
+    let a = py.detach(|| vbf_core::analyze(&d)).map_err(value_error)?;
+    let out = PyDict::new(py);
+    let stiffness = PyDict::new(py);
+    stiffness.set_item("K", matrix_to_py(py, &a.stiffness)?)?;
+    stiffness.set_item("xi", a.xi)?;
+    stiffness.set_item("gamma", a.gamma)?;
+    stiffness.set_item("u", a.u)?;
+    out.set_item("stiffness", stiffness)?;
+    let inertia = PyDict::new(py);
+    inertia.set_item("N", matrix_to_py(py, &a.inertia)?)?;
+    out.set_item("inertia", inertia)?;
+    let modes = PyDict::new(py);
+    modes.set_item("axial_hz", a.axial_hz.to_vec())?;
+    modes.set_item("all_hz", a.all_hz.to_vec())?;
+    modes.set_item("_shapes", dmatrix_to_py(py, &a.mode_shapes)?)?;
+    out.set_item("modes", modes)?;
+    let r = &a.response;
+    let response = PyDict::new(py);
+    response.set_item("frequency_hz", r.frequency_hz)?;
+    response.set_item("theta_amplitude", r.theta_amplitude)?;
+    response.set_item("theta_phase", r.theta_phase)?;
+    response.set_item("z_amplitude", r.z_amplitude)?;
+    response.set_item("z_phase", r.z_phase)?;
+    response.set_item("phase_difference", r.phase_difference)?;
+    response.set_item("_twist", to_array(py, r.twist.iter().map(|c| complex(*c)).collect(), &[6])?)?;
+    response.set_item("_track_y", PyComplex::from_doubles(py, r.track_y.re, r.track_y.im))?;
+    response.set_item("_track_z", PyComplex::from_doubles(py, r.track_z.re, r.track_z.im))?;
+    out.set_item("response", response)?;
+    let t = &a.track;
+    let track = PyDict::new(py);
+    track.set_item("semi_major", t.semi_major)?;
+    track.set_item("semi_minor", t.semi_minor)?;
+    track.set_item("tilt_deg", t.tilt.to_degrees())?;
+    track.set_item("area", t.area)?;
+    track.set_item("eccentricity", t.eccentricity)?;
+    track.set_item("axis_ratio", t.axis_ratio)?;
+    out.set_item("track", track)?;
+    let resonance = PyDict::new(py);
+    resonance.set_item("frequency_hz", a.resonance.frequency_hz)?;
+    resonance.set_item("side", a.resonance.side.name())?;
+    resonance.set_item("margin", a.resonance.margin)?;
+    resonance.set_item("_nearest_mode_hz", a.resonance.nearest_mode_hz)?;
+    resonance.set_item("_peak_axes_product", a.resonance.peak_axes_product)?;
+    out.set_item("resonance", resonance)?;
+    let hop = PyDict::new(py);
+    hop.set_item("normal_amplitude", a.hop.normal_amplitude)?;
+    hop.set_item("throw_number", a.hop.throw_number)?;
+    hop.set_item("hops", a.hop.hops)?;
+    out.set_item("hop", hop)?;
+    Ok(out)
+}
+
+/// The full 6-DOF steady state over an array of frequencies (Hz).
+#[pyfunction]
+fn frequency_response<'py>(py: Python<'py>, design: &Bound<'py, PyDict>, frequency_hz: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    let (_, d) = design_values(design)?;
+    let (f, shape) = array_arg("frequency_hz", frequency_hz)?;
+    let points = py.detach(|| vbf_core::frequency_response(&d, &f)).map_err(value_error)?;
+    let out = PyDict::new(py);
+    let c = |g: fn(&vbf_core::analysis::FrequencyPoint) -> C64| points.iter().map(|p| complex(g(p))).collect::<Vec<_>>();
+    out.set_item("theta", to_array(py, c(|p| p.response.twist[2]), &shape)?)?;
+    out.set_item("z", to_array(py, c(|p| p.response.twist[5]), &shape)?)?;
+    out.set_item("dy", to_array(py, c(|p| p.response.track_y), &shape)?)?;
+    out.set_item("dz", to_array(py, c(|p| p.response.track_z), &shape)?)?;
+    let r = |g: fn(&vbf_core::analysis::FrequencyPoint) -> f64| points.iter().map(g).collect::<Vec<_>>();
+    out.set_item("semi_major", to_array(py, r(|p| p.ellipse.semi_major), &shape)?)?;
+    out.set_item("semi_minor", to_array(py, r(|p| p.ellipse.semi_minor), &shape)?)?;
+    out.set_item("tilt_deg", to_array(py, r(|p| p.ellipse.tilt.to_degrees()), &shape)?)?;
+    out.set_item("ab", to_array(py, r(|p| p.axes_product), &shape)?)?;
+    out.set_item("ab_slope", to_array(py, r(|p| p.axes_product_slope), &shape)?)?;
+    Ok(out)
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_function(wrap_pyfunction!(skew, m)?)?;
+    m.add_function(wrap_pyfunction!(adjoint, m)?)?;
+    m.add_function(wrap_pyfunction!(adjoint_inverse, m)?)?;
+    m.add_function(wrap_pyfunction!(coadjoint, m)?)?;
+    m.add_function(wrap_pyfunction!(transform_stiffness, m)?)?;
+    m.add_function(wrap_pyfunction!(torsion_constant, m)?)?;
+    m.add_function(wrap_pyfunction!(leaf_stiffness, m)?)?;
+    m.add_function(wrap_pyfunction!(pack_stiffness, m)?)?;
+    m.add_function(wrap_pyfunction!(design_keys, m)?)?;
+    m.add_function(wrap_pyfunction!(default_design, m)?)?;
+    m.add_function(wrap_pyfunction!(normalize_design, m)?)?;
+    m.add_function(wrap_pyfunction!(stiffness, m)?)?;
+    m.add_function(wrap_pyfunction!(stack_stiffness, m)?)?;
+    m.add_function(wrap_pyfunction!(inertia, m)?)?;
+    m.add_function(wrap_pyfunction!(drive_wrench, m)?)?;
+    m.add_function(wrap_pyfunction!(modes, m)?)?;
+    m.add_function(wrap_pyfunction!(steady_state, m)?)?;
+    m.add_function(wrap_pyfunction!(analyze, m)?)?;
+    m.add_function(wrap_pyfunction!(frequency_response, m)?)?;
+    Ok(())
+}

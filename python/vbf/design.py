@@ -1,0 +1,182 @@
+"""Feeder designs: the design file's keys, TOML in and out, immutable updates.
+
+A :class:`Design` holds one value per dotted key (``"springs.leaf.thickness"``), in the
+units of the design file (metres, kilograms, seconds, degrees and Hz where the key's
+name says so). The keys, their defaults and every range check live in the Rust core
+(``vbf._core.design_keys()``); this module only reads and writes TOML and nests and
+flattens tables.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+from typing import Any, Union
+
+from . import _core
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
+
+Value = Union[float, int, str]
+
+#: The design-file keys as the core defines them: name, kind, default, unit, description.
+KEYS: tuple[dict[str, Any], ...] = tuple(_core.design_keys())
+KEY_NAMES: tuple[str, ...] = tuple(k["name"] for k in KEYS)
+_KEY_BY_NAME = {k["name"]: k for k in KEYS}
+
+
+def _flatten(table: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    flat: dict[str, Any] = {}
+    for key, value in table.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            flat.update(_flatten(value, name + "."))
+        else:
+            flat[name] = value
+    return flat
+
+
+def _nest(flat: Mapping[str, Any]) -> dict[str, Any]:
+    nested: dict[str, Any] = {}
+    for name, value in flat.items():
+        *tables, leaf = name.split(".")
+        node = nested
+        for t in tables:
+            node = node.setdefault(t, {})
+        node[leaf] = value
+    return nested
+
+
+def _check_types(flat: Mapping[str, Any]) -> None:
+    for name, value in flat.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+            raise TypeError(f"{name} = {value!r}: must be a number" + (" or a string" if name in ("drive.pitch", "springs.leaf.torsion") else ""))
+
+
+class Design(Mapping[str, Value]):
+    """An immutable, checked feeder design.
+
+    Behaves as a read-only mapping from dotted keys to values; every value is checked
+    by the core when the design is made, and the message names the key and the value.
+
+    >>> d = Design.default()
+    >>> d["springs.leaf.thickness"]
+    0.004
+    >>> thicker = d.replace(**{"springs.leaf.thickness": 0.0045})
+    >>> thicker["springs.leaf.thickness"], d["springs.leaf.thickness"]
+    (0.0045, 0.004)
+    """
+
+    __slots__ = ("_values",)
+    _values: dict[str, Value]
+
+    def __init__(self, values: Mapping[str, Any]) -> None:
+        """From a flat ``{dotted key: value}`` mapping; missing keys take their defaults."""
+        flat = dict(values)
+        _check_types(flat)
+        object.__setattr__(self, "_values", dict(_core.normalize_design(flat)))
+
+    # -- construction -------------------------------------------------------------
+    @classmethod
+    def default(cls) -> "Design":
+        """The embedded default design (see docs/default-design.md for its sources)."""
+        return cls(_core.default_design())
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "Design":
+        """From nested tables as in the TOML file (``{"bowl": {"mass": 12.0}, ...}``);
+        flat dotted keys are accepted too."""
+        return cls(_flatten(data))
+
+    @classmethod
+    def from_toml_string(cls, text: str, source: str = "<string>") -> "Design":
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as e:
+            raise ValueError(f"{source}: invalid TOML: {e}") from None
+        return cls.from_dict(data)
+
+    @classmethod
+    def from_toml(cls, path: Union[str, Path]) -> "Design":
+        """Read a design file. TOML syntax errors give the line and column."""
+        path = Path(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as e:
+            raise ValueError(f"{path}: cannot read: {e.strerror}") from None
+        return cls.from_toml_string(text, source=str(path))
+
+    # -- access -------------------------------------------------------------------
+    def __getitem__(self, key: str) -> Value:
+        try:
+            return self._values[key]
+        except KeyError:
+            raise KeyError(f"unknown key {key!r}; valid keys: {', '.join(KEY_NAMES)}") from None
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._values)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def get(self, key: str, default: Any = None) -> Any:  # type: ignore[override]
+        return self._values.get(key, default)
+
+    def replace(self, **changes: Any) -> "Design":
+        """A copy with some keys changed: ``d.replace(**{"bowl.mass": 10.0})``."""
+        unknown = [k for k in changes if k not in _KEY_BY_NAME]
+        if unknown:
+            raise ValueError(f"unknown key {unknown[0]!r}; valid keys: {', '.join(KEY_NAMES)}")
+        return Design({**self._values, **changes})
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError("Design is immutable: use design.replace(**{key: value})")
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Design) and self._values == other._values
+
+    def __hash__(self) -> int:
+        return hash(tuple(sorted(self._values.items())))
+
+    # -- output -------------------------------------------------------------------
+    def to_flat(self) -> dict[str, Value]:
+        """``{dotted key: value}`` with every key."""
+        return dict(self._values)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Nested tables as in the TOML file; ``Design.from_dict(d.to_dict()) == d``."""
+        return _nest(self._values)
+
+    def to_toml(self) -> str:
+        """The design as a TOML file that reads back to an equal design."""
+        lines: list[str] = []
+        current = None
+        for name in KEY_NAMES:
+            table, _, leaf = name.rpartition(".")
+            if table != current:
+                lines.append(("\n" if lines else "") + f"[{table}]")
+                current = table
+            info = _KEY_BY_NAME[name]
+            comment = ", ".join(x for x in (info["unit"], info["description"]) if x)
+            lines.append(f"{leaf} = {_toml_value(self._values[name])}  # {comment}")
+        return "\n".join(lines) + "\n"
+
+    def __repr__(self) -> str:
+        width = max(len(k) for k in KEY_NAMES)
+        rows = [f"  {k:<{width}}  {_toml_value(v):>14}  {_KEY_BY_NAME[k]['unit']}" for k, v in self._values.items()]
+        return "Design(\n" + "\n".join(rows) + "\n)"
+
+
+def _toml_value(v: Value) -> str:
+    if isinstance(v, str):
+        return f'"{v}"'
+    if isinstance(v, float):
+        if math.isinf(v):
+            return '"inf"'
+        return repr(v)
+    return str(v)

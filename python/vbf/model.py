@@ -1,0 +1,218 @@
+"""The bowl model of one design: stiffness, inertia, modes, responses, the analysis.
+
+Every function here is a thin call into the Rust core (``vbf._core``); the numbers are
+computed from the full 6×6 matrices (see docs/errata.md for where that departs from
+the paper's closed forms). SI units throughout; frequencies in Hz where the name says so.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+from .design import Design
+
+__all__ = [
+    "Analysis",
+    "analyze",
+    "drive_wrench",
+    "frequency_response",
+    "inertia",
+    "modes",
+    "solve_modes",
+    "stack_stiffness",
+    "steady_state",
+    "stiffness",
+    "torsion_constant",
+    "leaf_stiffness",
+    "pack_stiffness",
+]
+
+
+def _design(design: Design) -> dict[str, Any]:
+    if not isinstance(design, Design):
+        raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
+    return design.to_flat()
+
+
+def torsion_constant(thickness: float, width: float, method: str = "saint-venant") -> float:
+    """Torsion constant J (m⁴) of a ``thickness × width`` rectangle (m).
+
+    ``"saint-venant"``: the exact series; ``"polar"``: the paper's eq. 18, vw(v²+w²)/12.
+
+    >>> round(torsion_constant(1.0, 1.0) , 4)   # square: 0.1406 a⁴
+    0.1406
+    """
+    return _core.torsion_constant(float(thickness), float(width), method)
+
+
+def leaf_stiffness(length: float, thickness: float, width: float, youngs_modulus: float, shear_modulus: float, torsion: str = "saint-venant") -> NDArray[np.float64]:
+    """6×6 stiffness of one leaf at its centre (eq. 17): beam axis z, thickness along y."""
+    return _core.leaf_stiffness(float(length), float(thickness), float(width), float(youngs_modulus), float(shear_modulus), torsion)
+
+
+def pack_stiffness(length: float, thickness: float, width: float, count: int, spacing: float, youngs_modulus: float, shear_modulus: float, torsion: str = "saint-venant") -> NDArray[np.float64]:
+    """6×6 stiffness of a stack of ``count`` leaves at centre-to-centre ``spacing`` (m)."""
+    return _core.pack_stiffness(float(length), float(thickness), float(width), count, float(spacing), float(youngs_modulus), float(shear_modulus), torsion)
+
+
+def stiffness(design: Design) -> NDArray[np.float64]:
+    """K (6×6), all spring stacks about the origin, twist order (θx, θy, θz, x, y, z).
+
+    >>> K = stiffness(Design.default())
+    >>> bool(np.allclose(K, K.T))
+    True
+    """
+    return _core.stiffness(_design(design))
+
+
+def stack_stiffness(design: Design) -> NDArray[np.float64]:
+    """K0 (6×6): the stack at azimuth 0, inclined and placed at the spring radius."""
+    return _core.stack_stiffness(_design(design))
+
+
+def inertia(design: Design) -> NDArray[np.float64]:
+    """N (6×6), the bowl's inertia about the origin (eqs. 29–31), kg and kg·m."""
+    return _core.inertia(_design(design))
+
+
+def drive_wrench(design: Design) -> NDArray[np.float64]:
+    """Amplitude of the drive wrench (M, F) (eq. 32), N·m and N."""
+    return _core.drive_wrench(_design(design))
+
+
+def solve_modes(inertia: ArrayLike, stiffness: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Natural frequencies (Hz, ascending) and N-orthonormal mode shapes (columns) of
+    K φ = ω² N φ for any square N (positive definite) and K."""
+    return _core.modes(np.ascontiguousarray(inertia, dtype=np.float64), np.ascontiguousarray(stiffness, dtype=np.float64))
+
+
+def modes(design: Design) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The six natural frequencies (Hz) and mode shapes of the bowl on its springs."""
+    return solve_modes(inertia(design), stiffness(design))
+
+
+def steady_state(inertia: ArrayLike, stiffness: ArrayLike, wrench: ArrayLike, damping: float, omega: float) -> NDArray[np.complex128]:
+    """Complex amplitude X of N s'' + νK s' + K s = W cos ωt, s = Re(X e^{iωt}).
+
+    ``damping`` is ν (s), ``omega`` the angular frequency (rad/s)."""
+    as_f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+    return _core.steady_state(as_f64(inertia), as_f64(stiffness), as_f64(wrench), float(damping), float(omega))
+
+
+def frequency_response(design: Design, frequency_hz: ArrayLike) -> dict[str, NDArray[Any]]:
+    """The full 6-DOF steady state at each frequency (Hz), of the array's shape.
+
+    Keys: ``theta`` and ``z`` (complex θz, rad, and z, m), ``dy`` and ``dz`` (complex
+    track displacement, m), ``semi_major``, ``semi_minor`` (m), ``tilt_deg``, ``ab``
+    (m²) and ``ab_slope`` (d(ab)/dω, m²·s).
+    """
+    f = np.ascontiguousarray(frequency_hz, dtype=np.float64)
+    return _core.frequency_response(_design(design), f)
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items() if not k.startswith("_")}
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return value
+
+
+class Analysis:
+    """What ``vbf analyze`` reports about one design.
+
+    ``to_dict()`` gives the ``--json`` object; the sections are also attributes
+    (``analysis.track["semi_major"]``), and the matrices are numpy arrays
+    (``analysis.K``, ``analysis.N``).
+    """
+
+    def __init__(self, design: Design, raw: dict[str, Any]) -> None:
+        self.design = design
+        self._raw = raw
+        self.stiffness: dict[str, Any] = raw["stiffness"]
+        self.inertia: dict[str, Any] = raw["inertia"]
+        self.modes: dict[str, Any] = raw["modes"]
+        self.response: dict[str, Any] = raw["response"]
+        self.track: dict[str, Any] = raw["track"]
+        self.resonance: dict[str, Any] = raw["resonance"]
+        self.hop: dict[str, Any] = raw["hop"]
+
+    @property
+    def K(self) -> NDArray[np.float64]:
+        return self.stiffness["K"]
+
+    @property
+    def N(self) -> NDArray[np.float64]:
+        return self.inertia["N"]
+
+    @property
+    def mode_shapes(self) -> NDArray[np.float64]:
+        return self.modes["_shapes"]
+
+    @property
+    def twist(self) -> NDArray[np.complex128]:
+        """Complex amplitude of the bowl's twist at the drive frequency."""
+        return self.response["_twist"]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``vbf analyze --json`` object: plain floats, lists, strings and bools."""
+        return _plain(self._raw)
+
+    def to_json(self, indent: int | None = 2) -> str:
+        return json.dumps(self.to_dict(), indent=indent)
+
+    def report(self) -> str:
+        """A readable summary: modes, side of resonance, stroke, tilt, throw number."""
+        d = self.design
+        m, r, t, h, res = self.modes, self.response, self.track, self.hop, self.resonance
+        f = d["drive.frequency_hz"]
+        lines = [
+            "vbf analysis",
+            "",
+            "Natural frequencies",
+            f"  axial (working) modes   {m['axial_hz'][0]:10.2f} Hz  {m['axial_hz'][1]:10.2f} Hz",
+            "  all six modes           " + "  ".join(f"{x:.1f}" for x in m["all_hz"]) + " Hz",
+            "",
+            "Resonance",
+            f"  drive                   {f:10.2f} Hz, {res['side']} the nearest axial mode "
+            f"({res['_nearest_mode_hz']:.2f} Hz), margin {100 * res['margin']:+.1f} %",
+            f"  peak of track motion    {res['frequency_hz']:10.2f} Hz",
+            "",
+            f"Response at {f:g} Hz",
+            f"  rotation θz             {r['theta_amplitude'] * 1e3:10.4f} mrad   phase {math.degrees(r['theta_phase']):8.2f}°",
+            f"  axial z                 {r['z_amplitude'] * 1e3:10.4f} mm     phase {math.degrees(r['z_phase']):8.2f}°",
+            f"  phase difference        {math.degrees(r['phase_difference']):10.2f}°",
+            "",
+            f"Track at R = {d['bowl.track_radius'] * 1e3:g} mm",
+            f"  stroke (2a)             {2e3 * t['semi_major']:10.4f} mm",
+            f"  semi-axes a, b          {t['semi_major'] * 1e3:10.4f} mm  {t['semi_minor'] * 1e3:.4g} mm",
+            f"  tilt of major axis      {t['tilt_deg']:10.2f}° from the horizontal tangent",
+            f"  eccentricity            {t['eccentricity']:10.6f}",
+            "",
+            f"Parts (track angle {d['bowl.track_angle_deg']:g}°)",
+            f"  normal amplitude        {h['normal_amplitude'] * 1e3:10.4f} mm",
+            f"  throw number Γ          {h['throw_number']:10.3f}  -> {'parts hop (Γ > 1)' if h['hops'] else 'parts stay on the track (Γ ≤ 1)'}",
+        ]
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return self.report()
+
+
+def analyze(design: Design | None = None) -> Analysis:
+    """Analyse a design (the default one when none is given).
+
+    >>> a = analyze()
+    >>> a.resonance["side"]
+    'below'
+    >>> 0.05 < a.resonance["margin"] < 0.15
+    True
+    """
+    design = Design.default() if design is None else design
+    return Analysis(design, _core.analyze(_design(design)))

@@ -1,0 +1,80 @@
+"""Screw algebra (§II of the paper), batched over leading dimensions.
+
+Convention: a twist is s = (δθ, δp), rotation first; a wrench is W = (M, F), moment
+first. A rigid motion (R, t) acts on twists by H = [[R, 0], [T R, R]] (T = [t]×),
+on wrenches by H⁻ᵀ, on stiffness matrices by K' = H⁻ᵀ K H⁻¹ (eqs. 3, 5, 8).
+Arguments broadcast: ``R`` (..., 3, 3), ``t`` (..., 3), ``K`` (..., 6, 6).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+
+__all__ = ["skew", "rotation_x", "rotation_z", "adjoint", "adjoint_inverse", "coadjoint", "transform_stiffness"]
+
+
+def _f64(a: ArrayLike) -> NDArray[np.float64]:
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def _motion(rotation: ArrayLike, translation: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    r, t = _f64(rotation), _f64(translation)
+    if r.shape[-2:] != (3, 3) or t.shape[-1:] != (3,):
+        raise ValueError(f"rotation must be (..., 3, 3) and translation (..., 3); got {r.shape} and {t.shape}")
+    try:
+        lead = np.broadcast_shapes(r.shape[:-2], t.shape[:-1])
+    except ValueError:
+        raise ValueError(f"rotation {r.shape} and translation {t.shape} do not broadcast") from None
+    return _f64(np.broadcast_to(r, lead + (3, 3))), _f64(np.broadcast_to(t, lead + (3,)))
+
+
+def skew(v: ArrayLike) -> NDArray[np.float64]:
+    """[v]× with [v]× x = v × x, for v of shape (..., 3)."""
+    return _core.skew(_f64(v))
+
+
+def rotation_x(angle: ArrayLike) -> NDArray[np.float64]:
+    """Active rotation by ``angle`` (rad) about x, shape (..., 3, 3)."""
+    a = np.asarray(angle, dtype=np.float64)
+    c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
+    return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1), np.stack([z, s, c], -1)], -2)
+
+
+def rotation_z(angle: ArrayLike) -> NDArray[np.float64]:
+    """Active rotation by ``angle`` (rad) about z, shape (..., 3, 3)."""
+    a = np.asarray(angle, dtype=np.float64)
+    c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
+    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
+
+
+def adjoint(rotation: ArrayLike, translation: ArrayLike) -> NDArray[np.float64]:
+    """H(R, t) = [[R, 0], [T R, R]] (eq. 3)."""
+    return _core.adjoint(*_motion(rotation, translation))
+
+
+def adjoint_inverse(rotation: ArrayLike, translation: ArrayLike) -> NDArray[np.float64]:
+    """H⁻¹ = [[Rᵀ, 0], [−Rᵀ T, Rᵀ]]."""
+    return _core.adjoint_inverse(*_motion(rotation, translation))
+
+
+def coadjoint(rotation: ArrayLike, translation: ArrayLike) -> NDArray[np.float64]:
+    """H⁻ᵀ = [[R, T R], [0, R]] (eq. 5), acting on wrenches."""
+    return _core.coadjoint(*_motion(rotation, translation))
+
+
+def transform_stiffness(stiffness: ArrayLike, rotation: ArrayLike, translation: ArrayLike) -> NDArray[np.float64]:
+    """K' = H⁻ᵀ K H⁻¹ (eq. 8) for K (..., 6, 6)."""
+    k = _f64(stiffness)
+    r, t = _motion(rotation, translation)
+    if k.shape[-2:] != (6, 6):
+        raise ValueError(f"stiffness must be (..., 6, 6), got {k.shape}")
+    try:
+        lead = np.broadcast_shapes(k.shape[:-2], r.shape[:-2])
+    except ValueError:
+        raise ValueError(f"stiffness {k.shape} and rotation {r.shape} do not broadcast") from None
+    k = _f64(np.broadcast_to(k, lead + (6, 6)))
+    r, t = _f64(np.broadcast_to(r, lead + (3, 3))), _f64(np.broadcast_to(t, lead + (3,)))
+    return _core.transform_stiffness(k, r, t)
