@@ -775,11 +775,16 @@ def test_eq50_aligned_ellipse_normal_amplitude_is_b():
     along = math.cos(alpha) * r["dy"] + math.sin(alpha) * r["dz"]
     normal = -math.sin(alpha) * r["dy"] + math.cos(alpha) * r["dz"]
     t0 = -np.angle(along) / w
+    sense = math.copysign(1.0, (normal * np.exp(1j * w * (t0 + 0.25 * 2 * math.pi / w))).real)
     for t in np.linspace(0, 2 * math.pi / w, 7):
         got = [(along * np.exp(1j * w * (t + t0))).real, (normal * np.exp(1j * w * (t + t0))).real]
         expect = P.eq50(a, b, w, t)
         assert abs(got[0] - expect[0]) < 1e-6 * a
-        assert abs(abs(got[1]) - abs(expect[1])) < 1e-6 * a
+        assert abs(got[1] - sense * expect[1]) < 1e-6 * a
+    # "this arrangement will produce the smallest accelerations perpendicular to the track"
+    for shift in (-5.0, -0.5, 0.5, 5.0):
+        turned = d.replace(**{"bowl.track_angle_deg": float(get(d, "bowl.track_angle_deg")) + shift})
+        assert vbf.analyze(turned).to_dict()["hop"]["normal_amplitude"] > b
 
 
 @pytest.mark.parametrize("throw", [0.5, 2.0])

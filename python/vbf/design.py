@@ -156,7 +156,7 @@ class Design(Mapping[str, Value]):
         """The design as a TOML file that reads back to an equal design."""
         lines: list[str] = []
         current = None
-        for name in KEY_NAMES:
+        for name in (k for k in KEY_NAMES if k in self._values):
             table, _, leaf = name.rpartition(".")
             if table != current:
                 lines.append(("\n" if lines else "") + f"[{table}]")

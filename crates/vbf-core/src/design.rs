@@ -31,6 +31,9 @@ pub enum Default {
     Value(f64),
     /// The value of another key (spacing defaults to the thickness).
     SameAs(usize),
+    /// A key of an optional table: absent (NaN) when no key of its table is given;
+    /// when the table is given, required (`None`) or defaulted (`Some`).
+    Optional(Option<f64>),
 }
 
 /// One key of the design file.
@@ -66,9 +69,14 @@ pub mod index {
     pub const AMPLITUDE: usize = 18;
     pub const PITCH: usize = 19;
     pub const DAMPING: usize = 20;
+    pub const PART_MU_STATIC: usize = 21;
+    pub const PART_MU_KINETIC: usize = 22;
+    pub const PART_RESTITUTION: usize = 23;
+    pub const PART_LENGTH: usize = 24;
+    pub const PART_GAP: usize = 25;
 }
 
-pub const N_KEYS: usize = 21;
+pub const N_KEYS: usize = 26;
 
 /// Every key of the design file, in file order.
 pub const KEYS: [Key; N_KEYS] = [
@@ -93,6 +101,11 @@ pub const KEYS: [Key; N_KEYS] = [
     Key { name: "drive.amplitude", kind: Kind::Real, default: Default::Required, unit: "N", description: "A, drive force along the axis (N·m of torque when pitch = inf)" },
     Key { name: "drive.pitch", kind: Kind::Pitch, default: Default::Required, unit: "m", description: "p, pitch of the drive wrench, or \"inf\" for a pure torque" },
     Key { name: "drive.damping", kind: Kind::Real, default: Default::Required, unit: "s", description: "ν, proportional damping: C = νK" },
+    Key { name: "part.mu_static", kind: Kind::Real, default: Default::Optional(None), unit: "", description: "μs, static friction coefficient of part on track" },
+    Key { name: "part.mu_kinetic", kind: Kind::Real, default: Default::Optional(None), unit: "", description: "μk ≤ μs, kinetic friction coefficient" },
+    Key { name: "part.restitution", kind: Kind::Real, default: Default::Optional(Some(0.0)), unit: "", description: "e in [0, 1), normal coefficient of restitution" },
+    Key { name: "part.length", kind: Kind::Real, default: Default::Optional(None), unit: "m", description: "length of a part along the track" },
+    Key { name: "part.gap", kind: Kind::Real, default: Default::Optional(Some(0.0)), unit: "m", description: "gap between consecutive parts" },
 ];
 
 /// The embedded default design, in file units (see docs/default-design.md for the sources).
@@ -101,6 +114,7 @@ pub const DEFAULT_VALUES: DesignValues = DesignValues([
     3.0, 0.17, 20.0, // springs
     0.15, 0.004, 0.05, 4.0, 0.0045, 206e9, 79.3e9, 0.0, // leaf
     100.0, 200.0, 0.0, 6e-5, // drive
+    f64::NAN, f64::NAN, f64::NAN, f64::NAN, f64::NAN, // no [part] table
 ]);
 
 /// Index of a key by its dotted name.
@@ -120,8 +134,15 @@ pub enum Value {
 
 /// One number per key, in file units: degrees, Hz; choices as their index, an infinite
 /// pitch as `f64::INFINITY`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy)]
 pub struct DesignValues(pub [f64; N_KEYS]);
+
+/// Equal when every key is equal, an absent optional key (NaN) equal to itself.
+impl PartialEq for DesignValues {
+    fn eq(&self, other: &Self) -> bool {
+        self.0.iter().zip(other.0.iter()).all(|(a, b)| a == b || (a.is_nan() && b.is_nan()))
+    }
+}
 
 impl DesignValues {
     /// From `(dotted key, value)` pairs: unknown keys and missing required keys are
@@ -133,10 +154,17 @@ impl DesignValues {
             let i = key_index(name)?;
             given[i] = Some(Self::number(i, value)?);
         }
+        let table_given = |i: usize| {
+            let table = KEYS[i].name.rsplit_once('.').map(|(t, _)| t).unwrap_or("");
+            KEYS.iter().zip(given.iter()).any(|(k, g)| g.is_some() && k.name.rsplit_once('.').map(|(t, _)| t) == Some(table))
+        };
         let mut values = [0.0; N_KEYS];
         for i in 0..N_KEYS {
             values[i] = match (given[i], KEYS[i].default) {
                 (Some(v), _) => v,
+                (None, Default::Optional(_)) if !table_given(i) => f64::NAN,
+                (None, Default::Optional(Some(v))) => v,
+                (None, Default::Optional(None)) => return Err(VbfError::MissingKey { key: KEYS[i].name.into() }),
                 (None, Default::Value(v)) => v,
                 (None, Default::SameAs(j)) => given[j].ok_or_else(|| VbfError::MissingKey { key: KEYS[j].name.into() })?,
                 (None, Default::Required) => return Err(VbfError::MissingKey { key: KEYS[i].name.into() }),
@@ -182,6 +210,7 @@ impl DesignValues {
     pub fn to_pairs(&self) -> Vec<(&'static str, Value)> {
         KEYS.iter()
             .zip(self.0.iter())
+            .filter(|(key, v)| !(matches!(key.default, Default::Optional(_)) && v.is_nan()))
             .map(|(key, &v)| {
                 let value = match key.kind {
                     Kind::Choice(choices) => Value::Text(choices[v as usize].to_string()),
@@ -191,6 +220,54 @@ impl DesignValues {
                 (key.name, value)
             })
             .collect()
+    }
+}
+
+/// The part on the track (the optional `[part]` table).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Part {
+    /// μs
+    pub mu_static: f64,
+    /// μk ≤ μs
+    pub mu_kinetic: f64,
+    /// e in [0, 1)
+    pub restitution: f64,
+    /// m
+    pub length: f64,
+    /// m
+    pub gap: f64,
+}
+
+impl Part {
+    fn from_values(v: &[f64; N_KEYS]) -> Result<Option<Part>> {
+        use index::*;
+        if v[PART_MU_STATIC].is_nan() && v[PART_MU_KINETIC].is_nan() && v[PART_LENGTH].is_nan() {
+            return Ok(None);
+        }
+        let name = |i: usize| KEYS[i].name;
+        let non_negative = |i: usize| -> Result<f64> {
+            let x = require_finite(name(i), v[i])?;
+            if x < 0.0 {
+                return Err(VbfError::invalid(name(i), x, "must be ≥ 0"));
+            }
+            Ok(x)
+        };
+        let mu_static = non_negative(PART_MU_STATIC)?;
+        let mu_kinetic = non_negative(PART_MU_KINETIC)?;
+        if mu_kinetic > mu_static {
+            return Err(VbfError::invalid(name(PART_MU_KINETIC), mu_kinetic, format!("must be ≤ part.mu_static = {mu_static:?}")));
+        }
+        let restitution = non_negative(PART_RESTITUTION)?;
+        if restitution >= 1.0 {
+            return Err(VbfError::invalid(name(PART_RESTITUTION), restitution, "must be in [0, 1)"));
+        }
+        Ok(Some(Part {
+            mu_static,
+            mu_kinetic,
+            restitution,
+            length: require_positive(name(PART_LENGTH), v[PART_LENGTH])?,
+            gap: non_negative(PART_GAP)?,
+        }))
     }
 }
 
@@ -221,6 +298,8 @@ pub struct Design {
     pub drive_pitch: f64,
     /// ν, s
     pub damping: f64,
+    /// The part, when the design has a `[part]` table.
+    pub part: Option<Part>,
 }
 
 fn angle(key: &str, degrees: f64) -> Result<f64> {
@@ -290,6 +369,7 @@ impl Design {
             // ν > 0 keeps Z(ω) = K(1 + iων) − ω²N invertible at every real ω (its imaginary
             // part ων K is positive definite), so every steady state and resonance exists.
             damping: require_positive(name(DAMPING), v[DAMPING])?,
+            part: Part::from_values(v)?,
         })
     }
 
@@ -350,6 +430,25 @@ mod tests {
         let v = DesignValues::from_pairs(DEFAULT_VALUES.to_pairs()).unwrap();
         assert_eq!(v, DEFAULT_VALUES);
         assert!(Design::from_values(&v).is_ok());
+    }
+
+    #[test]
+    fn part_table_is_optional_and_all_or_nothing() {
+        assert!(Design::default_design().part.is_none());
+        assert_eq!(DEFAULT_VALUES.to_pairs().len(), N_KEYS - 5);
+        let p = pairs(&[("part.mu_static", Value::Number(0.5))]);
+        assert_eq!(DesignValues::from_pairs(p).unwrap_err().to_string(), "part.mu_kinetic is required but missing");
+        let p = pairs(&[
+            ("part.mu_static", Value::Number(0.5)),
+            ("part.mu_kinetic", Value::Number(0.4)),
+            ("part.length", Value::Number(0.01)),
+        ]);
+        let v = DesignValues::from_pairs(p).unwrap();
+        let part = Design::from_values(&v).unwrap().part.unwrap();
+        assert_eq!((part.restitution, part.gap), (0.0, 0.0));
+        assert_eq!(DesignValues::from_pairs(v.to_pairs()).unwrap().0[index::PART_LENGTH], 0.01);
+        let bad = v.with(index::PART_MU_KINETIC, 0.6);
+        assert!(Design::from_values(&bad).unwrap_err().to_string().contains("must be ≤ part.mu_static"));
     }
 
     #[test]

@@ -239,7 +239,10 @@ fn design_keys<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
                 _ => d.set_item("default", v)?,
             },
             KeyDefault::SameAs(j) => d.set_item("default", format!("= {}", KEYS[j].name))?,
+            KeyDefault::Optional(None) => d.set_item("default", py.None())?,
+            KeyDefault::Optional(Some(v)) => d.set_item("default", v)?,
         }
+        d.set_item("optional", matches!(key.default, KeyDefault::Optional(_)))?;
         d.set_item("unit", key.unit)?;
         d.set_item("description", key.description)?;
         list.append(d)?;
