@@ -29,6 +29,7 @@ def rtol_phase(phi):
     products of its complex solution, so its relative error grows like ε/|sin φ|."""
     return RTOL + 1e-15 / abs(math.sin(phi))
 
+
 SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 #: Every parameter the tests use, set explicitly so that they do not depend on the

@@ -431,9 +431,10 @@ def eq39(xi, gamma, u, m, k, nu, omega):
     ``Δ² = (ξu − mξω² − muk²ω² + m²k²ω⁴ − ξuν²ω² + γ²ν²ω² − γ²)²
     + (2ξuνω − mξνω³ − muk²νω³ − 2γ²νω)²``.
 
-    As printed: ``m²k²ω²`` should be ``m²k²ω⁴``, ``ξνω²`` should be ``ξuν²ω²``, and the
-    imaginary part's terms each miss a factor (ν or u) and ``2νγ²ω²`` should be
-    ``2νγ²ω``; every printed slip is also a units error (the terms must be N²)."""
+    As printed, real part: ``m²k²ω²`` should be ``m²k²ω⁴``, ``ξνω²`` should be
+    ``ξuν²ω²``; imaginary part: ``ξνω + ξuω`` should be ``2ξuνω``, ``mk²νω³`` should be
+    ``muk²νω³``, ``mξω³`` should be ``mξνω³`` and ``2νγ²ω²`` should be ``2νγ²ω``.  Every
+    printed slip is also a units error (each term must be N²)."""
     return abs(_delta_complex(xi, gamma, u, m, k, nu, omega))
 
 

@@ -83,7 +83,9 @@ pub fn search_grid(f_max: f64, natural_hz: &[f64], damping: f64) -> Vec<f64> {
         }
     }
     grid.sort_by(f64::total_cmp);
-    grid.dedup();
+    // The axial modes recur among the six modes to round-off: merge points that close,
+    // so that neighbouring samples always bracket a distinct interval.
+    grid.dedup_by(|b, a| (*b - *a).abs() <= 1e-9 * a.abs());
     grid
 }
 
@@ -140,3 +142,4 @@ pub fn resonance(model: &Model, axial_hz: [f64; 2], all_hz: &[f64], drive_hz: f6
     let side = if drive_hz < nearest_mode_hz { Side::Below } else { Side::Above };
     Ok(Resonance { frequency_hz, peak_axes_product, nearest_mode_hz, side, margin: nearest_mode_hz / drive_hz - 1.0 })
 }
+

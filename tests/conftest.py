@@ -1,0 +1,58 @@
+"""Shared strategies: random valid designs within (and around) practical ranges."""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+from hypothesis import HealthCheck, settings
+from hypothesis import strategies as st
+
+import vbf
+
+settings.register_profile("ci", max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("thorough", max_examples=1000, deadline=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+@st.composite
+def designs(draw: st.DrawFn, pitch: bool = True) -> vbf.Design:
+    """A random physically valid design, with every key drawn."""
+    thickness = draw(st.floats(0.001, 0.008))
+    com_height = draw(st.floats(-0.1, 0.2))
+    values = {
+        "bowl.mass": draw(st.floats(1.0, 50.0)),
+        "bowl.radius_of_gyration": draw(st.floats(0.05, 0.4)),
+        "bowl.radius_of_gyration_tilt": abs(com_height) + draw(st.floats(0.01, 0.3)),
+        "bowl.com_height": com_height,
+        "bowl.track_radius": draw(st.floats(0.05, 0.4)),
+        "bowl.track_angle_deg": draw(st.floats(0.0, 10.0)),
+        "springs.count": draw(st.integers(2, 8)),
+        "springs.radius": draw(st.floats(0.05, 0.4)),
+        # An incline keeps θz and z coupled (at β = 0 and pitch 0, θz is never driven).
+        "springs.incline_deg": draw(st.floats(5.0, 40.0)),
+        "springs.leaf.length": draw(st.floats(0.05, 0.3)),
+        "springs.leaf.thickness": thickness,
+        "springs.leaf.width": thickness * draw(st.floats(1.0, 30.0)),
+        "springs.leaf.count": draw(st.integers(1, 8)),
+        "springs.leaf.spacing": thickness * draw(st.floats(1.0, 1.5)),
+        "springs.leaf.youngs_modulus": draw(st.floats(150e9, 220e9)),
+        "springs.leaf.shear_modulus": draw(st.floats(60e9, 85e9)),
+        "springs.leaf.torsion": draw(st.sampled_from(["saint-venant", "polar"])),
+        "drive.frequency_hz": draw(st.floats(20.0, 200.0)),
+        "drive.amplitude": draw(st.floats(10.0, 1000.0)),
+        "drive.pitch": draw(st.one_of(st.just(0.0), st.just("inf"), st.floats(-0.1, 0.1))) if pitch else 0.0,
+        "drive.damping": draw(st.floats(1e-6, 1e-3)),
+    }
+    return vbf.Design(values)
+
+
+def close(actual: float, expected: float, rel: float = 1e-9, abs_: float = 0.0) -> bool:
+    return math.isclose(actual, expected, rel_tol=rel, abs_tol=abs_)
+
+
+def assert_matrix_close(actual: np.ndarray, expected: np.ndarray, rel: float = 1e-9) -> None:
+    """Entry-wise to rel of the matrix's scale: structural zeros are round-off in both."""
+    scale = np.max(np.abs(expected))
+    np.testing.assert_allclose(actual, expected, rtol=rel, atol=rel * 1e-3 * scale)

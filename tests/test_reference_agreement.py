@@ -1,0 +1,82 @@
+"""The Rust core against the independent numpy reference (python/vbf/reference.py)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from conftest import assert_matrix_close, close, designs
+from hypothesis import given
+
+import vbf
+from vbf import reference as ref
+
+
+@given(designs())
+def test_matrices_equal_the_reference(design: vbf.Design) -> None:
+    d = design.to_dict()
+    assert_matrix_close(vbf.stiffness(design), ref.stiffness(d))
+    assert_matrix_close(vbf.inertia(design), ref.inertia(d))
+    np.testing.assert_allclose(vbf.drive_wrench(design), ref.drive_wrench(d), rtol=1e-15)
+    leaf = d["springs"]["leaf"]
+    args = (leaf["length"], leaf["thickness"], leaf["width"], leaf["count"], leaf["spacing"], leaf["youngs_modulus"], leaf["shear_modulus"], leaf["torsion"])
+    assert_matrix_close(vbf.pack_stiffness(*args), ref.pack_stiffness(*args))
+
+
+@given(designs())
+def test_analysis_equals_the_reference(design: vbf.Design) -> None:
+    got = vbf.analyze(design).to_dict()
+    want = ref.analyze(design.to_dict())
+    assert_matrix_close(np.array(got["stiffness"]["K"]), np.array(want["stiffness"]["K"]))
+    scale = abs(want["stiffness"]["K"][2][2])
+    for key in ("xi", "gamma", "u"):
+        assert close(got["stiffness"][key], want["stiffness"][key], abs_=1e-12 * scale), key
+    for a, b in zip(got["modes"]["axial_hz"], want["modes"]["axial_hz"]):
+        assert close(a, b)
+    for a, b in zip(got["modes"]["all_hz"], want["modes"]["all_hz"]):
+        assert close(a, b)
+    r, rr = got["response"], want["response"]
+    assert close(r["theta_amplitude"], rr["theta_amplitude"])
+    assert close(r["z_amplitude"], rr["z_amplitude"])
+    for key in ("theta_phase", "z_phase", "phase_difference"):
+        diff = math.remainder(r[key] - rr[key], 2 * math.pi)
+        assert abs(diff) < 1e-9, key
+    t, tt = got["track"], want["track"]
+    assert close(t["semi_major"], tt["semi_major"])
+    assert abs(t["semi_minor"] - tt["semi_minor"]) <= 1e-9 * tt["semi_major"]
+    assert close(t["area"], tt["area"], abs_=1e-9 * math.pi * tt["semi_major"] ** 2)
+    # The tilt is determined to ~ε/(1 − b²/a²): compare on that scale.
+    conditioning = max(1.0 - tt["axis_ratio"] ** 2, 1e-6)
+    diff = (t["tilt_deg"] - tt["tilt_deg"] + 90.0) % 180.0 - 90.0
+    assert abs(diff) < 1e-7 / conditioning
+    h, hh = got["hop"], want["hop"]
+    assert close(h["normal_amplitude"], hh["normal_amplitude"], abs_=1e-9 * tt["semi_major"])
+    assert close(h["throw_number"], hh["throw_number"], abs_=1e-9 * hh["throw_number"] / max(hh["normal_amplitude"], 1e-300) * tt["semi_major"])
+    res, rres = got["resonance"], want["resonance"]
+    assert res["side"] == rres["side"]
+    assert close(res["margin"], rres["margin"], abs_=1e-12)
+    if not close(res["frequency_hz"], rres["frequency_hz"], rel=1e-9):
+        # Two peaks of equal height to round-off may be picked differently; then both
+        # must be maxima of the same height.
+        f = np.array([res["frequency_hz"], rres["frequency_hz"]])
+        ab = vbf.frequency_response(design, f)["ab"]
+        assert close(ab[0], ab[1], rel=1e-9), (f, ab)
+
+
+@given(designs())
+def test_frequency_response_equals_the_reference(design: vbf.Design) -> None:
+    f = np.array([1.0, design["drive.frequency_hz"], 250.0, 4000.0])
+    got = vbf.frequency_response(design, f)
+    want = ref.frequency_response(design.to_dict(), f)
+    for key in ("theta", "z", "dy", "dz"):
+        np.testing.assert_allclose(got[key], want[key], rtol=1e-9, atol=0)
+    np.testing.assert_allclose(got["ab"], want["ab"], rtol=1e-9, atol=1e-9 * np.max(np.abs(want["dy"]) ** 2 + np.abs(want["dz"]) ** 2))
+
+
+def test_default_design_in_detail() -> None:
+    design = vbf.Design.default()
+    a = vbf.analyze(design).to_dict()
+    b = ref.analyze(design.to_dict())
+    assert a["resonance"]["side"] == b["resonance"]["side"] == "below"
+    assert close(a["resonance"]["frequency_hz"], b["resonance"]["frequency_hz"], rel=1e-12)
+    assert close(a["modes"]["axial_hz"][0], b["modes"]["axial_hz"][0], rel=1e-12)
