@@ -36,7 +36,7 @@ impl fmt::Display for VbfError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             VbfError::InvalidValue { key, value, requirement } => {
-                write!(f, "{key} = {value:?}: {requirement}")
+                write!(f, "{key} = {}: {requirement}", show(*value))
             }
             VbfError::InvalidChoice { key, value, allowed } => {
                 let allowed: Vec<String> = allowed.iter().map(|a| format!("{a:?}")).collect();
@@ -53,6 +53,16 @@ impl fmt::Display for VbfError {
 }
 
 impl std::error::Error for VbfError {}
+
+/// A value as the user would have typed it: whole numbers without a trailing ".0",
+/// others in their shortest round-trip form.
+pub fn show(value: f64) -> String {
+    if value.is_finite() && value.fract() == 0.0 && value.abs() < 1e15 {
+        format!("{}", value as i64)
+    } else {
+        format!("{value:?}")
+    }
+}
 
 pub type Result<T> = std::result::Result<T, VbfError>;
 
@@ -83,8 +93,11 @@ pub fn require_count(key: &str, value: f64, minimum: usize) -> Result<usize> {
     }
     // Counts beyond a million leaves or springs are not a feeder; refusing them also
     // keeps the conversion to usize exact.
-    if value < minimum as f64 || value > 1.0e6 {
-        return Err(VbfError::invalid(key, value, format!("must be an integer ≥ {minimum} (and ≤ 1000000)")));
+    if value < minimum as f64 {
+        return Err(VbfError::invalid(key, value, format!("must be an integer ≥ {minimum}")));
+    }
+    if value > 1.0e6 {
+        return Err(VbfError::invalid(key, value, "must be an integer ≤ 1000000"));
     }
     Ok(value as usize)
 }

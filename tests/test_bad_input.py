@@ -1,0 +1,150 @@
+"""Bad input: every value is checked before any work, messages name the key and value,
+and nothing reachable from Python panics Rust or crashes the interpreter."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import vbf
+from vbf.design import KEYS
+
+DEFAULT = vbf.Design.default()
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        ("springs.leaf.thickness", -0.004, "springs.leaf.thickness = -0.004: must be > 0"),
+        ("springs.leaf.thickness", 0.06, "springs.leaf.thickness = 0.06: must be ≤ springs.leaf.width = 0.05"),
+        ("springs.leaf.spacing", 0.003, "springs.leaf.spacing = 0.003: must be ≥ springs.leaf.thickness = 0.004 (leaves cannot overlap)"),
+        ("springs.leaf.count", 2.5, "springs.leaf.count = 2.5: must be an integer ≥ 1"),
+        ("springs.leaf.count", 0, "springs.leaf.count = 0: must be an integer ≥ 1"),
+        ("springs.count", 1, "springs.count = 1: must be an integer ≥ 2"),
+        ("bowl.mass", math.nan, "bowl.mass = NaN: must be finite"),
+        ("bowl.mass", math.inf, "bowl.mass = inf: must be finite"),
+        ("bowl.radius_of_gyration_tilt", 0.04, "bowl.radius_of_gyration_tilt = 0.04: must be > |bowl.com_height| = 0.05 (else the inertia is not positive definite)"),
+        ("springs.incline_deg", 90.0, "springs.incline_deg = 90: must be in (-90, 90) degrees"),
+        ("drive.frequency_hz", 0.0, "drive.frequency_hz = 0: must be > 0"),
+        ("drive.damping", 0.0, "drive.damping = 0: must be > 0"),
+        ("drive.pitch", "infinity", 'drive.pitch = "infinity": must be one of "a number (m)", "inf"'),
+        ("springs.leaf.torsion", "warping", 'springs.leaf.torsion = "warping": must be one of "saint-venant", "polar"'),
+        ("springs.leaf.youngs_modulus", -1.0, "springs.leaf.youngs_modulus = -1: must be > 0"),
+    ],
+)
+def test_bad_values_name_key_and_value(key: str, value: object, message: str) -> None:
+    with pytest.raises(ValueError) as info:
+        DEFAULT.replace(**{key: value})
+    assert str(info.value) == message
+
+
+def test_unknown_and_missing_keys() -> None:
+    with pytest.raises(ValueError, match=r"unknown key 'bowl.colour'; valid keys: bowl.mass, "):
+        DEFAULT.replace(**{"bowl.colour": 1.0})
+    with pytest.raises(ValueError, match=r'unknown key "bowl.colour"; valid keys: bowl.mass'):
+        vbf.Design.from_dict({**DEFAULT.to_dict(), "bowl": {**DEFAULT.to_dict()["bowl"], "colour": 1.0}})
+    flat = DEFAULT.to_flat()
+    del flat["bowl.mass"]
+    with pytest.raises(ValueError, match="^bowl.mass is required but missing$"):
+        vbf.Design(flat)
+
+
+def test_types_are_checked() -> None:
+    with pytest.raises(TypeError, match=r"bowl.mass = True: must be a number"):
+        DEFAULT.replace(**{"bowl.mass": True})
+    with pytest.raises(TypeError, match=r"bowl.mass = \[1\]: must be a number"):
+        DEFAULT.replace(**{"bowl.mass": [1]})
+    with pytest.raises(ValueError, match='bowl.mass = "heavy": must be one of "a number"'):
+        DEFAULT.replace(**{"bowl.mass": "heavy"})
+    with pytest.raises(TypeError, match="expected a vbf.Design"):
+        vbf.stiffness({"bowl.mass": 1.0})  # type: ignore[arg-type]
+
+
+def test_toml_errors_give_the_line(tmp_path) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text("[bowl]\nmass = 12.0\nradius = = 3\n")
+    with pytest.raises(ValueError, match=r"bad.toml: invalid TOML: .*line 3"):
+        vbf.Design.from_toml(path)
+    with pytest.raises(ValueError, match="cannot read"):
+        vbf.Design.from_toml(tmp_path / "missing.toml")
+
+
+def test_array_shapes_are_checked() -> None:
+    with pytest.raises(ValueError, match=r"rotation must be \(\.\.\., 3, 3\)"):
+        vbf.adjoint(np.eye(2), np.zeros(3))
+    with pytest.raises(ValueError, match="do not broadcast"):
+        vbf.adjoint(np.broadcast_to(np.eye(3), (4, 3, 3)), np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="expected a square matrix"):
+        vbf.solve_modes(np.ones((2, 3)), np.ones((2, 3)))
+    with pytest.raises(ValueError, match="must have 6 entries"):
+        vbf.steady_state(np.eye(6), np.eye(6), np.ones(5), 1e-4, 1.0)
+    with pytest.raises(ValueError, match="not positive definite"):
+        vbf.solve_modes(-np.eye(3), np.eye(3))
+    with pytest.raises(ValueError, match="singular"):
+        vbf.solve_modes(np.eye(2), np.array([[1.0, 1.0], [1.0, 1.0]]))
+    with pytest.raises(ValueError, match="frequency_hz = -1: must be finite and > 0"):
+        vbf.frequency_response(DEFAULT, [10.0, -1.0])
+
+
+wild = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([0.0, -0.0, 1e-300, -1e-300, 1e300, -1e300, 5e-324, math.nan, math.inf, -math.inf]),
+)
+numeric_keys = [k["name"] for k in KEYS if k["kind"] in ("real", "count", "pitch") and not k.get("optional")]
+
+
+@given(st.sampled_from(numeric_keys), wild)
+def test_any_float_in_any_key_gives_a_result_or_a_value_error(key: str, value: float) -> None:
+    try:
+        design = DEFAULT.replace(**{key: value})
+    except ValueError:
+        return
+    try:
+        a = vbf.analyze(design)
+    except ValueError:
+        return
+    d = a.to_dict()
+    assert all(math.isfinite(x) for x in d["modes"]["all_hz"])
+    assert math.isfinite(d["track"]["semi_major"]) and math.isfinite(d["hop"]["throw_number"])
+
+
+@given(st.lists(wild, min_size=7, max_size=7), st.sampled_from(["saint-venant", "polar"]))
+def test_spring_functions_never_panic(v: list[float], torsion: str) -> None:
+    for call in (
+        lambda: vbf.torsion_constant(v[0], v[1], torsion),
+        lambda: vbf.leaf_stiffness(v[0], v[1], v[2], v[3], v[4], torsion),
+        lambda: vbf.pack_stiffness(v[0], v[1], v[2], 3, v[5], v[3], v[4], torsion),
+        lambda: vbf.pack_stiffness(v[0], v[1], v[2], v[6], v[5], v[3], v[4], torsion),
+    ):
+        try:
+            call()
+        except ValueError:
+            pass
+
+
+@given(st.lists(wild, min_size=12, max_size=12), wild, wild)
+def test_linear_algebra_never_panics(v: list[float], damping: float, omega: float) -> None:
+    n = np.diag(v[:3])
+    k = np.array(v[3:12]).reshape(3, 3)
+    for call in (lambda: vbf.solve_modes(n, k), lambda: vbf.steady_state(n, k, v[:3], damping, omega)):
+        try:
+            call()
+        except ValueError:
+            pass
+    r = vbf.rotation_z(0.3)
+    with np.errstate(all="ignore"):
+        vbf.adjoint(r, v[:3])
+        vbf.transform_stiffness(np.full((6, 6), v[0]), r, v[3:6])
+        vbf.skew(v[:3])
+
+
+@given(wild)
+def test_frequency_response_never_panics(f: float) -> None:
+    try:
+        vbf.frequency_response(DEFAULT, [f])
+    except ValueError:
+        pass

@@ -1,0 +1,75 @@
+"""The command line: `vbf analyze`, `vbf design`, exit codes and messages."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+import vbf
+from vbf.cli import main
+
+JSON_LAYOUT = {
+    "stiffness": {"K", "xi", "gamma", "u"},
+    "inertia": {"N"},
+    "modes": {"axial_hz", "all_hz"},
+    "response": {"frequency_hz", "theta_amplitude", "theta_phase", "z_amplitude", "z_phase", "phase_difference"},
+    "track": {"semi_major", "semi_minor", "tilt_deg", "area", "eccentricity", "axis_ratio"},
+    "resonance": {"frequency_hz", "side", "margin"},
+    "hop": {"normal_amplitude", "throw_number", "hops"},
+}
+
+
+def test_analyze_default_report(capsys) -> None:
+    assert main(["analyze"]) == 0
+    out = capsys.readouterr().out
+    for phrase in ("Natural frequencies", "below the nearest axial mode", "stroke (2a)", "tilt of major axis", "throw number"):
+        assert phrase in out
+
+
+def test_analyze_json_is_exactly_the_layout(capsys) -> None:
+    assert main(["analyze", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert {k: set(v) for k, v in data.items()} == JSON_LAYOUT
+    assert len(data["stiffness"]["K"]) == 6 and len(data["modes"]["all_hz"]) == 6
+    assert data == vbf.analyze().to_dict()
+
+
+def test_analyze_a_file_and_plot(tmp_path, capsys) -> None:
+    design = tmp_path / "feeder.toml"
+    design.write_text(vbf.Design.default().replace(**{"springs.leaf.count": 3}).to_toml())
+    png = tmp_path / "out.png"
+    assert main(["analyze", str(design), "--plot", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "plot written" in capsys.readouterr().out
+
+
+def test_design_round_trips_through_toml(tmp_path, capsys) -> None:
+    assert main(["design"]) == 0
+    text = capsys.readouterr().out
+    assert vbf.Design.from_toml_string(text) == vbf.Design.default()
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ("[bowl]\nmass = -1\n", "bowl.mass = -1: must be > 0"),
+        ("[bowl\n", "invalid TOML"),
+        ("[bowl]\ncolour = 3\n", 'unknown key "bowl.colour"'),
+    ],
+)
+def test_bad_design_exits_2_with_one_line(tmp_path, content: str, message: str) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(content if "mass = -1" not in content else vbf.Design.default().to_toml().replace("mass = 12.0", "mass = -1"))
+    result = subprocess.run([sys.executable, "-m", "vbf", "analyze", str(path)], capture_output=True, text=True)
+    assert result.returncode == 2
+    assert message in result.stderr
+    assert "Traceback" not in result.stderr
+    assert result.stderr.startswith("vbf: error: ")
+
+
+def test_version() -> None:
+    result = subprocess.run([sys.executable, "-m", "vbf", "--version"], capture_output=True, text=True)
+    assert result.returncode == 0 and result.stdout.strip() == f"vbf {vbf.__version__}"
