@@ -44,6 +44,71 @@ def _cmd_design(args: argparse.Namespace) -> int:
     return 0
 
 
+def _json(data: object) -> str:
+    import json
+
+    import numpy as np
+
+    def plain(x: object) -> object:
+        if isinstance(x, dict):
+            return {k: plain(v) for k, v in x.items() if not str(k).startswith("_")}
+        if isinstance(x, np.ndarray):
+            return x.tolist()
+        if isinstance(x, (list, tuple)):
+            return [plain(v) for v in x]
+        return x
+
+    return json.dumps(plain(data), indent=2)
+
+
+def _cmd_tolerance(args: argparse.Namespace) -> int:
+    from .offaxis import tolerance
+
+    study = tolerance(_load(args.design), samples=args.samples, seed=args.seed, points=args.points)
+    print(_json(study.summary()) if args.json else study.report())
+    return 0
+
+
+def _cmd_around(args: argparse.Namespace) -> int:
+    from .offaxis import circumference, plot_circumference
+
+    design = _load(args.design)
+    c = circumference(design, args.points, args.fraction)
+    if args.json:
+        print(_json(c))
+    else:
+        spots = c["dead_spots_deg"]
+        print(f"Track around the circumference at {design['drive.frequency_hz']:g} Hz ({args.points} azimuths)")
+        print(f"  along-track amplitude  mean {c['mean_along_amplitude'] * 1e3:.4f} mm, worst {100 * c['worst_ratio']:.2f} % of the mean")
+        print(f"  throw number           {c['throw_min']:.3f} to {c['throw_max']:.3f}")
+        print(f"  dead spots (< {100 * args.fraction:.0f} % of the mean): " + (", ".join(f"{a:.1f}°" for a in spots) if spots else "none"))
+    if args.plot:
+        plot_circumference(design, args.plot, points=max(args.points, 180), fraction=args.fraction)
+    return 0
+
+
+def _cmd_transmission(args: argparse.Namespace) -> int:
+    from .model import analyze
+    from .offaxis import plot_transmissibility
+
+    design = _load(args.design)
+    a = analyze(design)
+    if a.base is None:
+        raise UsageError(f"{args.design}: the design has no [base] table (see docs/off-axis.md)")
+    if args.json:
+        print(_json({"base": a.base, "modes": a.modes}))
+    else:
+        b = a.base
+        print(f"Base on feet, drive {design['drive.frequency_hz']:g} Hz")
+        print("  modes                 " + "  ".join(f"{f:.1f}" for f in a.modes["all_hz"]) + " Hz")
+        print(f"  base axial motion     {b['z_amplitude'] * 1e3:.4f} mm")
+        print(f"  force on the floor    {b['force_amplitude']:.3f} N, moment {b['moment_amplitude']:.4f} N·m")
+        print(f"  transmissibility      {b['transmissibility']:.5f}")
+    if args.plot:
+        plot_transmissibility(design, args.plot)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="vbf", description="Vibratory bowl feeders from first principles.")
     parser.add_argument("--version", action="version", version=f"vbf {__version__}")
@@ -58,6 +123,28 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("design", help="print a design as TOML (the default design: a starting point for your own)")
     p.add_argument("design", nargs="?", metavar="DESIGN.toml")
     p.set_defaults(run=_cmd_design)
+
+    p = sub.add_parser("tolerance", help="Monte Carlo over the design's [tolerances]: modes, pair splits, margin, dead spots")
+    p.add_argument("design", metavar="DESIGN.toml")
+    p.add_argument("--samples", type=int, default=1000)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--points", type=int, default=72, help="azimuths for the dead-spot search")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=_cmd_tolerance)
+
+    p = sub.add_parser("around", help="the track's motion around the circumference, and its dead spots")
+    p.add_argument("design", nargs="?", metavar="DESIGN.toml")
+    p.add_argument("--points", type=int, default=72)
+    p.add_argument("--fraction", type=float, default=0.5, help="dead spot: along-track amplitude below this fraction of the mean")
+    p.add_argument("--plot", metavar="FILE.png", help="polar plot of amplitude and throw number")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=_cmd_around)
+
+    p = sub.add_parser("transmission", help="for a design with a [base]: base motion and the force on the floor")
+    p.add_argument("design", metavar="DESIGN.toml")
+    p.add_argument("--plot", metavar="FILE.png", help="transmissibility against frequency")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(run=_cmd_transmission)
     return parser
 
 

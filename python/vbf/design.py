@@ -10,6 +10,7 @@ flattens tables.
 from __future__ import annotations
 
 import math
+import re
 import sys
 from collections.abc import Iterator, Mapping
 from pathlib import Path
@@ -30,22 +31,40 @@ KEY_NAMES: tuple[str, ...] = tuple(k["name"] for k in KEYS)
 _KEY_BY_NAME = {k["name"]: k for k in KEYS}
 
 
+_INDEXED = re.compile(r"^(?P<table>[\w.]+)\[(?P<index>\d+)\]\.(?P<rest>.+)$")
+
+
 def _flatten(table: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested tables to dotted keys; arrays of tables (``[[springs.stack]]``) to
+    ``springs.stack[i].key``."""
     flat: dict[str, Any] = {}
     for key, value in table.items():
         name = f"{prefix}{key}"
         if isinstance(value, Mapping):
             flat.update(_flatten(value, name + "."))
+        elif isinstance(value, list) and value and all(isinstance(v, Mapping) for v in value):
+            for i, entry in enumerate(value):
+                flat.update(_flatten(entry, f"{name}[{i}]."))
         else:
             flat[name] = value
     return flat
 
 
 def _nest(flat: Mapping[str, Any]) -> dict[str, Any]:
+    """The inverse of :func:`_flatten`."""
     nested: dict[str, Any] = {}
     for name, value in flat.items():
-        *tables, leaf = name.split(".")
         node = nested
+        m = _INDEXED.match(name)
+        if m:
+            *tables, last = m["table"].split(".")
+            for t in tables:
+                node = node.setdefault(t, {})
+            entries = node.setdefault(last, [])
+            index = int(m["index"])
+            entries.extend({} for _ in range(index + 1 - len(entries)))
+            node, name = entries[index], m["rest"]
+        *tables, leaf = name.split(".")
         for t in tables:
             node = node.setdefault(t, {})
         node[leaf] = value
@@ -128,11 +147,10 @@ class Design(Mapping[str, Value]):
         return self._values.get(key, default)
 
     def replace(self, **changes: Any) -> "Design":
-        """A copy with some keys changed: ``d.replace(**{"bowl.mass": 10.0})``."""
-        unknown = [k for k in changes if k not in _KEY_BY_NAME]
-        if unknown:
-            raise ValueError(f"unknown key {unknown[0]!r}; valid keys: {', '.join(KEY_NAMES)}")
-        return Design({**self._values, **changes})
+        """A copy with some keys changed: ``d.replace(**{"bowl.mass": 10.0})``; a value of
+        ``None`` removes a key (an optional table's key, or one that has a default)."""
+        values = {**self._values, **changes}
+        return Design({k: v for k, v in values.items() if v is not None})
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError("Design is immutable: use design.replace(**{key: value})")
@@ -155,21 +173,54 @@ class Design(Mapping[str, Value]):
     def to_toml(self) -> str:
         """The design as a TOML file that reads back to an equal design."""
         lines: list[str] = []
-        current = None
-        for name in (k for k in KEY_NAMES if k in self._values):
-            table, _, leaf = name.rpartition(".")
-            if table != current:
-                lines.append(("\n" if lines else "") + f"[{table}]")
-                current = table
-            info = _KEY_BY_NAME[name]
-            comment = ", ".join(x for x in (info["unit"], info["description"]) if x)
-            lines.append(f"{leaf} = {_toml_value(self._values[name])}  # {comment}")
-        return "\n".join(lines) + "\n"
+        _emit_table(self.to_dict(), [], lines)
+        return "\n".join(lines).lstrip("\n") + "\n"
+
+    @property
+    def is_symmetric(self) -> bool:
+        """No ``[[springs.stack]]`` overrides and no ``[base]``: the paper's feeder."""
+        return not any(k.startswith(("springs.stack[", "base.")) for k in self._values)
 
     def __repr__(self) -> str:
-        width = max(len(k) for k in KEY_NAMES)
-        rows = [f"  {k:<{width}}  {_toml_value(v):>14}  {_KEY_BY_NAME[k]['unit']}" for k, v in self._values.items()]
+        width = max(len(k) for k in self._values)
+        rows = [f"  {k:<{width}}  {_toml_value(v):>14}  {_unit(k)}" for k, v in self._values.items()]
         return "Design(\n" + "\n".join(rows) + "\n)"
+
+
+def _unit(name: str) -> str:
+    info = _KEY_BY_NAME.get(name)
+    if info is not None:
+        return str(info["unit"])
+    leaf = name.rsplit(".", 1)[-1]
+    if leaf.endswith("_deg"):
+        return "deg"
+    return {"mass": "kg", "stiffness_along": "N/m", "stiffness_across": "N/m", "damping": "s", "youngs_modulus": "Pa", "shear_modulus": "Pa", "count": "", "loss_factor": "", "torsion": ""}.get(leaf, "m")
+
+
+def _comment(path: list[str], key: str) -> str:
+    info = _KEY_BY_NAME.get(".".join(path + [key]))
+    if info is None:
+        return ""
+    text = ", ".join(x for x in (info["unit"], info["description"]) if x)
+    return f"  # {text}" if text else ""
+
+
+def _emit_table(table: Mapping[str, Any], path: list[str], lines: list[str], header: str | None = None) -> None:
+    scalars = [(k, v) for k, v in table.items() if not isinstance(v, (Mapping, list))]
+    if header is not None:
+        lines.append("")
+        lines.append(header)
+    elif scalars and path:
+        lines.append("")
+        lines.append(f"[{'.'.join(path)}]")
+    for k, v in scalars:
+        lines.append(f"{k} = {_toml_value(v)}{_comment(path, k)}")
+    for k, v in table.items():
+        if isinstance(v, Mapping):
+            _emit_table(v, path + [k], lines)
+        elif isinstance(v, list):
+            for entry in v:
+                _emit_table(entry, path + [k], lines, header=f"[[{'.'.join(path + [k])}]]")
 
 
 def _toml_value(v: Value) -> str:

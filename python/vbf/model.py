@@ -93,8 +93,9 @@ def solve_modes(inertia: ArrayLike, stiffness: ArrayLike) -> tuple[NDArray[np.fl
 
 
 def modes(design: Design) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """The six natural frequencies (Hz) and mode shapes of the bowl on its springs."""
-    return solve_modes(inertia(design), stiffness(design))
+    """Natural frequencies (Hz, ascending) and N-orthonormal mode shapes of the design's
+    full model: 6 (the bowl on its springs) or 12 (with a ``[base]`` on feet)."""
+    return _core.design_modes(_design(design))
 
 
 def steady_state(inertia: ArrayLike, stiffness: ArrayLike, wrench: ArrayLike, damping: float, omega: float) -> NDArray[np.complex128]:
@@ -142,6 +143,10 @@ class Analysis:
         self.track: dict[str, Any] = raw["track"]
         self.resonance: dict[str, Any] = raw["resonance"]
         self.hop: dict[str, Any] = raw["hop"]
+        #: The track around the circumference (designs with unequal stacks or a base).
+        self.circumference: dict[str, Any] | None = raw.get("circumference")
+        #: The base's motion and the floor force (designs with a ``[base]``).
+        self.base: dict[str, Any] | None = raw.get("base")
 
     @property
     def K(self) -> NDArray[np.float64]:
@@ -199,14 +204,37 @@ class Analysis:
             f"  normal amplitude        {h['normal_amplitude'] * 1e3:10.4f} mm",
             f"  throw number Γ          {h['throw_number']:10.3f}  -> {'parts hop (Γ > 1)' if h['hops'] else 'parts stay on the track (Γ ≤ 1)'}",
         ]
+        c = self.circumference
+        if c is not None:
+            spots = c["dead_spots_deg"]
+            lines += [
+                "",
+                f"Around the circumference ({len(c['azimuth_deg'])} azimuths)",
+                f"  along-track amplitude   mean {c['mean_along_amplitude'] * 1e3:.4f} mm, worst {100 * c['worst_ratio']:.1f} % of the mean",
+                f"  throw number            {c['throw_min']:.3f} to {c['throw_max']:.3f}",
+                f"  dead spots (< {100 * c['dead_spot_fraction']:.0f} % of the mean)  "
+                + (", ".join(f"{a:.0f}°" for a in spots) if spots else "none"),
+            ]
+        b = self.base
+        if b is not None:
+            lines += [
+                "",
+                f"Base on feet at {f:g} Hz",
+                f"  base axial motion       {b['z_amplitude'] * 1e3:10.4f} mm",
+                f"  force on the floor      {b['force_amplitude']:10.3f} N  (transmissibility {b['transmissibility']:.4f})",
+            ]
         return "\n".join(lines)
 
     def __repr__(self) -> str:
         return self.report()
 
 
-def analyze(design: Design | None = None) -> Analysis:
+def analyze(design: Design | None = None, *, points: int = 72, fraction: float = 0.5) -> Analysis:
     """Analyse a design (the default one when none is given).
+
+    For designs with unequal stacks or a base, ``points`` azimuths of the track are
+    reported, and dead spots are where the along-track amplitude falls below
+    ``fraction`` of its mean.
 
     >>> a = analyze()
     >>> a.resonance["side"]
@@ -215,4 +243,4 @@ def analyze(design: Design | None = None) -> Analysis:
     True
     """
     design = Design.default() if design is None else design
-    return Analysis(design, _core.analyze(_design(design)))
+    return Analysis(design, _core.analyze(_design(design), points, fraction))

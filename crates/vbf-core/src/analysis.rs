@@ -1,8 +1,11 @@
 //! Everything `vbf analyze` reports about one design, computed from the matrices.
 
+use crate::circumference::{around, Circumference};
 use crate::design::Design;
 use crate::error::{Result, VbfError};
-use crate::model::Model;
+use crate::layout::FullDesign;
+use crate::model::{bowl_twist, Model};
+use crate::response::Modes;
 use crate::resonance::{axes_product_and_slope, resonance, Resonance};
 use crate::response::C64;
 use crate::track::{hop, Ellipse, Hop};
@@ -35,10 +38,14 @@ pub fn wrap_angle(phi: f64) -> f64 {
 
 impl Response {
     pub fn at(model: &Model, omega: f64) -> Result<Response> {
-        let twist = model.steady_state(omega)?;
+        Ok(Response::of(model, &model.steady_state(omega)?, omega))
+    }
+
+    fn of(model: &Model, twist: &Vector6<C64>, omega: f64) -> Response {
+        let twist = *twist;
         let d = model.track_displacement(&twist);
         let (theta, z) = (twist[2], twist[5]);
-        Ok(Response {
+        Response {
             frequency_hz: omega / (2.0 * PI),
             twist,
             theta_amplitude: theta.norm(),
@@ -48,7 +55,7 @@ impl Response {
             phase_difference: wrap_angle(z.arg() - theta.arg()),
             track_y: d.y,
             track_z: d.z,
-        })
+        }
     }
 
     pub fn ellipse(&self) -> Ellipse {
@@ -64,31 +71,127 @@ pub struct Analysis {
     pub xi: f64,
     pub gamma: f64,
     pub u: f64,
-    /// The two modes of the reduced axial system, Hz, ascending.
-    pub axial_hz: [f64; 2],
-    /// The six modes of the full system, Hz, ascending.
-    pub all_hz: [f64; 6],
+    /// The axial modes, Hz, ascending: of the reduced 2-DOF system for the paper's
+    /// symmetric design; otherwise the modes whose kinetic energy lies mostly in the axial
+    /// coordinates (θz, z of the bowl, and of the base when there is one).
+    pub axial_hz: Vec<f64>,
+    /// All modes of the full system, Hz, ascending (6, or 12 with a base).
+    pub all_hz: Vec<f64>,
     /// N-orthonormal mode shapes, columns in the order of `all_hz`.
     pub mode_shapes: DMatrix<f64>,
     pub response: Response,
     pub track: Ellipse,
     pub resonance: Resonance,
     pub hop: Hop,
+    /// The track around the circumference (designs with unequal stacks or a base).
+    pub circumference: Option<Circumference>,
+    /// The base and the floor (designs with a base on feet).
+    pub base: Option<BaseResponse>,
 }
 
+/// The base's motion and what the feet pass to the floor, at one frequency.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BaseResponse {
+    pub frequency_hz: f64,
+    /// The base's complex twist amplitude.
+    pub twist: Vector6<C64>,
+    /// The wrench (M, F) the feet exert on the floor, about the origin.
+    pub floor_wrench: Vector6<C64>,
+    /// Amplitude of the floor force vector (√Σ|F_i|²), N, and of the moment, N·m.
+    pub force_amplitude: f64,
+    pub moment_amplitude: f64,
+    /// Floor force over drive force (floor moment over drive torque for a pure torque).
+    pub transmissibility: f64,
+}
+
+impl BaseResponse {
+    fn of(model: &Model, x: &nalgebra::DVector<C64>, omega: f64) -> Option<BaseResponse> {
+        let (kf, loss_factor, damping) = model.feet?;
+        let twist = Vector6::from_iterator(x.iter().skip(6).take(6).copied());
+        let feet = kf.map(|k| C64::new(k, k * (loss_factor + omega * damping)));
+        let floor_wrench = feet * twist;
+        let force_amplitude = (floor_wrench[3].norm_sqr() + floor_wrench[4].norm_sqr() + floor_wrench[5].norm_sqr()).sqrt();
+        let moment_amplitude = (floor_wrench[0].norm_sqr() + floor_wrench[1].norm_sqr() + floor_wrench[2].norm_sqr()).sqrt();
+        let w = &model.wrench;
+        let drive_force = (w[3] * w[3] + w[4] * w[4] + w[5] * w[5]).sqrt();
+        let transmissibility = if drive_force > 0.0 {
+            force_amplitude / drive_force
+        } else {
+            moment_amplitude / (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt()
+        };
+        Some(BaseResponse { frequency_hz: omega / (2.0 * PI), twist, floor_wrench, force_amplitude, moment_amplitude, transmissibility })
+    }
+}
+
+/// The paper's symmetric, fixed-base design.
 pub fn analyze(design: &Design) -> Result<Analysis> {
     let model = Model::from_design(design)?;
-    let axial = model.axial();
-    let axial_hz = axial.natural_frequencies_hz();
+    let axial_hz = model.axial().natural_frequencies_hz().to_vec();
+    analyze_model(&model, design, axial_hz, None)
+}
+
+/// Options of the circumference report.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AroundOptions {
+    /// Azimuths sampled.
+    pub points: usize,
+    /// A dead spot is where the along-track amplitude is below this fraction of its mean.
+    pub fraction: f64,
+}
+
+impl Default for AroundOptions {
+    fn default() -> Self {
+        AroundOptions { points: 72, fraction: 0.5 }
+    }
+}
+
+/// Share of a mode's kinetic energy (φᵀNφ = 1) in the axial coordinates: θz and z of
+/// the bowl, and of the base when the model has one.
+pub fn axial_participation(model: &Model, modes: &Modes) -> Vec<f64> {
+    let axial: Vec<usize> = if model.dof() == 12 { vec![2, 5, 8, 11] } else { vec![2, 5] };
+    (0..modes.frequencies_hz.len())
+        .map(|m| {
+            let phi = modes.shapes.column(m);
+            let mut e = 0.0;
+            for &i in &axial {
+                for &j in &axial {
+                    e += phi[i] * model.inertia[(i, j)] * phi[j];
+                }
+            }
+            e
+        })
+        .collect()
+}
+
+/// A design with its optional tables: unequal stacks, a base on feet.
+pub fn analyze_full(full: &FullDesign, options: AroundOptions) -> Result<Analysis> {
+    if full.is_symmetric() && full.base.is_none() {
+        return analyze(&full.design);
+    }
+    let model = Model::from_full(full)?;
     let modes = model.modes()?;
-    let mut all_hz = [0.0; 6];
-    all_hz.copy_from_slice(&modes.frequencies_hz);
-    let response = Response::at(&model, design.drive_omega)?;
+    let participation = axial_participation(&model, &modes);
+    let axial_hz: Vec<f64> = modes.frequencies_hz.iter().zip(&participation).filter(|(_, p)| **p >= 0.5).map(|(f, _)| *f).collect();
+    if axial_hz.is_empty() {
+        return Err(VbfError::model("no mode of this design moves mainly along and about the axis: it is not a bowl feeder"));
+    }
+    analyze_model(&model, &full.design, axial_hz, Some(options))
+}
+
+fn analyze_model(model: &Model, design: &Design, axial_hz: Vec<f64>, around_options: Option<AroundOptions>) -> Result<Analysis> {
+    let modes = model.modes()?;
+    let x = model.steady_state_all(design.drive_omega)?;
+    let response = Response::of(model, &bowl_twist(&x), design.drive_omega);
     let track = response.ellipse();
-    let resonance = resonance(&model, axial_hz, &all_hz, design.drive_frequency_hz())?;
+    let resonance = resonance(model, &axial_hz, &modes.frequencies_hz, design.drive_frequency_hz())?;
     let hop = hop(response.track_y, response.track_z, design.track_angle, design.drive_omega);
-    let stiffness = Matrix6::from_column_slice(model.stiffness.as_slice());
-    let inertia = Matrix6::from_column_slice(model.inertia.as_slice());
+    let circumference = match around_options {
+        Some(o) => Some(around(&response.twist, design.track_radius, design.track_angle, design.drive_omega, o.points, o.fraction)?),
+        None => None,
+    };
+    let base = BaseResponse::of(model, &x, design.drive_omega);
+    let stiffness = Matrix6::from_column_slice(model.stiffness.view((0, 0), (6, 6)).clone_owned().as_slice());
+    let inertia = Matrix6::from_column_slice(model.inertia.view((0, 0), (6, 6)).clone_owned().as_slice());
     let analysis = Analysis {
         xi: stiffness[(2, 2)],
         gamma: stiffness[(2, 5)],
@@ -96,12 +199,14 @@ pub fn analyze(design: &Design) -> Result<Analysis> {
         stiffness,
         inertia,
         axial_hz,
-        all_hz,
+        all_hz: modes.frequencies_hz,
         mode_shapes: modes.shapes,
         response,
         track,
         resonance,
         hop,
+        circumference,
+        base,
     };
     analysis.check_finite()?;
     Ok(analysis)
@@ -112,12 +217,12 @@ impl Analysis {
     /// hand back NaN or infinity.
     fn check_finite(&self) -> Result<()> {
         let scalars = [
-            self.xi, self.gamma, self.u, self.axial_hz[0], self.axial_hz[1], self.response.theta_amplitude,
+            self.xi, self.gamma, self.u, self.response.theta_amplitude,
             self.response.z_amplitude, self.track.semi_major, self.track.semi_minor, self.track.tilt,
             self.resonance.frequency_hz, self.resonance.margin, self.hop.throw_number,
         ];
         let finite = scalars.iter().all(|v| v.is_finite())
-            && self.all_hz.iter().all(|v| v.is_finite())
+            && self.all_hz.iter().chain(self.axial_hz.iter()).all(|v| v.is_finite())
             && self.stiffness.iter().all(|v| v.is_finite())
             && self.inertia.iter().all(|v| v.is_finite());
         if finite {
@@ -140,17 +245,43 @@ pub struct FrequencyPoint {
 
 /// The full 6-DOF steady state at each frequency (Hz).
 pub fn frequency_response(design: &Design, frequencies_hz: &[f64]) -> Result<Vec<FrequencyPoint>> {
-    let model = Model::from_design(design)?;
+    model_frequency_response(&Model::from_design(design)?, frequencies_hz)
+}
+
+fn check_frequency(f: f64) -> Result<f64> {
+    if f.is_finite() && f > 0.0 {
+        Ok(2.0 * PI * f)
+    } else {
+        Err(VbfError::invalid("frequency_hz", f, "must be finite and > 0"))
+    }
+}
+
+/// The bowl's steady state at each frequency (Hz) of any model (with a base: the bowl's
+/// absolute motion).
+pub fn model_frequency_response(model: &Model, frequencies_hz: &[f64]) -> Result<Vec<FrequencyPoint>> {
     frequencies_hz
         .iter()
         .map(|&f| {
-            if !(f.is_finite() && f > 0.0) {
-                return Err(VbfError::invalid("frequency_hz", f, "must be finite and > 0"));
-            }
-            let omega = 2.0 * PI * f;
-            let response = Response::at(&model, omega)?;
-            let (axes_product, axes_product_slope) = axes_product_and_slope(&model, omega)?;
+            let omega = check_frequency(f)?;
+            let response = Response::at(model, omega)?;
+            let (axes_product, axes_product_slope) = axes_product_and_slope(model, omega)?;
             Ok(FrequencyPoint { response, ellipse: response.ellipse(), axes_product, axes_product_slope })
+        })
+        .collect()
+}
+
+/// The base's motion and the floor force at each frequency (Hz), for a design with a base.
+pub fn base_response(full: &FullDesign, frequencies_hz: &[f64]) -> Result<Vec<BaseResponse>> {
+    if full.base.is_none() {
+        return Err(VbfError::model("the design has no [base] table"));
+    }
+    let model = Model::from_full(full)?;
+    frequencies_hz
+        .iter()
+        .map(|&f| {
+            let omega = check_frequency(f)?;
+            let x = model.steady_state_all(omega)?;
+            BaseResponse::of(&model, &x, omega).ok_or_else(|| VbfError::model("the design has no [base] table"))
         })
         .collect()
 }

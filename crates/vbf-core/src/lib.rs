@@ -14,14 +14,19 @@
 
 pub mod analysis;
 pub mod bowl;
+pub mod circumference;
+pub mod convey;
 pub mod design;
 pub mod error;
+pub mod layout;
 pub mod model;
 pub mod numeric;
 pub mod resonance;
 pub mod response;
 pub mod screw;
 pub mod spring;
+pub mod sweep;
+pub mod tolerance;
 pub mod track;
 
 pub use analysis::{analyze, frequency_response, Analysis};

@@ -3,28 +3,21 @@
 //! sits relative to the axial modes.
 
 use crate::error::{Result, VbfError};
-use crate::model::Model;
+use crate::model::{bowl_twist, Model};
 use crate::numeric::brent_root;
-use crate::response::{dynamic_stiffness, C64};
-use nalgebra::DMatrix;
+use crate::response::C64;
 use std::f64::consts::PI;
 
 /// `ab(ω)` and its derivative `d(ab)/dω`, exact (no finite differences):
-/// `X = Z⁻¹W`, `X' = −Z⁻¹ Z' X` with `Z' = iνK − 2ωN`, and `ab = |Im(d̄y dz)|`.
+/// `X = Z⁻¹W`, `X' = −Z⁻¹ Z' X` with `Z' = iC − 2ωN` (`C = νK`), and `ab = |Im(d̄y dz)|`.
 pub fn axes_product_and_slope(model: &Model, omega: f64) -> Result<(f64, f64)> {
-    let z = dynamic_stiffness(&model.inertia, &model.stiffness, model.damping, omega);
-    let n = z.nrows();
-    let lu = z.lu();
+    let lu = model.dynamic_stiffness(omega).lu();
     let w = model.wrench.map(|v| C64::new(v, 0.0));
     let singular = || VbfError::model(format!("the dynamic stiffness is singular at ω = {omega} rad/s"));
     let x = lu.solve(&w).ok_or_else(singular)?;
-    let dz: DMatrix<C64> = DMatrix::from_fn(n, n, |i, j| {
-        C64::new(-2.0 * omega * model.inertia[(i, j)], model.damping * model.stiffness[(i, j)])
-    });
-    let dx = lu.solve(&(-(dz * &x))).ok_or_else(singular)?;
-    let twist = |v: &nalgebra::DVector<C64>| nalgebra::Vector6::from_iterator(v.iter().take(6).copied());
-    let d = model.track_displacement(&twist(&x));
-    let dd = model.track_displacement(&twist(&dx));
+    let dx = lu.solve(&(-(model.dynamic_stiffness_slope(omega) * &x))).ok_or_else(singular)?;
+    let d = model.track_displacement(&bowl_twist(&x));
+    let dd = model.track_displacement(&bowl_twist(&dx));
     let h = (d.y.conj() * d.z).im;
     let dh = (dd.y.conj() * d.z + d.y.conj() * dd.z).im;
     Ok((h.abs(), h.signum() * dh))
@@ -131,14 +124,17 @@ pub fn peak_frequency(model: &Model, f_max: f64, natural_hz: &[f64]) -> Result<(
     Ok((f_best, ab_best))
 }
 
-/// Resonance of the model: the peak of ab over 0 < f ≤ 2 × the higher axial mode, and
+/// Resonance of the model: the peak of ab over 0 < f ≤ 2 × the highest axial mode, and
 /// the drive's side of and margin to the nearest axial mode.
-pub fn resonance(model: &Model, axial_hz: [f64; 2], all_hz: &[f64], drive_hz: f64) -> Result<Resonance> {
-    let f_max = 2.0 * axial_hz[1];
+pub fn resonance(model: &Model, axial_hz: &[f64], all_hz: &[f64], drive_hz: f64) -> Result<Resonance> {
+    let f_max = 2.0 * axial_hz.iter().fold(0.0_f64, |a, &b| a.max(b));
     let mut natural: Vec<f64> = axial_hz.to_vec();
     natural.extend_from_slice(all_hz);
     let (frequency_hz, peak_axes_product) = peak_frequency(model, f_max, &natural)?;
-    let nearest_mode_hz = if (axial_hz[0] - drive_hz).abs() <= (axial_hz[1] - drive_hz).abs() { axial_hz[0] } else { axial_hz[1] };
+    let nearest_mode_hz = axial_hz
+        .iter()
+        .copied()
+        .fold(f64::NAN, |best, f| if best.is_nan() || (f - drive_hz).abs() < (best - drive_hz).abs() { f } else { best });
     let side = if drive_hz < nearest_mode_hz { Side::Below } else { Side::Above };
     Ok(Resonance { frequency_hz, peak_axes_product, nearest_mode_hz, side, margin: nearest_mode_hz / drive_hz - 1.0 })
 }

@@ -7,8 +7,13 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyComplex, PyDict, PyFloat, PyInt, PyList, PyString};
 use vbf_core::design::{Default as KeyDefault, Design, DesignValues, Kind, Value, KEYS};
+use vbf_core::layout::FullDesign;
 use vbf_core::response::C64;
 use vbf_core::VbfError;
+
+mod convey;
+mod offaxis;
+mod sweep;
 
 fn value_error(e: VbfError) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -183,8 +188,8 @@ fn number(name: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
     v.extract::<f64>().map_err(|_| PyTypeError::new_err(format!("{name} = {}: must be a number", v.repr().map(|r| r.to_string()).unwrap_or_default())))
 }
 
-/// A flat `{dotted key: value}` dict into checked design values.
-fn design_values(flat: &Bound<'_, PyDict>) -> PyResult<(DesignValues, Design)> {
+/// A flat `{dotted key: value}` dict into a checked design with its optional tables.
+fn full_design(flat: &Bound<'_, PyDict>) -> PyResult<FullDesign> {
     let mut pairs: Vec<(String, Value)> = Vec::with_capacity(flat.len());
     for (k, v) in flat.iter() {
         let key: String = k.extract().map_err(|_| PyTypeError::new_err(format!("design keys must be strings, got {k}")))?;
@@ -195,18 +200,24 @@ fn design_values(flat: &Bound<'_, PyDict>) -> PyResult<(DesignValues, Design)> {
         };
         pairs.push((key, value));
     }
-    let values = DesignValues::from_pairs(pairs.iter().map(|(k, v)| (k.as_str(), v.clone()))).map_err(value_error)?;
-    let design = Design::from_values(&values).map_err(value_error)?;
-    Ok((values, design))
+    FullDesign::from_pairs(pairs.iter().map(|(k, v)| (k.as_str(), v.clone()))).map_err(value_error)
 }
 
-fn pairs_to_dict<'py>(py: Python<'py>, values: &DesignValues) -> PyResult<Bound<'py, PyDict>> {
+fn design_values(flat: &Bound<'_, PyDict>) -> PyResult<(DesignValues, Design)> {
+    let full = full_design(flat)?;
+    Ok((full.values, full.design))
+}
+
+fn is_count(key: &str) -> bool {
+    key.ends_with(".count")
+}
+
+fn full_to_dict<'py>(py: Python<'py>, full: &FullDesign) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for (key, value) in values.to_pairs() {
-        let kind = KEYS[vbf_core::design::key_index(key).map_err(value_error)?].kind;
+    for (key, value) in full.to_pairs() {
         match value {
             Value::Text(s) => d.set_item(key, s)?,
-            Value::Number(x) if matches!(kind, Kind::Count(_)) => d.set_item(key, x as i64)?,
+            Value::Number(x) if is_count(&key) => d.set_item(key, x as i64)?,
             Value::Number(x) => d.set_item(key, x)?,
         }
     }
@@ -253,20 +264,20 @@ fn design_keys<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
 /// The embedded default design as a flat dict.
 #[pyfunction]
 fn default_design<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-    pairs_to_dict(py, &vbf_core::design::DEFAULT_VALUES)
+    let full = FullDesign::from_pairs(vbf_core::design::DEFAULT_VALUES.to_pairs()).map_err(value_error)?;
+    full_to_dict(py, &full)
 }
 
 /// Checks a flat design dict and returns it complete (defaults filled in).
 #[pyfunction]
 fn normalize_design<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyDict>> {
-    let (values, _) = design_values(design)?;
-    pairs_to_dict(py, &values)
+    full_to_dict(py, &full_design(design)?)
 }
 
+/// K of all stacks about the origin (the plain sum when stacks differ).
 #[pyfunction]
 fn stiffness<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    let (_, d) = design_values(design)?;
-    matrix_to_py(py, &d.stiffness().map_err(value_error)?)
+    matrix_to_py(py, &full_design(design)?.spring_stiffness().map_err(value_error)?)
 }
 
 #[pyfunction]
@@ -330,11 +341,14 @@ fn complex(c: C64) -> Complex64 {
 }
 
 /// Everything `vbf analyze` reports, as nested dicts (the `--json` layout) plus extras
-/// under keys beginning with an underscore.
+/// under keys beginning with an underscore; "circumference" and "base" sections for
+/// designs with unequal stacks or a base.
 #[pyfunction]
-fn analyze<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyDict>> {
-    let (_, d) = design_values(design)?;
-    let a = py.detach(|| vbf_core::analyze(&d)).map_err(value_error)?;
+#[pyo3(signature = (design, points = 72, fraction = 0.5))]
+fn analyze<'py>(py: Python<'py>, design: &Bound<'py, PyDict>, points: usize, fraction: f64) -> PyResult<Bound<'py, PyDict>> {
+    let full = full_design(design)?;
+    let options = vbf_core::analysis::AroundOptions { points, fraction };
+    let a = py.detach(|| vbf_core::analysis::analyze_full(&full, options)).map_err(value_error)?;
     let out = PyDict::new(py);
     let stiffness = PyDict::new(py);
     stiffness.set_item("K", matrix_to_py(py, &a.stiffness)?)?;
@@ -383,15 +397,22 @@ fn analyze<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<Bound<
     hop.set_item("throw_number", a.hop.throw_number)?;
     hop.set_item("hops", a.hop.hops)?;
     out.set_item("hop", hop)?;
+    if let Some(c) = &a.circumference {
+        out.set_item("circumference", offaxis::circumference_dict(py, c)?)?;
+    }
+    if let Some(b) = &a.base {
+        out.set_item("base", offaxis::base_dict(py, b)?)?;
+    }
     Ok(out)
 }
 
 /// The full 6-DOF steady state over an array of frequencies (Hz).
 #[pyfunction]
 fn frequency_response<'py>(py: Python<'py>, design: &Bound<'py, PyDict>, frequency_hz: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
-    let (_, d) = design_values(design)?;
+    let full = full_design(design)?;
     let (f, shape) = array_arg("frequency_hz", frequency_hz)?;
-    let points = py.detach(|| vbf_core::frequency_response(&d, &f)).map_err(value_error)?;
+    let model = vbf_core::model::Model::from_full(&full).map_err(value_error)?;
+    let points = py.detach(|| vbf_core::analysis::model_frequency_response(&model, &f)).map_err(value_error)?;
     let out = PyDict::new(py);
     let c = |g: fn(&vbf_core::analysis::FrequencyPoint) -> C64| points.iter().map(|p| complex(g(p))).collect::<Vec<_>>();
     out.set_item("theta", to_array(py, c(|p| p.response.twist[2]), &shape)?)?;
@@ -429,5 +450,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(steady_state, m)?)?;
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add_function(wrap_pyfunction!(frequency_response, m)?)?;
+    offaxis::register(m)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_outputs, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_keys, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_points, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_grid, m)?)?;
+    m.add_function(wrap_pyfunction!(convey::convey_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(convey::convey_trace, m)?)?;
     Ok(())
 }

@@ -1,0 +1,136 @@
+//! Bindings of the off-axis capabilities: the track around the circumference, the base on
+//! feet, tolerance studies, and the modes of the full model.
+
+use crate::{array_arg, complex, dmatrix_to_py, full_design, to_array, value_error};
+use numpy::{Complex64, PyArrayDyn};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use vbf_core::analysis::BaseResponse;
+use vbf_core::circumference::Circumference;
+use vbf_core::model::Model;
+
+pub(crate) fn circumference_dict<'py>(py: Python<'py>, c: &Circumference) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let n = c.points.len();
+    let col = |f: &dyn Fn(&vbf_core::circumference::TrackPoint) -> f64| c.points.iter().map(f).collect::<Vec<f64>>();
+    d.set_item("azimuth_deg", to_array(py, col(&|p| p.azimuth.to_degrees()), &[n])?)?;
+    d.set_item("along_amplitude", to_array(py, col(&|p| p.along.norm()), &[n])?)?;
+    d.set_item("normal_amplitude", to_array(py, col(&|p| p.normal.norm()), &[n])?)?;
+    d.set_item("radial_amplitude", to_array(py, col(&|p| p.radial.norm()), &[n])?)?;
+    d.set_item("semi_major", to_array(py, col(&|p| p.ellipse.semi_major), &[n])?)?;
+    d.set_item("semi_minor", to_array(py, col(&|p| p.ellipse.semi_minor), &[n])?)?;
+    d.set_item("tilt_deg", to_array(py, col(&|p| p.ellipse.tilt.to_degrees()), &[n])?)?;
+    d.set_item("semi_major_3d", to_array(py, col(&|p| p.semi_major_3d), &[n])?)?;
+    d.set_item("semi_minor_3d", to_array(py, col(&|p| p.semi_minor_3d), &[n])?)?;
+    d.set_item("throw_number", to_array(py, col(&|p| p.throw_number), &[n])?)?;
+    let disp: Vec<Complex64> = c.points.iter().flat_map(|p| p.displacement.iter().map(|x| complex(*x)).collect::<Vec<_>>()).collect();
+    d.set_item("_displacement", to_array(py, disp, &[n, 3])?)?;
+    d.set_item("mean_along_amplitude", c.mean_along)?;
+    d.set_item("worst_ratio", c.worst_ratio)?;
+    d.set_item("dead_spot_fraction", c.fraction)?;
+    d.set_item("dead_spots_deg", c.dead_spots.iter().map(|a| a.to_degrees()).collect::<Vec<f64>>())?;
+    d.set_item("throw_min", c.throw_min)?;
+    d.set_item("throw_max", c.throw_max)?;
+    Ok(d)
+}
+
+pub(crate) fn base_dict<'py>(py: Python<'py>, b: &BaseResponse) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("frequency_hz", b.frequency_hz)?;
+    d.set_item("force_amplitude", b.force_amplitude)?;
+    d.set_item("moment_amplitude", b.moment_amplitude)?;
+    d.set_item("transmissibility", b.transmissibility)?;
+    d.set_item("z_amplitude", b.twist[5].norm())?;
+    d.set_item("theta_amplitude", b.twist[2].norm())?;
+    d.set_item("_twist", to_array(py, b.twist.iter().map(|x| complex(*x)).collect(), &[6])?)?;
+    d.set_item("_floor_wrench", to_array(py, b.floor_wrench.iter().map(|x| complex(*x)).collect(), &[6])?)?;
+    Ok(d)
+}
+
+/// The track at `points` azimuths at the drive frequency, and its dead spots.
+#[pyfunction]
+#[pyo3(signature = (design, points = 72, fraction = 0.5))]
+fn circumference<'py>(py: Python<'py>, design: &Bound<'py, PyDict>, points: usize, fraction: f64) -> PyResult<Bound<'py, PyDict>> {
+    let full = full_design(design)?;
+    let d = &full.design;
+    let model = Model::from_full(&full).map_err(value_error)?;
+    let twist = model.steady_state(d.drive_omega).map_err(value_error)?;
+    let c = vbf_core::circumference::around(&twist, d.track_radius, d.track_angle, d.drive_omega, points, fraction).map_err(value_error)?;
+    circumference_dict(py, &c)
+}
+
+/// The base's motion and the floor force over frequencies (Hz), for a design with a base.
+#[pyfunction]
+fn base_response<'py>(py: Python<'py>, design: &Bound<'py, PyDict>, frequency_hz: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    let full = full_design(design)?;
+    let (f, shape) = array_arg("frequency_hz", frequency_hz)?;
+    let r = py.detach(|| vbf_core::analysis::base_response(&full, &f)).map_err(value_error)?;
+    let out = PyDict::new(py);
+    let col = |g: &dyn Fn(&BaseResponse) -> f64| r.iter().map(g).collect::<Vec<f64>>();
+    out.set_item("force_amplitude", to_array(py, col(&|b| b.force_amplitude), &shape)?)?;
+    out.set_item("moment_amplitude", to_array(py, col(&|b| b.moment_amplitude), &shape)?)?;
+    out.set_item("transmissibility", to_array(py, col(&|b| b.transmissibility), &shape)?)?;
+    let mut six = shape.clone();
+    six.push(6);
+    let twist: Vec<Complex64> = r.iter().flat_map(|b| b.twist.iter().map(|x| complex(*x)).collect::<Vec<_>>()).collect();
+    let wrench: Vec<Complex64> = r.iter().flat_map(|b| b.floor_wrench.iter().map(|x| complex(*x)).collect::<Vec<_>>()).collect();
+    out.set_item("base_twist", to_array(py, twist, &six)?)?;
+    out.set_item("floor_wrench", to_array(py, wrench, &six)?)?;
+    Ok(out)
+}
+
+/// Natural frequencies (Hz) and N-orthonormal mode shapes of the design's full model
+/// (6 DOF, or 12 with a base).
+#[pyfunction]
+fn design_modes<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+    let full = full_design(design)?;
+    let model = Model::from_full(&full).map_err(value_error)?;
+    let m = model.modes().map_err(value_error)?;
+    let n = m.frequencies_hz.len();
+    Ok((to_array(py, m.frequencies_hz, &[n])?, dmatrix_to_py(py, &m.shapes)?))
+}
+
+/// The full model's matrices: (N, K, C, H, W).
+#[pyfunction]
+fn design_matrices<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyDict>> {
+    let full = full_design(design)?;
+    let model = Model::from_full(&full).map_err(value_error)?;
+    let d = PyDict::new(py);
+    d.set_item("inertia", dmatrix_to_py(py, &model.inertia)?)?;
+    d.set_item("stiffness", dmatrix_to_py(py, &model.stiffness)?)?;
+    d.set_item("viscous", dmatrix_to_py(py, &model.viscous)?)?;
+    d.set_item("structural", dmatrix_to_py(py, &model.structural)?)?;
+    d.set_item("wrench", to_array(py, model.wrench.iter().copied().collect(), &[model.dof()])?)?;
+    Ok(d)
+}
+
+/// Monte Carlo over the design's `[tolerances]`: per-sample arrays.
+#[pyfunction]
+#[pyo3(signature = (design, samples, seed = 0, points = 72))]
+fn tolerance<'py>(py: Python<'py>, design: &Bound<'py, PyDict>, samples: usize, seed: u64, points: usize) -> PyResult<Bound<'py, PyDict>> {
+    let full = full_design(design)?;
+    let runs = py.detach(|| vbf_core::tolerance::run(&full, samples, seed, points)).map_err(value_error)?;
+    let out = PyDict::new(py);
+    let n_modes = runs.first().map(|s| s.frequencies_hz.len()).unwrap_or(0);
+    let n_pairs = runs.first().map(|s| s.pair_splits.len()).unwrap_or(0);
+    let flat = |g: &dyn Fn(&vbf_core::tolerance::Sample) -> Vec<f64>| runs.iter().flat_map(g).collect::<Vec<f64>>();
+    out.set_item("frequencies_hz", to_array(py, flat(&|s| s.frequencies_hz.clone()), &[samples, n_modes])?)?;
+    out.set_item("pair_splits", to_array(py, flat(&|s| s.pair_splits.clone()), &[samples, n_pairs])?)?;
+    let col = |g: &dyn Fn(&vbf_core::tolerance::Sample) -> f64| runs.iter().map(g).collect::<Vec<f64>>();
+    out.set_item("working_hz", to_array(py, col(&|s| s.working_hz), &[samples])?)?;
+    out.set_item("margin", to_array(py, col(&|s| s.margin), &[samples])?)?;
+    out.set_item("worst_dead_spot", to_array(py, col(&|s| s.worst_dead_spot), &[samples])?)?;
+    out.set_item("throw_min", to_array(py, col(&|s| s.throw_min), &[samples])?)?;
+    out.set_item("throw_max", to_array(py, col(&|s| s.throw_max), &[samples])?)?;
+    out.set_item("valid", to_array(py, runs.iter().map(|s| s.valid).collect::<Vec<bool>>(), &[samples])?)?;
+    Ok(out)
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(circumference, m)?)?;
+    m.add_function(wrap_pyfunction!(base_response, m)?)?;
+    m.add_function(wrap_pyfunction!(design_modes, m)?)?;
+    m.add_function(wrap_pyfunction!(design_matrices, m)?)?;
+    m.add_function(wrap_pyfunction!(tolerance, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,194 @@
+"""Off-axis dynamics: unequal stacks, the track around the circumference, dead spots,
+manufacturing tolerances and the base on rubber feet.
+
+A design becomes asymmetric through ``[[springs.stack]]`` overrides (keys
+``springs.stack[i].radius`` …) and gains a second body through ``[base]``; see
+docs/off-axis.md. All computation is in the Rust core.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Union
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+from .design import Design
+from .model import _design
+
+__all__ = ["ToleranceStudy", "base_response", "circumference", "matrices", "tolerance"]
+
+
+def circumference(design: Design, points: int = 72, fraction: float = 0.5) -> dict[str, Any]:
+    """The track's motion at ``points`` azimuths at the drive frequency.
+
+    Arrays (per azimuth): ``azimuth_deg``, ``along_amplitude``, ``normal_amplitude``,
+    ``radial_amplitude`` (m), the (along, normal) ellipse ``semi_major``, ``semi_minor``
+    (m), ``tilt_deg``, the 3-D ellipse ``semi_major_3d``, ``semi_minor_3d`` (m) and
+    ``throw_number``; scalars ``mean_along_amplitude`` (m), ``worst_ratio`` (smallest
+    along-track amplitude over its mean), ``dead_spots_deg`` (azimuths below ``fraction``
+    of the mean), ``throw_min``, ``throw_max``.
+
+    >>> c = circumference(Design.default(), points=8)
+    >>> round(c["worst_ratio"], 12), c["dead_spots_deg"]
+    (1.0, [])
+    """
+    return _core.circumference(_design(design), int(points), float(fraction))
+
+
+def base_response(design: Design, frequency_hz: ArrayLike) -> dict[str, NDArray[Any]]:
+    """For a design with a ``[base]``: per frequency (Hz) the force on the floor
+    (``force_amplitude``, N; ``moment_amplitude``, N·m), the ``transmissibility`` (floor
+    force over drive force), the base's complex twist (``base_twist``, (..., 6)) and the
+    floor wrench (``floor_wrench``, (..., 6))."""
+    f = np.ascontiguousarray(frequency_hz, dtype=np.float64)
+    return _core.base_response(_design(design), f)
+
+
+def matrices(design: Design) -> dict[str, NDArray[np.float64]]:
+    """The full model's ``inertia`` N, ``stiffness`` K, ``viscous`` C and ``structural`` H
+    damping and drive ``wrench`` W: 6 DOF, or 12 (bowl then base) with a ``[base]``."""
+    return _core.design_matrices(_design(design))
+
+
+@dataclass(frozen=True)
+class ToleranceStudy:
+    """Per-sample results of :func:`tolerance` and their summary."""
+
+    design: Design
+    samples: int
+    seed: int
+    #: (samples, modes) natural frequencies, Hz
+    frequencies_hz: NDArray[np.float64]
+    #: (samples, pairs) relative split of each nominally degenerate pair of modes
+    pair_splits: NDArray[np.float64]
+    working_hz: NDArray[np.float64]
+    margin: NDArray[np.float64]
+    #: smallest along-track amplitude over its mean, per sample (1 = no dead spot)
+    worst_dead_spot: NDArray[np.float64]
+    throw_min: NDArray[np.float64]
+    throw_max: NDArray[np.float64]
+    valid: NDArray[np.bool_]
+
+    def summary(self) -> dict[str, Any]:
+        """Mean, standard deviation and the 5 %, 50 %, 95 % quantiles of each quantity."""
+        ok = self.valid
+
+        def stats(x: NDArray[np.float64]) -> dict[str, float]:
+            x = x[ok]
+            if x.size == 0:
+                return {k: math.nan for k in ("mean", "std", "p05", "p50", "p95")}
+            p05, p50, p95 = np.quantile(x, [0.05, 0.5, 0.95])
+            return {"mean": float(x.mean()), "std": float(x.std(ddof=1)) if x.size > 1 else 0.0, "p05": float(p05), "p50": float(p50), "p95": float(p95)}
+
+        return {
+            "samples": self.samples,
+            "seed": self.seed,
+            "invalid": int((~ok).sum()),
+            "frequencies_hz": [stats(self.frequencies_hz[:, i]) for i in range(self.frequencies_hz.shape[1])],
+            "pair_splits": [stats(self.pair_splits[:, i]) for i in range(self.pair_splits.shape[1])],
+            "working_hz": stats(self.working_hz),
+            "margin": stats(self.margin),
+            "worst_dead_spot": stats(self.worst_dead_spot),
+            "throw_spread": stats(self.throw_max - self.throw_min),
+        }
+
+    def report(self) -> str:
+        s = self.summary()
+        row = lambda name, d, scale=1.0, unit="": (  # noqa: E731
+            f"  {name:<28} {d['mean'] * scale:10.4g} ± {d['std'] * scale:<9.3g} [{d['p05'] * scale:.4g}, {d['p95'] * scale:.4g}] {unit}"
+        )
+        lines = [f"Tolerance study: {s['samples']} samples, seed {s['seed']}, {s['invalid']} not physical", "  quantity                     mean ± std      [5 %, 95 %]"]
+        for i, d in enumerate(s["frequencies_hz"]):
+            lines.append(row(f"mode {i + 1}", d, unit="Hz"))
+        for i, d in enumerate(s["pair_splits"]):
+            lines.append(row(f"split of degenerate pair {i + 1}", d, 100.0, "%"))
+        lines.append(row("working mode", s["working_hz"], unit="Hz"))
+        lines.append(row("drive margin", s["margin"], 100.0, "%"))
+        lines.append(row("worst dead spot (min/mean)", s["worst_dead_spot"], 100.0, "%"))
+        lines.append(row("throw number spread", s["throw_spread"]))
+        return "\n".join(lines)
+
+
+def tolerance(design: Design, samples: int = 1000, seed: int = 0, points: int = 72) -> ToleranceStudy:
+    """Monte Carlo over the design's ``[tolerances]`` table: each stack's leaf thickness,
+    incline, radius and azimuth drawn independently, the full model evaluated per sample
+    in parallel in Rust. Same seed, same numbers, on any number of threads.
+
+    >>> d = Design.default().replace(**{"tolerances.leaf_thickness.normal": 2e-5})
+    >>> t = tolerance(d, samples=8, seed=1)
+    >>> t.frequencies_hz.shape, bool(t.valid.all())
+    ((8, 6), True)
+    """
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)):
+        raise TypeError(f"samples = {samples!r}: must be an integer")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**64:
+        raise ValueError(f"seed = {seed!r}: must be an integer in [0, 2**64)")
+    if not 1 <= samples <= 100_000_000:
+        raise ValueError(f"samples = {samples}: must be an integer in [1, 100000000]")
+    r = _core.tolerance(_design(design), int(samples), int(seed), int(points))
+    return ToleranceStudy(design=design, samples=int(samples), seed=int(seed), **r)
+
+
+def plot_circumference(design: Design, path: Union[str, Path], points: int = 180, fraction: float = 0.5) -> None:
+    """Polar plot of the along-track amplitude and the throw number around the bowl."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    c = circumference(design, points, fraction)
+    phi = np.radians(np.append(c["azimuth_deg"], c["azimuth_deg"][0]))
+    close = lambda x: np.append(x, x[0])  # noqa: E731
+    fig, axes = plt.subplots(1, 2, subplot_kw={"projection": "polar"}, figsize=(11, 5))
+    axes[0].plot(phi, close(c["along_amplitude"]) * 1e3, label="along-track amplitude")
+    axes[0].plot(phi, np.full_like(phi, fraction * c["mean_along_amplitude"] * 1e3), "r--", lw=1, label=f"dead-spot threshold ({100 * fraction:.0f} % of mean)")
+    axes[0].set_title("Along-track amplitude, mm")
+    axes[0].legend(loc="lower left", fontsize=8, bbox_to_anchor=(0.0, -0.2))
+    axes[1].plot(phi, close(c["throw_number"]), color="tab:orange", label="throw number Γ")
+    axes[1].plot(phi, np.ones_like(phi), "k--", lw=1, label="Γ = 1 (parts hop outside)")
+    axes[1].set_title("Throw number")
+    axes[1].legend(loc="lower left", fontsize=8, bbox_to_anchor=(0.0, -0.2))
+    from matplotlib.ticker import MaxNLocator
+
+    for ax in axes:
+        ax.yaxis.set_major_locator(MaxNLocator(4))
+        ax.set_rlabel_position(112.5)
+        ax.set_ylim(bottom=0)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_transmissibility(design: Design, path: Union[str, Path], f_max_hz: float | None = None) -> None:
+    """Force transmitted to the floor, and transmissibility, against drive frequency."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .model import analyze
+
+    a = analyze(design)
+    working = max(a.modes["axial_hz"], key=lambda fm: -abs(fm - design["drive.frequency_hz"]))
+    f_max = f_max_hz or 2.0 * max(working, design["drive.frequency_hz"])
+    all_hz = [x for x in a.modes["all_hz"] if x < f_max]
+    f = np.unique(np.concatenate([np.geomspace(f_max / 2000, f_max, 2000), *[m * (1 + np.linspace(-0.02, 0.02, 201)) for m in all_hz]]))
+    r = base_response(design, f)
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    ax.loglog(f, r["transmissibility"], label="floor force / drive force")
+    ax.axvline(design["drive.frequency_hz"], color="k", ls="--", lw=1, label=f"drive {design['drive.frequency_hz']:g} Hz")
+    for i, m in enumerate(all_hz):
+        ax.axvline(m, color="tab:red", ls=":", lw=0.8, label="modes" if i == 0 else None)
+    ax.set_xlabel("drive frequency, Hz")
+    ax.set_ylabel("transmissibility")
+    ax.set_title("Force transmitted to the floor through the feet")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

@@ -1,0 +1,258 @@
+"""Issue 4: unequal stacks, the track around the circumference, tolerances, and the base
+on rubber feet — against the reference (extended to unequal stacks and two bodies), the
+limits that recover the fixed-base model, and bad input."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import assert_matrix_close, close, designs
+from hypothesis import given
+from hypothesis import strategies as st
+
+import vbf
+from vbf import offaxis
+from vbf import reference as ref
+
+DEFAULT = vbf.Design.default()
+BASE = {
+    "base.mass": 30.0,
+    "base.radius_of_gyration": 0.2,
+    "base.radius_of_gyration_tilt": 0.2,
+    "base.com_height": -0.08,
+    "base.feet.count": 4,
+    "base.feet.radius": 0.2,
+    "base.feet.height": -0.15,
+    "base.feet.stiffness_along": 2e5,
+    "base.feet.stiffness_across": 1e5,
+    "base.feet.loss_factor": 0.1,
+}
+
+
+@st.composite
+def unequal(draw: st.DrawFn) -> vbf.Design:
+    """A random valid design with random per-stack overrides, maybe on feet."""
+    design = draw(designs())
+    n = design["springs.count"]
+    changes: dict[str, object] = {}
+    for i in range(draw(st.integers(1, n))):
+        if draw(st.booleans()):
+            changes[f"springs.stack[{i}].azimuth_deg"] = 360.0 * i / n + draw(st.floats(-5, 5))
+        if draw(st.booleans()):
+            changes[f"springs.stack[{i}].radius"] = design["springs.radius"] * draw(st.floats(0.9, 1.1))
+        if draw(st.booleans()):
+            changes[f"springs.stack[{i}].incline_deg"] = design["springs.incline_deg"] + draw(st.floats(-3, 3))
+        if draw(st.booleans()):
+            changes[f"springs.stack[{i}].height"] = draw(st.floats(-0.01, 0.01))
+        if draw(st.booleans()):
+            t = design["springs.leaf.thickness"] * draw(st.floats(0.95, 1.05))
+            changes[f"springs.stack[{i}].leaf.thickness"] = min(t, design["springs.leaf.width"])
+    if draw(st.booleans()):
+        changes.update(BASE)
+        changes["base.mass"] = draw(st.floats(5.0, 100.0))
+        changes["base.feet.stiffness_along"] = draw(st.floats(1e4, 1e7))
+        changes["base.feet.stiffness_across"] = draw(st.floats(1e4, 1e7))
+        if draw(st.booleans()):
+            del changes["base.feet.loss_factor"]
+            changes["base.feet.damping"] = draw(st.floats(1e-5, 1e-2))
+    return design.replace(**changes)
+
+
+@given(unequal())
+def test_full_matrices_equal_the_reference(design: vbf.Design) -> None:
+    got = offaxis.matrices(design)
+    want = ref.full_matrices(design.to_dict())
+    for name, w in zip(("inertia", "stiffness", "viscous", "structural"), want[:4]):
+        assert_matrix_close(got[name], w)
+    np.testing.assert_allclose(got["wrench"], want[4], rtol=1e-15)
+    assert_matrix_close(vbf.stiffness(design), ref.stiffness(design.to_dict()))
+
+
+@given(unequal())
+def test_unequal_analysis_equals_the_reference(design: vbf.Design) -> None:
+    got = vbf.analyze(design).to_dict()
+    want = ref.analyze(design.to_dict())
+    assert len(got["modes"]["all_hz"]) == len(want["modes"]["all_hz"])
+    for a, b in zip(got["modes"]["all_hz"], want["modes"]["all_hz"]):
+        assert close(a, b, rel=1e-9)
+    assert len(got["modes"]["axial_hz"]) == len(want["modes"]["axial_hz"])
+    for a, b in zip(got["modes"]["axial_hz"], want["modes"]["axial_hz"]):
+        assert close(a, b, rel=1e-9)
+    r, rr = got["response"], want["response"]
+    assert close(r["theta_amplitude"], rr["theta_amplitude"], rel=1e-9)
+    assert close(r["z_amplitude"], rr["z_amplitude"], rel=1e-9)
+    t, tt = got["track"], want["track"]
+    assert close(t["semi_major"], tt["semi_major"], rel=1e-9)
+    assert abs(t["semi_minor"] - tt["semi_minor"]) <= 1e-9 * tt["semi_major"]
+    assert got["resonance"]["side"] == want["resonance"]["side"]
+    assert close(got["resonance"]["margin"], want["resonance"]["margin"], rel=1e-9, abs_=1e-12)
+    f0, f1 = got["resonance"]["frequency_hz"], want["resonance"]["frequency_hz"]
+    if not close(f0, f1, rel=1e-9):
+        ab = vbf.frequency_response(design, [f0, f1])["ab"]
+        assert close(ab[0], ab[1], rel=1e-9)
+
+
+@given(unequal())
+def test_circumference_equals_the_reference(design: vbf.Design) -> None:
+    got = offaxis.circumference(design, points=24, fraction=0.9)
+    want = ref.circumference(design.to_dict(), points=24, fraction=0.9)
+    scale = max(np.max(want["along_amplitude"]), np.max(want["normal_amplitude"]))
+    for key in ("along_amplitude", "normal_amplitude", "radial_amplitude", "semi_major", "semi_major_3d"):
+        np.testing.assert_allclose(got[key], want[key], rtol=1e-9, atol=1e-12 * scale)
+    np.testing.assert_allclose(got["semi_minor_3d"], want["semi_minor_3d"], rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(got["throw_number"], want["throw_number"], rtol=1e-9, atol=1e-12)
+    assert close(got["worst_ratio"], want["worst_ratio"], rel=1e-9)
+
+
+@given(unequal().filter(lambda d: d.get("base.mass") is not None), st.floats(5.0, 500.0))
+def test_base_response_equals_the_reference(design: vbf.Design, f: float) -> None:
+    got = offaxis.base_response(design, [f])
+    want = ref.base_response(design.to_dict(), np.array([f]))
+    for key in ("force_amplitude", "moment_amplitude", "transmissibility"):
+        np.testing.assert_allclose(got[key], want[key], rtol=1e-9, atol=1e-12 * np.max(np.abs(want["floor_wrench"])))
+    np.testing.assert_allclose(got["base_twist"], want["base_twist"], rtol=1e-9, atol=1e-12 * np.max(np.abs(want["base_twist"])))
+
+
+def test_symmetric_design_through_the_unequal_path_equals_the_symmetric_path() -> None:
+    n = DEFAULT["springs.count"]
+    restated = DEFAULT.replace(**{f"springs.stack[{i}].azimuth_deg": 360.0 * i / n for i in range(n)})
+    assert not restated.is_symmetric
+    a, b = vbf.analyze(DEFAULT).to_dict(), vbf.analyze(restated).to_dict()
+    np.testing.assert_allclose(b["stiffness"]["K"], a["stiffness"]["K"], rtol=1e-12, atol=1e-12 * np.abs(a["stiffness"]["K"]).max())
+    np.testing.assert_allclose(b["modes"]["all_hz"], a["modes"]["all_hz"], rtol=1e-10)
+    np.testing.assert_allclose(b["modes"]["axial_hz"], a["modes"]["axial_hz"], rtol=1e-10)
+    for key in ("semi_major", "tilt_deg"):
+        assert close(b["track"][key], a["track"][key], rel=1e-10)
+    assert close(b["resonance"]["frequency_hz"], a["resonance"]["frequency_hz"], rel=1e-9)
+    c = offaxis.circumference(restated)
+    assert close(c["worst_ratio"], 1.0, rel=1e-10) and c["dead_spots_deg"] == []
+
+
+def _bowl_error(changes: dict[str, float]) -> float:
+    design = DEFAULT.replace(**{**BASE, **changes})
+    f = [DEFAULT["drive.frequency_hz"]]
+    fixed = vbf.frequency_response(DEFAULT, f)
+    on_feet = vbf.frequency_response(design, f)
+    return float(abs(on_feet["theta"][0] - fixed["theta"][0]) / abs(fixed["theta"][0]))
+
+
+def test_stiff_feet_or_a_heavy_base_recover_the_fixed_base() -> None:
+    assert _bowl_error({}) > 0.1
+    e1 = _bowl_error({"base.feet.stiffness_along": 1e11, "base.feet.stiffness_across": 1e11})
+    e2 = _bowl_error({"base.feet.stiffness_along": 1e13, "base.feet.stiffness_across": 1e13})
+    assert e2 < 1e-4 and e2 < e1 / 30
+    m1 = _bowl_error({"base.mass": 3e4})
+    m2 = _bowl_error({"base.mass": 3e6})
+    assert m2 < 1e-4 and m2 < m1 / 30
+
+
+def test_symmetric_springs_and_feet_decouple() -> None:
+    m = offaxis.matrices(DEFAULT.replace(**BASE))
+    axial, off = [2, 5, 8, 11], [0, 1, 3, 4, 6, 7, 9, 10]
+    for name in ("stiffness", "inertia", "viscous", "structural"):
+        block = m[name][np.ix_(axial, off)]
+        assert np.abs(block).max() <= 1e-12 * np.abs(m[name]).max(), name
+
+
+def test_twelve_dof_modes_are_orthonormal() -> None:
+    design = vbf.Design.from_toml("examples/designs/on-feet.toml")
+    f, phi = vbf.modes(design)
+    m = offaxis.matrices(design)
+    assert f.shape == (12,) and np.all(np.diff(f) >= 0)
+    np.testing.assert_allclose(phi.T @ m["inertia"] @ phi, np.eye(12), atol=1e-9)
+    lam = (2 * np.pi * f) ** 2
+    np.testing.assert_allclose(phi.T @ m["stiffness"] @ phi, np.diag(lam), atol=1e-9 * lam.max())
+
+
+def test_floor_force_balances_at_low_frequency() -> None:
+    # Quasi-static: the feet carry the whole drive reaction... of an internal force: zero.
+    design = DEFAULT.replace(**BASE)
+    r = offaxis.base_response(design, [1e-3, 1e-2])
+    assert np.all(r["transmissibility"] < 1e-6)
+    # Far above every mode the bodies barely move: little force reaches the floor either.
+    r = offaxis.base_response(design, [2e4])
+    assert r["transmissibility"][0] < 1e-3
+
+
+def test_tolerance_is_reproducible_and_splits_pairs() -> None:
+    d = DEFAULT.replace(**{"tolerances.leaf_thickness.normal": 2e-5, "tolerances.azimuth_deg.uniform": 0.5})
+    a = offaxis.tolerance(d, samples=40, seed=11)
+    b = offaxis.tolerance(d, samples=40, seed=11)
+    np.testing.assert_array_equal(a.frequencies_hz, b.frequencies_hz)
+    np.testing.assert_array_equal(a.worst_dead_spot, b.worst_dead_spot)
+    assert not np.array_equal(a.frequencies_hz, offaxis.tolerance(d, samples=40, seed=12).frequencies_hz)
+    assert a.pair_splits.shape == (40, 2) and np.all(a.pair_splits > 0)
+    assert a.valid.all()
+    s = a.summary()
+    assert 0.05 < s["margin"]["mean"] < 0.15
+    # No tolerances: every sample is the nominal design.
+    nominal = offaxis.tolerance(DEFAULT, samples=3, seed=0)
+    np.testing.assert_allclose(nominal.frequencies_hz, np.tile(vbf.analyze().modes["all_hz"], (3, 1)), rtol=1e-10)
+
+
+def test_tolerance_thread_count_does_not_matter() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import vbf, numpy as np; from vbf import offaxis;"
+        "d = vbf.Design.default().replace(**{'tolerances.radius.normal': 2e-4, 'tolerances.incline_deg.normal': 0.3});"
+        "print(repr(offaxis.tolerance(d, samples=64, seed=5).frequencies_hz.sum()))"
+    )
+    out = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env={**__import__("os").environ, "RAYON_NUM_THREADS": t}, check=True).stdout for t in ("1", "2")]
+    assert out[0] == out[1]
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"springs.stack[3].radius": 0.2}, "springs.stack[3].radius: there is no stack 3: springs.count = 3 (stacks 0 to 2)"),
+        ({"springs.stack[0].leaf.thickness": -0.004}, "springs.stack[0].leaf.thickness = -0.004: must be > 0"),
+        ({"springs.stack[1].incline_deg": 95.0}, "springs.stack[1].incline_deg = 95: must be in (-90, 90) degrees"),
+        ({"springs.stack[0].colour": 1.0}, 'unknown key "springs.stack[0].colour"'),
+        ({"base.mass": 30.0}, "base.radius_of_gyration is required but missing"),
+        ({**BASE, "base.feet.count": 2}, "base.feet.count = 2: must be an integer ≥ 3"),
+        ({**BASE, "base.feet.stiffness_across": 0.0}, "base.feet.stiffness_across = 0: must be > 0"),
+        ({**BASE, "base.radius_of_gyration_tilt": 0.05}, "base.radius_of_gyration_tilt = 0.05: must be > |base.com_height| = 0.08"),
+        ({**BASE, "base.feet.damping": 1e-3}, "base.feet: give loss_factor or damping, not both"),
+        ({"tolerances.radius.gaussian": 1e-4}, 'unknown key "tolerances.radius.gaussian"'),
+        ({"tolerances.radius.normal": -1e-4}, "tolerances.radius.normal = -0.0001: must be ≥ 0"),
+    ],
+)
+def test_bad_off_axis_input(changes: dict[str, object], message: str) -> None:
+    with pytest.raises(ValueError) as info:
+        DEFAULT.replace(**changes)
+    assert message in str(info.value)
+
+
+def test_bad_tolerance_arguments() -> None:
+    with pytest.raises(ValueError, match="samples = 0: must be an integer in"):
+        offaxis.tolerance(DEFAULT, samples=0)
+    with pytest.raises(TypeError, match="samples = 2.5: must be an integer"):
+        offaxis.tolerance(DEFAULT, samples=2.5)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="points = 2: must be an integer in"):
+        offaxis.circumference(DEFAULT, points=2)
+    with pytest.raises(ValueError, match="the design has no \\[base\\] table"):
+        offaxis.base_response(DEFAULT, [100.0])
+
+
+def test_designs_round_trip_through_toml() -> None:
+    design = vbf.Design.from_toml("examples/designs/on-feet.toml")
+    assert vbf.Design.from_toml_string(design.to_toml()) == design
+    assert vbf.Design.from_dict(design.to_dict()) == design
+
+
+def test_cli_off_axis_commands(tmp_path) -> None:
+    from vbf.cli import main
+
+    path = "examples/designs/on-feet.toml"
+    assert main(["tolerance", path, "--samples", "20", "--seed", "1"]) == 0
+    assert main(["around", path, "--plot", str(tmp_path / "around.png")]) == 0
+    assert main(["transmission", path, "--plot", str(tmp_path / "t.png")]) == 0
+    assert (tmp_path / "around.png").stat().st_size > 1000 and (tmp_path / "t.png").stat().st_size > 1000
+    assert main(["transmission", "examples/designs/on-feet.toml", "--json"]) == 0
+    design = tmp_path / "default.toml"
+    design.write_text(DEFAULT.to_toml())
+    assert main(["transmission", str(design)]) == 2
