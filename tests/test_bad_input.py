@@ -43,7 +43,7 @@ def test_bad_values_name_key_and_value(key: str, value: object, message: str) ->
 
 
 def test_unknown_and_missing_keys() -> None:
-    with pytest.raises(ValueError, match=r"unknown key 'bowl.colour'; valid keys: bowl.mass, "):
+    with pytest.raises(ValueError, match=r'unknown key "bowl.colour"; valid keys: bowl.mass, '):
         DEFAULT.replace(**{"bowl.colour": 1.0})
     with pytest.raises(ValueError, match=r'unknown key "bowl.colour"; valid keys: bowl.mass'):
         vbf.Design.from_dict({**DEFAULT.to_dict(), "bowl": {**DEFAULT.to_dict()["bowl"], "colour": 1.0}})
