@@ -74,12 +74,15 @@ def test_full_matrices_equal_the_reference(design: vbf.Design) -> None:
 def test_unequal_analysis_equals_the_reference(design: vbf.Design) -> None:
     got = vbf.analyze(design).to_dict()
     want = ref.analyze(design.to_dict())
+    # Eigenvalues are accurate to ~ε·λ_max: a soft feet mode two thousand times below the
+    # stiffest mode carries that absolute error, so compare λ = f² on that scale.
+    f_max = max(want["modes"]["all_hz"])
     assert len(got["modes"]["all_hz"]) == len(want["modes"]["all_hz"])
     for a, b in zip(got["modes"]["all_hz"], want["modes"]["all_hz"]):
-        assert close(a, b, rel=1e-9)
+        assert abs(a * a - b * b) <= 1e-9 * b * b + 1e-12 * f_max**2, (a, b)
     assert len(got["modes"]["axial_hz"]) == len(want["modes"]["axial_hz"])
     for a, b in zip(got["modes"]["axial_hz"], want["modes"]["axial_hz"]):
-        assert close(a, b, rel=1e-9)
+        assert abs(a * a - b * b) <= 1e-9 * b * b + 1e-12 * f_max**2, (a, b)
     r, rr = got["response"], want["response"]
     assert close(r["theta_amplitude"], rr["theta_amplitude"], rel=1e-9)
     assert close(r["z_amplitude"], rr["z_amplitude"], rel=1e-9)
@@ -110,9 +113,12 @@ def test_circumference_equals_the_reference(design: vbf.Design) -> None:
 def test_base_response_equals_the_reference(design: vbf.Design, f: float) -> None:
     got = offaxis.base_response(design, [f])
     want = ref.base_response(design.to_dict(), np.array([f]))
+    # The two-body solve couples leaf springs of ~1e9 N/m with feet of ~1e4 N/m: the
+    # dynamic stiffness has a condition number up to ~1e6, so both implementations carry
+    # round-off of ~κε ≈ 1e-10 … 1e-9 in the base's (small) motion; 1e-8 bounds it.
     for key in ("force_amplitude", "moment_amplitude", "transmissibility"):
-        np.testing.assert_allclose(got[key], want[key], rtol=1e-9, atol=1e-12 * np.max(np.abs(want["floor_wrench"])))
-    np.testing.assert_allclose(got["base_twist"], want["base_twist"], rtol=1e-9, atol=1e-12 * np.max(np.abs(want["base_twist"])))
+        np.testing.assert_allclose(got[key], want[key], rtol=1e-8, atol=1e-12 * np.max(np.abs(want["floor_wrench"])))
+    np.testing.assert_allclose(got["base_twist"], want["base_twist"], rtol=0, atol=1e-8 * np.max(np.abs(want["base_twist"])))
 
 
 def test_symmetric_design_through_the_unequal_path_equals_the_symmetric_path() -> None:

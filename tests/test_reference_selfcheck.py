@@ -354,3 +354,282 @@ def test_analyze_layout_and_consistency():
     assert t["semi_major"] ** 2 + t["semi_minor"] ** 2 == pytest.approx(
         (r["theta_amplitude"] * DESIGN["bowl"]["track_radius"]) ** 2 + r["z_amplitude"] ** 2, rel=1e-12)
     assert out["modes"]["axial_hz"][0] < out["modes"]["axial_hz"][1]
+
+
+# --- extension 1: unequal stacks -------------------------------------------
+
+
+def explicit_stacks(d):
+    """The symmetric stacks of design d written out as explicit overrides."""
+    s, n = d["springs"], d["springs"]["count"]
+    return [{"azimuth_deg": 360.0 * i / n, "radius": s["radius"], "incline_deg": s["incline_deg"],
+             "height": 0.0, "leaf": dict(s["leaf"])} for i in range(n)]
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 5])
+def test_symmetric_stacks_as_overrides_equal_symmetric_sum(n):
+    d = design(**{"springs.count": n})
+    K = ref.stiffness(d)
+    for stack in (explicit_stacks(d), [], [{}], [{"leaf": {}}] * n):
+        e = copy.deepcopy(d)
+        e["springs"]["stack"] = stack
+        assert rel_close(ref.stiffness(e), K, 1e-12)
+        resolved = ref.stacks(e)
+        assert len(resolved) == n and resolved[n - 1]["azimuth_deg"] == pytest.approx(360.0 * (n - 1) / n)
+        assert resolved[0]["leaf"]["spacing"] == d["springs"]["leaf"]["spacing"]
+    e = copy.deepcopy(d)
+    e["springs"]["stack"] = explicit_stacks(d)
+    a, b = ref.analyze(d), ref.analyze(e)
+    assert rel_close(a["modes"]["all_hz"], b["modes"]["all_hz"], 1e-9)
+    assert rel_close(a["modes"]["axial_hz"], b["modes"]["axial_hz"], 1e-9)
+    assert b["resonance"]["frequency_hz"] == pytest.approx(a["resonance"]["frequency_hz"], rel=1e-9)
+    assert b["track"]["semi_major"] == pytest.approx(a["track"]["semi_major"], rel=1e-9)
+    e["springs"]["stack"] = [{}] * (n + 1)
+    with pytest.raises(ValueError):
+        ref.stacks(e)
+
+
+def test_common_stack_height_is_a_translation():
+    d = design()
+    e = copy.deepcopy(d)
+    e["springs"]["stack"] = [{"height": 0.03}] * 3
+    assert rel_close(ref.stiffness(e), ref.transform_stiffness(ref.stiffness(d), np.eye(3), [0, 0, 0.03]), 1e-12)
+
+
+def test_stack_overrides_resolve_and_move_the_stack():
+    d = design()
+    d["springs"]["stack"] = [{}, {"azimuth_deg": 100.0, "radius": 0.2, "incline_deg": 25.0, "height": -0.01,
+                                  "leaf": {"thickness": 0.005, "count": 3, "torsion": "polar"}}]
+    s = ref.stacks(d)
+    assert s[1]["leaf"]["spacing"] == 0.005 and s[1]["leaf"]["count"] == 3 and s[1]["leaf"]["torsion"] == "polar"
+    assert s[2] == {"azimuth_deg": 240.0, "radius": 0.17, "incline_deg": 20.0, "height": 0.0,
+                    "leaf": dict(DESIGN["springs"]["leaf"])}
+    leaf = s[1]["leaf"]
+    pack = ref.pack_stiffness(0.12, 0.005, 0.05, 3, 0.005, 206e9, 79.3e9, "polar")
+    Rz = ref.rotation_z(math.radians(100.0))
+    K1 = ref.transform_stiffness(pack, Rz @ ref.rotation_x(math.radians(25.0)), Rz @ [0.2, 0, -0.01])
+    K0 = ref.stack_stiffness(ref.pack_stiffness(*[DESIGN["springs"]["leaf"][k] for k in
+                             ("length", "thickness", "width", "count", "spacing", "youngs_modulus", "shear_modulus")]),
+                             0.17, math.radians(20.0))
+    K2 = ref.transform_stiffness(K0, ref.rotation_z(4 * math.pi / 3), np.zeros(3))
+    assert rel_close(ref.stiffness(d), K0 + K1 + K2, 1e-12)
+    assert leaf["width"] == 0.05
+
+
+def test_thicker_stack_breaks_axial_decoupling():
+    d = design()
+    d["springs"]["stack"] = [{"leaf": {"thickness": 0.005}}]
+    assert ref.stacks(d)[0]["leaf"]["spacing"] == 0.005  # max(0.0045, 0.005)
+    K = ref.stiffness(d)
+    off = np.abs(K[np.ix_([2, 5], [0, 1, 3, 4])])
+    assert np.max(off[0]) > 1e-3 * K[2, 2] and np.max(off[1]) > 1e-3 * K[5, 5]
+    X = ref.full_steady_state(d, 2 * math.pi * 100.0)
+    assert np.max(np.abs(X[[0, 1, 3, 4]] * [1, 1, 1 / 0.15, 1 / 0.15])) > 1e-3 * abs(X[2])
+    out = ref.analyze(d)
+    assert len(out["modes"]["all_hz"]) == 6 and len(out["modes"]["axial_hz"]) >= 1
+
+
+# --- extension 2: base on rubber feet --------------------------------------
+
+BASE = {"mass": 30.0, "radius_of_gyration": 0.18, "radius_of_gyration_tilt": 0.16, "com_height": -0.06,
+        "feet": {"count": 4, "radius": 0.2, "height": -0.12, "stiffness_along": 2e5,
+                 "stiffness_across": 1e5, "loss_factor": 0.1}}
+
+
+def with_base(d=None, **changes):
+    """Copy of d (default DESIGN) on a base, with dotted overrides inside the base dict."""
+    e = copy.deepcopy(DESIGN if d is None else d)
+    e["base"] = copy.deepcopy(BASE)
+    for dotted, value in changes.items():
+        node = e["base"]
+        *path, last = dotted.split(".")
+        for key in path:
+            node = node[key]
+        if value is None:
+            node.pop(last, None)
+        else:
+            node[last] = value
+    return e
+
+
+def test_fixed_base_full_matrices():
+    N, K, C, H, W = ref.full_matrices(DESIGN)
+    assert np.array_equal(N, ref.inertia(DESIGN)) and np.array_equal(K, ref.stiffness(DESIGN))
+    assert np.array_equal(C, 6e-5 * K) and not H.any() and np.array_equal(W, ref.drive_wrench(DESIGN))
+
+
+def test_feet_stiffness_by_hand():
+    K_f = ref.feet_stiffness(with_base())
+    a, b, rho, h, n = 1e5, 2e5, 0.2, -0.12, 4
+    assert rel_close(np.diag(K_f)[3:], [n * a, n * a, n * b], 1e-14)
+    # tilt about x: along springs at ±ρ sin, across springs at lever h; torsion: across at lever ρ
+    assert K_f[0, 0] == pytest.approx(b * 2 * rho**2 + n * a * h**2, rel=1e-13)
+    assert K_f[2, 2] == pytest.approx(n * a * rho**2, rel=1e-13)
+    assert K_f[0, 4] == pytest.approx(-n * a * h, rel=1e-13) and K_f[1, 3] == pytest.approx(n * a * h, rel=1e-13)
+
+
+@pytest.mark.parametrize("what,values,tol", [
+    ("stiff feet", [1e8, 1e10, 1e12, 1e14], 1e-7),
+    ("heavy base", [1e2, 1e4, 1e6], 1e-4),
+])
+def test_rigid_base_limit(what, values, tol):
+    w = 2 * math.pi * 100.0
+    X0 = ref.full_steady_state(DESIGN, w)
+    F0 = ref.base_response(DESIGN, 100.0)["floor_wrench"]
+    errors, floor_errors = [], []
+    for v in values:
+        if what == "stiff feet":
+            d = with_base(**{"feet.stiffness_along": v, "feet.stiffness_across": v})
+        else:
+            d = with_base(mass=v)
+        X = ref.full_steady_state(d, w)
+        errors.append(np.max(np.abs(X[:6] - X0)) / np.max(np.abs(X0)))
+        F = ref.base_response(d, 100.0)["floor_wrench"]
+        floor_errors.append(np.max(np.abs(F - F0)) / np.max(np.abs(F0)))
+    assert np.all(np.diff(errors) < 0) and errors[-1] < tol
+    if what == "stiff feet":  # the feet then pass on what the fixed base puts into the ground
+        assert np.all(np.diff(floor_errors) < 0) and floor_errors[-1] < 10 * tol
+
+
+@pytest.mark.parametrize("count", [2, 3, 4, 6])
+def test_symmetric_base_keeps_axial_block_decoupled(count):
+    d = with_base(design(**{"springs.count": 3 if count == 2 else count}), **{"feet.count": count, "feet.damping": 1e-3})
+    A, O = [2, 5, 8, 11], [0, 1, 3, 4, 6, 7, 9, 10]
+    for M in ref.full_matrices(d)[:4]:
+        assert M.shape == (12, 12)
+        assert np.max(np.abs(M - M.T)) <= 1e-14 * np.max(np.abs(M)) + 0.0
+        assert np.max(np.abs(M[np.ix_(A, O)])) <= 1e-13 * np.max(np.abs(M)) + 0.0
+    N, K = ref.full_matrices(d)[:2]
+    _, Phi = ref.modes(N, K)
+    part = ref.axial_participation(N, Phi)
+    assert np.sum(part > 0.5) == 4 and np.allclose(part, np.round(part), atol=1e-9)
+
+
+@pytest.mark.parametrize("changes", [{}, {"feet.loss_factor": None, "feet.damping": 2e-3}, {"feet.count": 3}])
+def test_12dof_modes_n_orthonormal(changes):
+    d = with_base(**changes)
+    N, K, C, H, W = ref.full_matrices(d)
+    assert np.min(np.linalg.eigvalsh(N)) > 0
+    f, Phi = ref.modes(N, K)
+    lam = (2 * math.pi * f) ** 2
+    assert f.shape == (12,) and np.all(np.diff(f) >= 0) and f[0] > 0
+    assert np.allclose(Phi.T @ N @ Phi, np.eye(12), atol=1e-12)
+    assert rel_close(Phi.T @ K @ Phi, np.diag(lam), 1e-11)
+    assert rel_close(K @ Phi, N @ Phi * lam, 1e-11)
+
+
+@pytest.mark.parametrize("pitch", [0.0, 0.02, math.inf])
+def test_12dof_steady_state_and_floor_wrench(pitch):
+    d = with_base(design(**{"drive.pitch": pitch}), **{"feet.damping": 1e-3})
+    N, K, C, H, W = ref.full_matrices(d)
+    assert np.array_equal(W[:6], ref.drive_wrench(d)) and np.array_equal(W[6:], -W[:6])
+    f = np.array([0.05, 5.0, 18.0, 100.0, 161.0, 2000.0])
+    w = 2 * math.pi * f
+    X = ref.full_steady_state(d, w)
+    Z = K + 1j * (w[:, None, None] * C + H) - w[:, None, None] ** 2 * N
+    assert np.all(np.linalg.norm(np.einsum("nij,nj->ni", Z, X) - W, axis=-1)
+                  <= 1e-12 * np.linalg.norm(Z, 2, axis=(1, 2)) * np.linalg.norm(X, axis=-1))
+    br = ref.base_response(d, f)
+    assert np.array_equal(br["base_twist"], X[:, 6:])
+    # the drive is internal: the floor takes the rate of change of both bodies' momentum
+    momentum = w[:, None] ** 2 * np.einsum("ij,nj->ni", N, X)
+    assert rel_close(br["floor_wrench"], momentum[:, :6] + momentum[:, 6:], 1e-9)
+    F = br["floor_wrench"]
+    assert np.allclose(br["force_amplitude"], np.linalg.norm(F[:, 3:], axis=-1), rtol=1e-15)
+    assert np.allclose(br["moment_amplitude"], np.linalg.norm(F[:, :3], axis=-1), rtol=1e-15)
+    amp = br["moment_amplitude"] if math.isinf(pitch) else br["force_amplitude"]
+    assert np.allclose(br["transmissibility"], amp / 200.0, rtol=1e-15)
+    assert br["transmissibility"][0] < 1e-4  # quasi-static: nothing reaches the floor
+    # the track motion of frequency_response is the bowl's twist
+    fr = ref.frequency_response(d, f)
+    assert np.array_equal(fr["theta"], X[:, 2]) and np.array_equal(fr["z"], X[:, 5])
+
+
+def test_analyze_and_resonance_with_base():
+    d = with_base()
+    out = ref.analyze(d)
+    assert set(out) == {"stiffness", "inertia", "modes", "response", "track", "resonance", "hop"}
+    assert np.array(out["stiffness"]["K"]).shape == (12, 12) and np.array(out["inertia"]["N"]).shape == (12, 12)
+    assert out["stiffness"]["xi"] == ref.stiffness(d)[2, 2]
+    N, K = ref.full_matrices(d)[:2]
+    f, Phi = ref.modes(N, K)
+    part = ref.axial_participation(N, Phi)
+    assert out["modes"]["all_hz"] == [float(x) for x in f]
+    assert out["modes"]["axial_hz"] == [float(x) for x in f[part >= 0.5]]
+    axial = np.array(out["modes"]["axial_hz"])
+    res = out["resonance"]
+    f_r = res["frequency_hz"]
+    grid = np.concatenate([np.linspace(0, 2 * axial[-1], 20001)[1:], f_r * (1 + np.linspace(-1e-3, 1e-3, 2001))])
+    ab_r = ref.frequency_response(d, f_r)["ab"]
+    assert ab_r >= np.max(ref.frequency_response(d, grid)["ab"]) * (1 - 1e-12)
+    # stationary (finite differences of ab drown in the 12-DOF solve's round-off at
+    # this sharp peak, so use the analytic slope): d(ab)/dω changes sign at f_r
+    N, K, C, H, W = ref.full_matrices(d)
+    for rel_step in (1e-6, 1e-8):
+        lo, hi = (ref._ab_slope_general(d, N, K, C, H, W, 2 * math.pi * f_r * (1 + s)) for s in (-rel_step, rel_step))
+        assert lo > 0 > hi
+    nearest = axial[np.argmin(np.abs(axial - 100.0))]
+    assert res["margin"] == pytest.approx(nearest / 100.0 - 1, rel=1e-15)
+    assert res["side"] == ("below" if 100.0 < nearest else "above")
+    X = ref.full_steady_state(d, 2 * math.pi * 100.0)
+    assert out["response"]["theta_amplitude"] == abs(X[2]) and out["response"]["z_amplitude"] == abs(X[5])
+    # a very heavy base gives back the fixed-base working mode and resonance
+    heavy = ref.analyze(with_base(mass=1e7))
+    fixed = ref.analyze(DESIGN)
+    assert heavy["modes"]["axial_hz"][-2] == pytest.approx(fixed["modes"]["axial_hz"][0], rel=1e-5)
+    assert heavy["resonance"]["frequency_hz"] == pytest.approx(fixed["resonance"]["frequency_hz"], rel=1e-5)
+
+
+# --- extension 3: the track around the circumference -----------------------
+
+
+@pytest.mark.parametrize("n", [2, 3, 5])
+def test_symmetric_circumference_is_uniform(n):
+    d = design(**{"springs.count": n})
+    c = ref.circumference(d, points=36)
+    assert c["azimuth_deg"].shape == (36,) and c["azimuth_deg"][1] == 10.0
+    assert c["worst_ratio"] == pytest.approx(1.0, abs=1e-12) and c["dead_spots_deg"].size == 0
+    assert c["throw_min"] == pytest.approx(c["throw_max"], rel=1e-12)
+    for key in ("along_amplitude", "normal_amplitude", "semi_major", "semi_minor", "tilt_deg"):
+        assert np.ptp(c[key]) <= 1e-12 * np.max(np.abs(c[key]))
+    # the φ = 0 point is the paper's track point
+    out = ref.analyze(d)
+    X = ref.full_steady_state(d, 2 * math.pi * 100.0)
+    D = ref.track_displacement(d, X)
+    th = math.radians(3.0)
+    D_t, D_n = math.cos(th) * D[1] + math.sin(th) * D[2], -math.sin(th) * D[1] + math.cos(th) * D[2]
+    assert c["along_amplitude"][0] == pytest.approx(abs(D_t), rel=1e-15)
+    assert c["normal_amplitude"][0] == pytest.approx(abs(D_n), rel=1e-15)
+    assert c["radial_amplitude"][0] == pytest.approx(abs(D[0]), rel=1e-15, abs=1e-15 * abs(D_t))
+    e = ref.track_ellipse(D_t, D_n)
+    assert c["semi_major"][0] == pytest.approx(e["semi_major"], rel=1e-15)
+    assert c["tilt_deg"][0] == pytest.approx(e["tilt_deg"], rel=1e-15)
+    assert c["semi_major"][0] == pytest.approx(out["track"]["semi_major"], rel=1e-12)
+    assert c["semi_minor"][0] == pytest.approx(out["track"]["semi_minor"], rel=1e-9)
+    assert c["tilt_deg"][0] == pytest.approx(out["track"]["tilt_deg"] - 3.0, abs=1e-9)
+    assert c["throw_number"][0] == pytest.approx(out["hop"]["throw_number"], rel=1e-12)
+    assert c["semi_major_3d"][0] == pytest.approx(out["track"]["semi_major"], rel=1e-9)
+    assert c["mean_along_amplitude"] == pytest.approx(abs(D_t), rel=1e-12)
+
+
+def test_unequal_circumference():
+    d = design()
+    d["springs"]["stack"] = [{"leaf": {"thickness": 0.005}}]
+    c = ref.circumference(d)
+    assert c["azimuth_deg"].shape == (72,)
+    assert 0 < c["worst_ratio"] < 1 - 1e-4 and c["throw_min"] < c["throw_max"]
+    assert c["worst_ratio"] == pytest.approx(np.min(c["along_amplitude"]) / np.mean(c["along_amplitude"]), rel=1e-15)
+    # the three components and the 3-D ellipse carry the same motion
+    total = c["along_amplitude"] ** 2 + c["normal_amplitude"] ** 2 + c["radial_amplitude"] ** 2
+    assert np.allclose(c["semi_major_3d"] ** 2 + c["semi_minor_3d"] ** 2, total, rtol=1e-12)
+    assert np.all(c["semi_major_3d"] >= c["semi_major"] * (1 - 1e-12))
+    spots = ref.circumference(d, fraction=1.0)["dead_spots_deg"]
+    below = c["azimuth_deg"][c["along_amplitude"] < c["mean_along_amplitude"]]
+    assert 0 < spots.size < 72 and np.array_equal(spots, below)
+    assert ref.circumference(d, fraction=0.5)["dead_spots_deg"].size == 0
+    # with a base the bowl's twist is used
+    cb = ref.circumference(with_base())
+    X = ref.full_steady_state(with_base(), 2 * math.pi * 100.0)
+    D = ref.track_displacement(DESIGN, X[:6])
+    assert cb["along_amplitude"][0] == pytest.approx(abs(math.cos(math.radians(3.0)) * D[1]
+                                                         + math.sin(math.radians(3.0)) * D[2]), rel=1e-15)

@@ -41,8 +41,15 @@ __all__ = [
     "leaf_stiffness",
     "pack_stiffness",
     "stack_stiffness",
+    "stacks",
     "stiffness",
     "inertia",
+    "base_inertia",
+    "feet_stiffness",
+    "full_matrices",
+    "full_steady_state",
+    "base_response",
+    "axial_participation",
     "drive_wrench",
     "steady_state",
     "modes",
@@ -53,6 +60,7 @@ __all__ = [
     "frequency_response",
     "resonance",
     "analyze",
+    "circumference",
 ]
 
 #: Standard acceleration of gravity, m/s².
@@ -60,6 +68,13 @@ STANDARD_GRAVITY = 9.80665
 
 #: Indices of the axial degrees of freedom (θz, z) in a 6-twist.
 _AXIAL = (2, 5)
+
+#: Indices of the axial degrees of freedom (θz, z of bowl and base) in a 12-vector.
+_AXIAL_12 = (2, 5, 8, 11)
+
+#: Leaf keys a stack override may carry.
+_LEAF_KEYS = ("length", "thickness", "width", "count", "spacing",
+              "youngs_modulus", "shear_modulus", "torsion")
 
 
 # ---------------------------------------------------------------------------
@@ -317,16 +332,94 @@ def _leaf_pack(design):
     )
 
 
+def stacks(design):
+    """Resolved parameters of every spring stack (unequal stacks, extension 1).
+
+    ``design["springs"]["stack"]`` (optional) is a list of at most
+    ``springs.count`` dicts; entry i overrides stack i with any of
+
+    * ``azimuth_deg`` -- azimuth φ_i of the stack, degrees (default 360·i/n),
+    * ``radius`` -- r_i, m (default ``springs.radius``),
+    * ``incline_deg`` -- β_i, degrees (default ``springs.incline_deg``),
+    * ``height`` -- h_i, m along the bowl axis (default 0),
+    * ``leaf`` -- a dict overriding any of length, thickness, width (m),
+      count, spacing (m), youngs_modulus, shear_modulus (Pa), torsion.  The
+      defaults are the design's leaf values, except ``spacing``, whose default
+      is ``max(design's spacing, this stack's thickness)``.
+
+    Stacks beyond the list (or all of them, when ``stack`` is absent) take the
+    defaults.  When ``stack`` is absent (or None) the leaf is the design's leaf
+    verbatim, spacing included, exactly what the symmetric :func:`stiffness` uses.
+    Unknown keys are ignored.
+
+    :param design: design dict
+    :return: list of n dicts with keys azimuth_deg (deg), radius (m),
+             incline_deg (deg), height (m) and leaf (dict of the eight leaf keys)
+    :raises ValueError: if the stack list is longer than ``springs.count``
+    """
+    springs = design["springs"]
+    n = int(springs["count"])
+    base_leaf = springs["leaf"]
+    overrides = springs.get("stack")
+    explicit = overrides is not None
+    overrides = list(overrides) if explicit else []
+    if len(overrides) > n:
+        raise ValueError(f"springs.stack has {len(overrides)} entries but springs.count is {n}")
+    resolved = []
+    for i in range(n):
+        entry = (overrides[i] if i < len(overrides) else None) or {}
+        leaf_over = entry.get("leaf") or {}
+        leaf = {key: base_leaf[key] for key in _LEAF_KEYS if key != "torsion"}
+        leaf["torsion"] = base_leaf.get("torsion", "saint-venant")
+        for key in _LEAF_KEYS:
+            if key in leaf_over and key != "spacing":
+                leaf[key] = leaf_over[key]
+        if "spacing" in leaf_over:
+            leaf["spacing"] = leaf_over["spacing"]
+        elif explicit:
+            leaf["spacing"] = max(float(base_leaf["spacing"]), float(leaf["thickness"]))
+        resolved.append({
+            "azimuth_deg": float(entry.get("azimuth_deg", 360.0 * i / n)),
+            "radius": float(entry.get("radius", springs["radius"])),
+            "incline_deg": float(entry.get("incline_deg", springs["incline_deg"])),
+            "height": float(entry.get("height", 0.0)),
+            "leaf": leaf,
+        })
+    return resolved
+
+
+def _stack_list_stiffness(resolved):
+    """Plain sum of the stiffnesses of the resolved stacks about the origin."""
+    K = np.zeros((6, 6))
+    for stack in resolved:
+        leaf = stack["leaf"]
+        pack = pack_stiffness(
+            leaf["length"], leaf["thickness"], leaf["width"], leaf["count"], leaf["spacing"],
+            leaf["youngs_modulus"], leaf["shear_modulus"], leaf["torsion"],
+        )
+        Rz = rotation_z(math.radians(stack["azimuth_deg"]))
+        R = Rz @ rotation_x(math.radians(stack["incline_deg"]))
+        t = Rz @ np.array([stack["radius"], 0.0, stack["height"]])
+        K = K + transform_stiffness(pack, R, t)
+    return K
+
+
 def stiffness(design):
     """Total stiffness K of the n spring stacks about the bowl frame, eq. (9) generalised.
 
-    ``K = Σ_{i=0}^{n−1} H_i^{-T} K0 H_i^{-1}`` with ``H_i`` the rotation by
-    ``2π i / n`` about the bowl axis z.
+    Without ``springs.stack``: ``K = Σ_{i=0}^{n−1} H_i^{-T} K0 H_i^{-1}`` with
+    ``H_i`` the rotation by ``2π i / n`` about the bowl axis z.
+
+    With ``springs.stack`` (unequal stacks, see :func:`stacks`): the plain sum
+    over the n stacks of ``transform_stiffness(K_pack_i, Rz(φ_i) Rx(β_i),
+    Rz(φ_i) (r_i, 0, h_i))``, no symmetry assumed.
 
     :param design: design dict (``springs.incline_deg`` in degrees)
-    :return: K, shape (6, 6)
+    :return: K, shape (6, 6) (N·m/rad, N/rad, N/m blocks)
     """
     springs = design["springs"]
+    if springs.get("stack") is not None:
+        return _stack_list_stiffness(stacks(design))
     beta = math.radians(springs["incline_deg"])
     n = int(springs["count"])
     K0 = stack_stiffness(_leaf_pack(design), springs["radius"], beta)
@@ -337,6 +430,18 @@ def stiffness(design):
 # ---------------------------------------------------------------------------
 # Linearised dynamics (paper §V)
 # ---------------------------------------------------------------------------
+
+
+def _body_inertia(m, k, k1, c_z):
+    """Spatial inertia ``[[D, C], [Cᵀ, m I]]`` of an axisymmetric rigid body about the origin."""
+    m, k, k1, c_z = float(m), float(k), float(k1), float(c_z)
+    N = np.zeros((6, 6))
+    N[:3, :3] = np.diag([m * k1**2, m * k1**2, m * k**2])
+    C = m * skew(np.array([0.0, 0.0, c_z]))
+    N[:3, 3:] = C
+    N[3:, :3] = C.T
+    N[3:, 3:] = m * np.eye(3)
+    return N
 
 
 def inertia(design):
@@ -350,17 +455,60 @@ def inertia(design):
     :return: N, shape (6, 6) (kg·m², kg·m, kg blocks)
     """
     bowl = design["bowl"]
-    m = float(bowl["mass"])
-    k = float(bowl["radius_of_gyration"])
-    k1 = float(bowl["radius_of_gyration_tilt"])
-    c_z = float(bowl["com_height"])
-    N = np.zeros((6, 6))
-    N[:3, :3] = np.diag([m * k1**2, m * k1**2, m * k**2])
-    C = m * skew(np.array([0.0, 0.0, c_z]))
-    N[:3, 3:] = C
-    N[3:, :3] = C.T
-    N[3:, 3:] = m * np.eye(3)
-    return N
+    return _body_inertia(bowl["mass"], bowl["radius_of_gyration"],
+                         bowl["radius_of_gyration_tilt"], bowl["com_height"])
+
+
+def base_inertia(design):
+    """Spatial inertia N_B of the base about the origin, built like eqs. (29)–(31).
+
+    From ``base.mass`` m (kg), ``base.radius_of_gyration`` k (about z, m),
+    ``base.radius_of_gyration_tilt`` k1 (about a horizontal axis through the
+    origin, m) and ``base.com_height`` c_z (m).
+
+    :param design: design dict with a ``base``
+    :return: N_B, shape (6, 6) (kg·m², kg·m, kg blocks)
+    """
+    base = design["base"]
+    return _body_inertia(base["mass"], base["radius_of_gyration"],
+                         base["radius_of_gyration_tilt"], base["com_height"])
+
+
+def feet_stiffness(design):
+    """Stiffness K_f of the rubber feet about the origin (base extension).
+
+    ``base.feet.count`` point springs at ``(ρ cos(2πj/count), ρ sin(2πj/count), height)``
+    (ρ = ``feet.radius`` m, ``feet.height`` m), each with translational
+    stiffness ``diag(across, across, along)`` (N/m) in x, y, z:
+    ``K_f = Σ_j transform_stiffness(diag(0, 0, 0, across, across, along), I, p_j)``.
+
+    :param design: design dict with a ``base``
+    :return: K_f, shape (6, 6) (N·m/rad, N/rad, N/m blocks)
+    """
+    feet = design["base"]["feet"]
+    count = int(feet["count"])
+    rho, height = float(feet["radius"]), float(feet["height"])
+    across, along = float(feet["stiffness_across"]), float(feet["stiffness_along"])
+    angles = 2.0 * math.pi * np.arange(count) / count
+    positions = np.stack([rho * np.cos(angles), rho * np.sin(angles),
+                          np.full(count, height)], axis=-1)
+    K_point = np.diag([0.0, 0.0, 0.0, across, across, along])
+    return transform_stiffness(K_point, np.eye(3), positions).sum(axis=0)
+
+
+def _feet_damping(design):
+    """(η, ν_f) of the feet: loss factor (1) and viscous factor (s); 0 when absent."""
+    feet = design["base"]["feet"]
+    return float(feet.get("loss_factor", 0.0) or 0.0), float(feet.get("damping", 0.0) or 0.0)
+
+
+def _has_base(design):
+    return design.get("base") is not None
+
+
+def _is_symmetric_fixed(design):
+    """True for the original model: no base, no per-stack overrides."""
+    return not _has_base(design) and design["springs"].get("stack") is None
 
 
 def _pitch(pitch):
@@ -547,23 +695,159 @@ def _full_system(design):
     return inertia(design), stiffness(design), drive_wrench(design), float(design["drive"]["damping"])
 
 
+def full_matrices(design):
+    """Matrices of the full model: 6 DOF (fixed base) or 12 DOF (base on feet).
+
+    Fixed base: ``N`` (bowl), ``K`` = :func:`stiffness`, ``C = ν K`` (ν =
+    ``drive.damping``, s), ``H = 0``, ``W`` = :func:`drive_wrench`.
+
+    With ``design["base"]`` the coordinates are ``s = (s_bowl, s_base)``, both
+    twists about the same origin, and with ``K_s`` the springs' stiffness and
+    ``K_f`` = :func:`feet_stiffness`::
+
+        N = diag(N_bowl, N_B)
+        K = [[K_s, −K_s], [−K_s, K_s + K_f]]
+        C = ν [[K_s, −K_s], [−K_s, K_s]] + [[0, 0], [0, ν_f K_f]]
+        H = [[0, 0], [0, η K_f]]
+        W = (W, −W)            (the drive acts between bowl and base)
+
+    with ``η = feet.loss_factor`` and ``ν_f = feet.damping`` (s), each 0 when
+    absent (if both are given both are applied).  The equation of motion is
+    ``N s'' + C s' + K s = W cos ωt`` plus the structural damping ``i H`` in the
+    frequency domain.
+
+    :param design: design dict
+    :return: (N kg-blocks, K stiffness-blocks, C = damping (stiffness·s),
+              H structural damping (stiffness units), W wrench amplitude N·m/N),
+              shapes (n, n) ×4 and (n,), n = 6 or 12
+    """
+    N, K_s, W, nu = _full_system(design)
+    if not _has_base(design):
+        return N, K_s, nu * K_s, np.zeros((6, 6)), W
+    K_f = feet_stiffness(design)
+    eta, nu_f = _feet_damping(design)
+    Z = np.zeros((6, 6))
+    N12 = np.block([[N, Z], [Z, base_inertia(design)]])
+    K12 = np.block([[K_s, -K_s], [-K_s, K_s + K_f]])
+    C12 = nu * np.block([[K_s, -K_s], [-K_s, K_s]]) + np.block([[Z, Z], [Z, nu_f * K_f]])
+    H12 = np.block([[Z, Z], [Z, eta * K_f]])
+    W12 = np.concatenate([W, -W])
+    return N12, K12, C12, H12, W12
+
+
+def _general_dynamic_stiffness(N, K, C, H, omega):
+    """``Z(ω) = K + i(ωC + H) − ω² N``, broadcast over an array of ω."""
+    w = np.asarray(omega, dtype=float)[..., None, None]
+    return K + 1j * (w * C + H) - w**2 * N
+
+
+def full_steady_state(design, omega):
+    """Complex steady-state amplitude of the full model (6 or 12 DOF).
+
+    Solves ``(K + i(ωC + H) − ω² N) X = W`` with the matrices of
+    :func:`full_matrices`; for the fixed base this is :func:`steady_state`.
+    The motion is ``s = Re(X e^{iωt})``; with a base, ``X = (X_bowl, X_base)``.
+
+    :param design: design dict
+    :param omega: drive angular frequency ω, rad/s (scalar or array of shape (...))
+    :return: X, complex (rad, m), shape (n,) or (..., n), n = 6 or 12
+    """
+    N, K, C, H, W = full_matrices(design)
+    if not _has_base(design):
+        return steady_state(N, K, W, float(design["drive"]["damping"]), omega)
+    Z = _general_dynamic_stiffness(N, K, C, H, omega)
+    b = np.broadcast_to(np.asarray(W, dtype=complex), Z.shape[:-1])
+    return np.linalg.solve(Z, b[..., None])[..., 0]
+
+
+def base_response(design, frequency_hz):
+    """Motion of the base and the wrench transmitted to the floor.
+
+    With a base: the wrench the feet exert on the floor, about the origin, is
+    ``F = (K_f (1 + iη) + iω ν_f K_f) X_base`` (moment first, N·m and N).
+    Without a base (rigid, fixed base) it is the wrench the springs and the
+    drive's reaction put into the ground, ``(K + iωC) X − W = ω² N X``
+    (the same limit the feet give as they stiffen); the base twist is then 0.
+
+    ``force_amplitude = sqrt(Σ_{i=3..5} |F_i|²)`` (N), ``moment_amplitude =
+    sqrt(Σ_{i=0..2} |F_i|²)`` (N·m); ``transmissibility = force_amplitude / |A|``
+    for a finite pitch and ``moment_amplitude / |A|`` for an infinite pitch
+    (pure drive torque A, N·m).
+
+    :param design: design dict
+    :param frequency_hz: drive frequencies, Hz (scalar or array)
+    :return: dict(force_amplitude N, moment_amplitude N·m, transmissibility (1),
+             base_twist complex (rad, m) shape (..., 6), floor_wrench complex
+             (N·m, N) shape (..., 6)), leading shape that of ``frequency_hz``
+    """
+    omega = 2.0 * math.pi * np.asarray(frequency_hz, dtype=float)
+    X = full_steady_state(design, omega)
+    if _has_base(design):
+        K_f = feet_stiffness(design)
+        eta, nu_f = _feet_damping(design)
+        X_base = X[..., 6:]
+        w = omega[..., None, None]
+        Z_f = K_f * (1.0 + 1j * eta) + 1j * w * nu_f * K_f
+        F = (Z_f @ X_base[..., None])[..., 0]
+    else:
+        _, K, C, _, W = full_matrices(design)
+        X_base = np.zeros_like(X)
+        w = omega[..., None, None]
+        F = ((K + 1j * w * C) @ X[..., None])[..., 0] - W
+    force = np.sqrt(np.sum(np.abs(F[..., 3:]) ** 2, axis=-1))
+    moment = np.sqrt(np.sum(np.abs(F[..., :3]) ** 2, axis=-1))
+    A = abs(float(design["drive"]["amplitude"]))
+    infinite = math.isinf(_pitch(design["drive"]["pitch"]))
+    return {
+        "force_amplitude": force,
+        "moment_amplitude": moment,
+        "transmissibility": (moment if infinite else force) / A,
+        "base_twist": X_base,
+        "floor_wrench": F,
+    }
+
+
+def axial_participation(N, shapes):
+    """Axial participation ``Σ_{i,j∈A} φ_i N_ij φ_j`` of N-orthonormal mode shapes.
+
+    A = {2, 5} (θz, z) for 6 DOF, {2, 5, 8, 11} (θz, z of bowl and base) for 12.
+
+    :param N: inertia matrix, shape (n, n), n = 6 or 12
+    :param shapes: N-orthonormal mode shapes as columns, shape (n, m)
+    :return: participation of each mode (dimensionless, 0..1), shape (m,)
+    """
+    N = np.asarray(N, dtype=float)
+    A = list(_AXIAL if len(N) == 6 else _AXIAL_12)
+    P = np.asarray(shapes, dtype=float)[A, :]
+    return np.einsum("im,ij,jm->m", P, N[np.ix_(A, A)], P)
+
+
+def _mode_sets(N, K):
+    """(all_hz, axial_hz, shapes) of the full model; axial = participation ≥ 0.5."""
+    all_hz, shapes = modes(N, K)
+    axial_hz = all_hz[axial_participation(N, shapes) >= 0.5]
+    return all_hz, axial_hz, shapes
+
+
 def _ellipse_product(dq):
     """``ab = |det P| = |Im(conj(dy) dz)|`` from track displacements (..., 3), m²."""
     return np.abs((np.conj(dq[..., 1]) * dq[..., 2]).imag)
 
 
 def frequency_response(design, frequency_hz):
-    """Full 6-DOF steady-state response over an array of drive frequencies.
+    """Full steady-state response of the bowl over an array of drive frequencies.
 
     :param design: design dict
     :param frequency_hz: drive frequencies, Hz (scalar or array)
+    The full model is used (12 DOF with a base, see :func:`full_matrices`);
+    the quantities are those of the bowl (its absolute twist, first six).
+
     :return: dict of arrays shaped like ``frequency_hz``: "theta" (complex θz,
              rad), "z" (complex z, m), "dy", "dz" (complex track displacement,
              m), "ab" (semi_major · semi_minor of the track ellipse, m²)
     """
-    N, K, W, nu = _full_system(design)
     omega = 2.0 * math.pi * np.asarray(frequency_hz, dtype=float)
-    X = steady_state(N, K, W, nu, omega)
+    X = full_steady_state(design, omega)[..., :6]
     dq = track_displacement(design, X)
     return {
         "theta": X[..., 2],
@@ -609,6 +893,88 @@ def _resonance_grid(axial_hz, damping):
     return f[(f > 0.0) & (f <= f_max)]
 
 
+def _ab_slope_general(design, N, K, C, H, W, omega):
+    """Analytic ``d(ab)/dω`` of the bowl's track ellipse in the full model, m²·s.
+
+    ``dX/dω = −Z⁻¹ Z' X`` with ``Z = K + i(ωC + H) − ω² N`` and ``Z' = iC − 2ωN``.
+    """
+    Z = _general_dynamic_stiffness(N, K, C, H, omega)
+    X = np.linalg.solve(Z, np.asarray(W, dtype=complex))
+    dZ = 1j * C - 2.0 * omega * N
+    dX = -np.linalg.solve(Z, dZ @ X)
+    q = _track_point(design)
+    dq = np.cross(X[:3], q) + X[3:6]
+    dq_dw = np.cross(dX[:3], q) + dX[3:6]
+    g = (np.conj(dq[1]) * dq[2]).imag
+    dg = (np.conj(dq_dw[1]) * dq[2] + np.conj(dq[1]) * dq_dw[2]).imag
+    return float(np.sign(g) * dg)
+
+
+def _resonance_grid_general(centres, f_max, bandwidth):
+    """Dense frequency grid on (0, f_max], Hz, clustered around each centre frequency.
+
+    Uniform samples plus, for every centre f_n and every positive bandwidth
+    ``bandwidth(f_n)`` (a list, Hz), samples at f_n ± 1e-4 … 1e2 bandwidths.
+    """
+    grid = [np.linspace(0.0, f_max, 4001)[1:]]
+    for f_n in centres:
+        grid.append(np.array([f_n]))
+        for bw in bandwidth(f_n):
+            if bw > 0.0:
+                offsets = bw * np.logspace(-4.0, 2.0, 301)
+                grid += [f_n - offsets, f_n + offsets]
+    f = np.unique(np.concatenate(grid))
+    return f[(f > 0.0) & (f <= f_max)]
+
+
+def _refine_peak(f, ab, slope):
+    """Best grid sample of ab(f), refined as a root of the slope with Brent's method."""
+    k = int(np.argmax(ab))
+    f_res = float(f[k])
+    if 0 < k < len(f) - 1:
+        s_k = slope(f[k])
+        if s_k != 0.0:
+            brackets = [(k, k + 1), (k - 1, k)] if s_k > 0 else [(k - 1, k), (k, k + 1)]
+            for lo, hi in brackets:
+                s_lo = s_k if lo == k else slope(f[lo])
+                s_hi = s_k if hi == k else slope(f[hi])
+                if s_lo > 0.0 > s_hi:
+                    f_res = brentq(slope, float(f[lo]), float(f[hi]),
+                                   xtol=1e-14 * f_res, rtol=4.0 * np.finfo(float).eps,
+                                   maxiter=200)
+                    break
+    return float(f_res)
+
+
+def _resonance_general(design):
+    """Resonance of the full model (unequal stacks and/or a base), see :func:`resonance`."""
+    N, K, C, H, W = full_matrices(design)
+    all_hz, axial_hz, _ = _mode_sets(N, K)
+    reference_hz = axial_hz if axial_hz.size else all_hz
+    f_max = 2.0 * float(np.max(reference_hz))
+    nu = float(design["drive"]["damping"])
+    eta, nu_f = _feet_damping(design) if _has_base(design) else (0.0, 0.0)
+
+    def bandwidth(f_n):
+        w_n = 2.0 * math.pi * f_n
+        return [nu * w_n**2 / (2.0 * math.pi), nu_f * w_n**2 / (2.0 * math.pi), eta * f_n]
+
+    f = _resonance_grid_general(np.concatenate([all_hz, axial_hz]), f_max, bandwidth)
+    ab = frequency_response(design, f)["ab"]
+
+    def slope(freq):
+        return _ab_slope_general(design, N, K, C, H, W, 2.0 * math.pi * freq)
+
+    f_res = _refine_peak(f, ab, slope)
+    f_drive = float(design["drive"]["frequency_hz"])
+    f_mode = float(reference_hz[int(np.argmin(np.abs(reference_hz - f_drive)))])
+    return {
+        "frequency_hz": f_res,
+        "side": "below" if f_drive < f_mode else "above",
+        "margin": f_mode / f_drive - 1.0,
+    }
+
+
 def resonance(design):
     """Frequency of maximal track-ellipse size and the drive's side of the nearest mode (§VI).
 
@@ -619,9 +985,18 @@ def resonance(design):
     Brent's method.  ``side`` is "below" if the drive frequency f_d is below
     the nearest axial mode, else "above"; ``margin = f_mode / f_d − 1``.
 
+    With unequal stacks or a base (:func:`full_matrices`, 6 or 12 DOF) the
+    axial modes are those with axial participation ≥ 0.5
+    (:func:`axial_participation`; all modes if none qualifies), the search
+    covers ``0 < f ≤ 2 max(axial_hz)`` with the grid clustered around every
+    mode, the slope uses ``Z' = iC − 2ωN``, and side/margin refer to the axial
+    mode nearest the drive.
+
     :param design: design dict
     :return: dict(frequency_hz Hz, side str, margin)
     """
+    if not _is_symmetric_fixed(design):
+        return _resonance_general(design)
     N, K, W, nu = _full_system(design)
     N2, K2, _ = reduced_system(design)
     axial_hz, _ = modes(N2, K2)
@@ -668,6 +1043,14 @@ def _wrap_phase(angle):
 def analyze(design):
     """Full analysis of a design: stiffness, inertia, modes, response, track, resonance, hop.
 
+    For the symmetric fixed-base design, ``modes.axial_hz`` are the modes of
+    the reduced 2-DOF system.  With unequal stacks or a base the full model is
+    used (12 DOF with a base): ``stiffness.K`` and ``inertia.N`` are the full
+    6×6 or 12×12 matrices of :func:`full_matrices` (xi, gamma, u are the
+    springs' K[2,2], K[2,5], K[5,5] either way), ``modes.all_hz`` are all 6 or
+    12 modes and ``modes.axial_hz`` those with axial participation ≥ 0.5;
+    response, track and hop are those of the bowl's twist.
+
     :param design: design dict (angles in degrees, frequencies in Hz)
     :return: nested dict of Python floats / nested lists (see module docs of the project)
     """
@@ -675,12 +1058,16 @@ def analyze(design):
     omega = 2.0 * math.pi * f_drive
     track_angle = math.radians(design["bowl"]["track_angle_deg"])
 
-    N, K, W, nu = _full_system(design)
-    N2, K2, _ = reduced_system(design)
-    axial_hz, _ = modes(N2, K2)
-    all_hz, _ = modes(N, K)
-
-    X = steady_state(N, K, W, nu, omega)
+    if _is_symmetric_fixed(design):
+        N, K, W, nu = _full_system(design)
+        N2, K2, _ = reduced_system(design)
+        axial_hz, _ = modes(N2, K2)
+        all_hz, _ = modes(N, K)
+        X = steady_state(N, K, W, nu, omega)
+    else:
+        N, K, _, _, _ = full_matrices(design)
+        all_hz, axial_hz, _ = _mode_sets(N, K)
+        X = full_steady_state(design, omega)[:6]
     dq = track_displacement(design, X)
     theta, z = X[2], X[5]
     phi1, phi2 = float(np.angle(theta)), float(np.angle(z))
@@ -708,4 +1095,72 @@ def analyze(design):
         "track": {key: float(val) for key, val in track_ellipse(dq[1], dq[2]).items()},
         "resonance": resonance(design),
         "hop": hop(dq[1], dq[2], track_angle, omega),
+    }
+
+
+def circumference(design, points=72, fraction=0.5):
+    """Track motion around the whole circumference at the drive frequency.
+
+    The bowl twist X (full model, :func:`full_steady_state`) moves the track
+    point ``q = (R cos φ, R sin φ, 0)`` (R = ``bowl.track_radius``) at azimuths
+    ``φ_j = 2πj/points`` by ``D = X_θ × q + X_p``.  With the horizontal
+    tangent ``t̂ = (−sin φ, cos φ, 0)``, the radial ``r̂ = (cos φ, sin φ, 0)``
+    and θt = ``bowl.track_angle_deg``: along-track ``D_t = cos θt (D·t̂) +
+    sin θt D_z``, normal ``D_n = −sin θt (D·t̂) + cos θt D_z``, radial
+    ``D_r = D·r̂`` (plain, unconjugated products with the real unit vectors).
+
+    :param design: design dict
+    :param points: number of azimuths
+    :param fraction: dead-spot threshold as a fraction of the mean along-track amplitude
+    :return: dict of arrays over the azimuths: azimuth_deg (deg),
+             along_amplitude |D_t|, normal_amplitude |D_n|, radial_amplitude
+             |D_r| (m), semi_major, semi_minor (m) and tilt_deg (deg, from the
+             track surface toward its normal) of ``track_ellipse(D_t, D_n)``,
+             semi_major_3d, semi_minor_3d (m, singular values of the real 3×2
+             ``[Re D, −Im D]``), throw_number ``|D_n| ω²/(g cos θt)``; and
+             scalars mean_along_amplitude (m), worst_ratio = min|D_t| /
+             mean|D_t| (0 if the mean is 0), dead_spots_deg (array of the
+             azimuths with |D_t| < fraction·mean, deg), throw_min, throw_max
+    """
+    points = int(points)
+    omega = 2.0 * math.pi * float(design["drive"]["frequency_hz"])
+    theta_t = math.radians(design["bowl"]["track_angle_deg"])
+    R = float(design["bowl"]["track_radius"])
+    X = full_steady_state(design, omega)[:6]
+
+    phi = 2.0 * math.pi * np.arange(points) / points
+    c, s = np.cos(phi), np.sin(phi)
+    zero = np.zeros_like(phi)
+    q = np.stack([R * c, R * s, zero], axis=-1)
+    D = np.cross(X[:3], q) + X[3:6]
+    D_tan = -s * D[:, 0] + c * D[:, 1]
+    D_r = c * D[:, 0] + s * D[:, 1]
+    D_t = math.cos(theta_t) * D_tan + math.sin(theta_t) * D[:, 2]
+    D_n = -math.sin(theta_t) * D_tan + math.cos(theta_t) * D[:, 2]
+
+    ellipses = [track_ellipse(a, b) for a, b in zip(D_t, D_n)]
+    P = np.stack([D.real, -D.imag], axis=-1)
+    sv = np.linalg.svd(P, compute_uv=False)
+
+    along = np.abs(D_t)
+    normal = np.abs(D_n)
+    throw = normal * omega**2 / (STANDARD_GRAVITY * math.cos(theta_t))
+    azimuth_deg = 360.0 * np.arange(points) / points
+    mean = float(np.mean(along))
+    return {
+        "azimuth_deg": azimuth_deg,
+        "along_amplitude": along,
+        "normal_amplitude": normal,
+        "radial_amplitude": np.abs(D_r),
+        "semi_major": np.array([e["semi_major"] for e in ellipses]),
+        "semi_minor": np.array([e["semi_minor"] for e in ellipses]),
+        "tilt_deg": np.array([e["tilt_deg"] for e in ellipses]),
+        "semi_major_3d": sv[:, 0],
+        "semi_minor_3d": sv[:, 1],
+        "throw_number": throw,
+        "mean_along_amplitude": mean,
+        "worst_ratio": float(np.min(along)) / mean if mean > 0.0 else 0.0,
+        "dead_spots_deg": azimuth_deg[along < fraction * mean],
+        "throw_min": float(np.min(throw)),
+        "throw_max": float(np.max(throw)),
     }

@@ -183,7 +183,7 @@ fn analyze_model(model: &Model, design: &Design, axial_hz: Vec<f64>, around_opti
     let x = model.steady_state_all(design.drive_omega)?;
     let response = Response::of(model, &bowl_twist(&x), design.drive_omega);
     let track = response.ellipse();
-    let resonance = resonance(model, &axial_hz, &modes.frequencies_hz, design.drive_frequency_hz())?;
+    let resonance = resonance(model, &axial_hz, design.drive_frequency_hz())?;
     let hop = hop(response.track_y, response.track_z, design.track_angle, design.drive_omega);
     let circumference = match around_options {
         Some(o) => Some(around(&response.twist, design.track_radius, design.track_angle, design.drive_omega, o.points, o.fraction)?),

@@ -53,19 +53,40 @@ pub struct Resonance {
     pub margin: f64,
 }
 
+/// Each mode's natural frequency (Hz) and half-power bandwidth (Hz): with φ N-orthonormal,
+/// the modal loss factor is `η = (ω φᵀCφ + φᵀHφ) / ω²` and the bandwidth `η f` (for the
+/// paper's proportional damping `C = νK` this is `ν ω f`, i.e. `2ζ f`). Feet with a
+/// loss factor make some modes far wider than ν alone would.
+pub fn modal_bandwidths(model: &Model) -> Result<Vec<(f64, f64)>> {
+    let modes = model.modes()?;
+    Ok(modes
+        .frequencies_hz
+        .iter()
+        .enumerate()
+        .map(|(i, &f)| {
+            let phi = modes.shapes.column(i);
+            let omega = 2.0 * PI * f;
+            let c = (phi.transpose() * &model.viscous * phi)[(0, 0)];
+            let h = (phi.transpose() * &model.structural * phi)[(0, 0)];
+            let loss = ((omega * c + h) / (omega * omega)).max(0.0);
+            (f, loss * f)
+        })
+        .collect())
+}
+
 /// Sample frequencies (Hz) on (0, f_max]: a uniform grid plus, around each natural
-/// frequency f_n, geometric offsets from 10⁻⁴ to 10² half-power bandwidths
-/// (`Δf = 2ζ f_n = ν ω_n f_n` for proportional damping), so a peak however sharp is
-/// bracketed by samples.
-pub fn search_grid(f_max: f64, natural_hz: &[f64], damping: f64) -> Vec<f64> {
+/// frequency f_n, geometric offsets from 10⁻⁴ to 10² of its half-power bandwidth, so a
+/// peak however sharp is bracketed by samples.
+pub fn search_grid(f_max: f64, modes: &[(f64, f64)]) -> Vec<f64> {
     const UNIFORM: usize = 2000;
     let mut grid: Vec<f64> = (1..=UNIFORM).map(|i| f_max * i as f64 / UNIFORM as f64).collect();
-    for &f in natural_hz {
+    for &(f, bandwidth) in modes {
         if !(f > 0.0 && f <= f_max) {
             continue;
         }
         grid.push(f);
-        let bandwidth = damping * 2.0 * PI * f * f;
+        // An undamped mode still gets a cluster, at a relative width of 1e-9.
+        let bandwidth = bandwidth.max(1e-9 * f);
         for k in -32..=16 {
             let offset = bandwidth * 10f64.powf(k as f64 / 8.0);
             for candidate in [f - offset, f + offset] {
@@ -76,7 +97,7 @@ pub fn search_grid(f_max: f64, natural_hz: &[f64], damping: f64) -> Vec<f64> {
         }
     }
     grid.sort_by(f64::total_cmp);
-    // The axial modes recur among the six modes to round-off: merge points that close,
+    // Modes recur to round-off (the axial modes among all six): merge points that close,
     // so that neighbouring samples always bracket a distinct interval.
     grid.dedup_by(|b, a| (*b - *a).abs() <= 1e-9 * a.abs());
     grid
@@ -85,8 +106,15 @@ pub fn search_grid(f_max: f64, natural_hz: &[f64], damping: f64) -> Vec<f64> {
 /// The frequency (Hz) of the global maximum of ab over (0, f_max]: the best sample of
 /// [`search_grid`], refined to round-off as the root of the exact d(ab)/dω between its
 /// neighbours.
-pub fn peak_frequency(model: &Model, f_max: f64, natural_hz: &[f64]) -> Result<(f64, f64)> {
-    let grid = search_grid(f_max, natural_hz, model.damping);
+pub fn peak_frequency(model: &Model, f_max: f64, extra_hz: &[f64]) -> Result<(f64, f64)> {
+    let mut modes = modal_bandwidths(model)?;
+    // Frequencies given besides the model's modes (the reduced axial modes), with the
+    // bandwidth of the nearest mode.
+    for &f in extra_hz {
+        let nearest = modes.iter().copied().fold((f64::NAN, f64::NAN), |best, m| if best.0.is_nan() || (m.0 - f).abs() < (best.0 - f).abs() { m } else { best });
+        modes.push((f, if nearest.1.is_nan() { model.damping * 2.0 * PI * f * f } else { nearest.1 }));
+    }
+    let grid = search_grid(f_max, &modes);
     let mut values = Vec::with_capacity(grid.len());
     for &f in &grid {
         values.push(axes_product_and_slope(model, 2.0 * PI * f)?);
@@ -126,11 +154,9 @@ pub fn peak_frequency(model: &Model, f_max: f64, natural_hz: &[f64]) -> Result<(
 
 /// Resonance of the model: the peak of ab over 0 < f ≤ 2 × the highest axial mode, and
 /// the drive's side of and margin to the nearest axial mode.
-pub fn resonance(model: &Model, axial_hz: &[f64], all_hz: &[f64], drive_hz: f64) -> Result<Resonance> {
+pub fn resonance(model: &Model, axial_hz: &[f64], drive_hz: f64) -> Result<Resonance> {
     let f_max = 2.0 * axial_hz.iter().fold(0.0_f64, |a, &b| a.max(b));
-    let mut natural: Vec<f64> = axial_hz.to_vec();
-    natural.extend_from_slice(all_hz);
-    let (frequency_hz, peak_axes_product) = peak_frequency(model, f_max, &natural)?;
+    let (frequency_hz, peak_axes_product) = peak_frequency(model, f_max, axial_hz)?;
     let nearest_mode_hz = axial_hz
         .iter()
         .copied()
