@@ -26,8 +26,9 @@ RTOL = 1e-10
 def rtol_phase(phi):
     """Tolerance for quantities proportional to sin φ, φ = φ2 − φ1.  With light damping φ
     is small (∝ ν, and ∝ ω³ at low frequency); the core gets sin φ from nearly cancelling
-    products of its complex solution, so its relative error grows like ε/|sin φ|."""
-    return RTOL + 1e-15 / abs(math.sin(phi))
+    products of its complex solution, so its relative error grows like κ(Z)·ε/|sin φ|,
+    with the condition number κ(Z) of the dynamic stiffness up to ~1/ζ ≈ 50 near a mode."""
+    return RTOL + 1e-14 / abs(math.sin(phi))
 
 
 SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
