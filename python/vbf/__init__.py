@@ -7,7 +7,9 @@
 """
 
 from . import _core
+from .convey import convey, convey_design
 from .design import KEYS, Design
+from .fit import FitResult, fit, synthesize_sweep
 from .model import (
     Analysis,
     analyze,
@@ -24,6 +26,8 @@ from .model import (
     torsion_constant,
 )
 from .screw import adjoint, adjoint_inverse, coadjoint, rotation_x, rotation_z, skew, transform_stiffness
+from .tune import LeafTable, Sensitivities, TuneResult, leaf_table, sensitivities, tune
+from .sweep import grid, sweep
 
 __version__: str = _core.__version__
 
@@ -31,24 +35,37 @@ __all__ = [
     "KEYS",
     "Analysis",
     "Design",
+    "FitResult",
+    "LeafTable",
+    "Sensitivities",
+    "TuneResult",
     "__version__",
     "adjoint",
     "adjoint_inverse",
     "analyze",
     "coadjoint",
+    "convey",
+    "convey_design",
     "drive_wrench",
+    "fit",
     "frequency_response",
+    "grid",
     "inertia",
+    "leaf_table",
     "leaf_stiffness",
     "modes",
     "pack_stiffness",
     "rotation_x",
     "rotation_z",
+    "sensitivities",
     "skew",
     "solve_modes",
     "stack_stiffness",
     "steady_state",
     "stiffness",
+    "synthesize_sweep",
+    "sweep",
     "torsion_constant",
     "transform_stiffness",
+    "tune",
 ]

@@ -44,6 +44,59 @@ def _cmd_design(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    import time
+    from pathlib import Path
+
+    try:
+        import netCDF4  # noqa: F401
+        import xarray  # noqa: F401
+        import zarr  # noqa: F401
+    except ImportError as e:
+        raise UsageError(f"{e.name} is needed for vbf sweep: pip install 'vbf[sweep]'") from None
+    from .sweep import _partial, _run_spec, load_spec, parse_objective
+
+    spec = load_spec(args.spec)
+    objective = parse_objective(args.objective, args.where, args.top, spec["objective"])
+    out = Path(args.output)
+    if args.resume and out.suffix.lower() != ".zarr":
+        raise UsageError(f"--resume needs a Zarr output (.zarr), not {out}")
+    engine, client = args.engine, None
+    if args.scheduler:
+        from distributed import Client
+
+        engine, client = "dask", Client(args.scheduler)
+    start = time.perf_counter()
+    try:
+        plan, summary = _run_spec(spec, out, args.resume, objective, chunk=args.chunk, engine=engine, client=client, progress=sys.stderr.isatty())
+    except KeyboardInterrupt:
+        partial = _partial(out)
+        if out.suffix.lower() == ".zarr":
+            print(f"vbf: interrupted; the finished chunks are in {partial}: run again with --resume to continue", file=sys.stderr)
+        else:
+            partial.unlink(missing_ok=True)
+            print("vbf: interrupted; nothing written", file=sys.stderr)
+        return 130
+    finally:
+        if client is not None:
+            client.close()
+    elapsed = time.perf_counter() - start
+    print(f"vbf sweep: {summary.total} points ({summary.invalid} invalid) over {' × '.join(f'{k} ({n})' for k, n in zip(plan.keys, plan.shape))}")
+    print(f"  written to {out} in {elapsed:.1f} s")
+    print(f"best by {objective.describe()}:")
+    if not summary.best:
+        print("  (no valid point satisfies the objective)")
+        return 0
+    shown = [name for name in ("margin", objective.output, "axial_low_hz", "semi_major", "tilt_deg", "throw_number") if name]
+    shown = [name for name in dict.fromkeys(shown) if name in summary.best[0][2]]
+    header = ["#", *plan.keys, *shown]
+    rows = [[str(i + 1), *(f"{point[k]:.6g}" for k in plan.keys), *(f"{values[n]:.6g}" for n in shown)] for i, (_, point, values) in enumerate(summary.best)]
+    widths = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(header)]
+    for row in [header, *rows]:
+        print("  " + "  ".join(c.rjust(w) for c, w in zip(row, widths)))
+    return 0
+
+
 def _json(data: object) -> str:
     import json
 
@@ -109,6 +162,123 @@ def _cmd_transmission(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_feed(args: argparse.Namespace) -> int:
+    from .convey import convey_design
+
+    design = _load(args.design)
+    if args.resolution < 4:
+        raise UsageError(f"--resolution {args.resolution}: must be at least 4")
+    r = convey_design(design, cycles=args.cycles)
+    if args.json:
+        print(_json(r))
+    else:
+        direction = "up the track" if r["velocity_mm_s"] >= 0 else "DOWN the track"
+        print(f"feed velocity      {r['velocity_mm_s']:10.3f} mm/s ({direction})")
+        print(f"parts per minute   {r['parts_per_minute']:10.1f}")
+        print(f"regime             {r['regime']:>10}")
+        print(f"sliding            {100 * r['slide_fraction']:9.1f} % of the time (backward {100 * r['backward_fraction']:.1f} %)")
+        print(f"in flight          {100 * r['flight_fraction']:9.1f} % of the time")
+        print(f"throw number       {r['throw_number']:10.3f}  (A_n/g_n; track motion a_t {r['tangential_amplitude'] * 1e3:.4f} mm, "
+              f"a_n {r['normal_amplitude'] * 1e3:.4f} mm, δ {r['phase_deg']:.2f}°)")
+    if args.map:
+        from .plot_convey import plot_feed_map
+
+        n = args.resolution
+        plot_feed_map(design, args.map, axes=args.map_axes, resolution=(n, max(4, (3 * n) // 4)))
+        if not args.json:
+            print(f"\nmap written to {args.map}")
+    return 0
+
+
+def _mains(args: argparse.Namespace, design: Design) -> Design:
+    """--mains 50|60 [--rectified]: the drive frequency from the mains."""
+    if args.rectified and args.mains is None:
+        raise UsageError("--rectified needs --mains 50 or --mains 60")
+    if args.mains is None:
+        return design
+    from .tune import with_mains
+
+    return with_mains(design, args.mains, args.rectified)
+
+
+def _span(text: str, option: str, integer: bool = False) -> tuple[float, float]:
+    """LOW:HIGH for --range and --leaves."""
+    low, sep, high = text.partition(":")
+    try:
+        if not sep:
+            raise ValueError
+        lo, hi = (int(low), int(high)) if integer else (float(low), float(high))
+    except ValueError:
+        kind = "whole numbers" if integer else "numbers"
+        raise UsageError(f"{option} {text!r}: expected LOW:HIGH with {kind}") from None
+    if lo > hi or (lo == hi and not integer):
+        raise UsageError(f"{option} {text!r}: LOW must be below HIGH")
+    return lo, hi
+
+
+def _cmd_tune(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .tune import leaf_table, sensitivities, tune
+
+    if args.param is None and args.leaves is None and not args.sensitivities:
+        raise UsageError("give --param KEY to tune (or --leaves, --sensitivities)")
+    if args.output and args.param is None:
+        raise UsageError("-o/--output needs --param KEY")
+    if args.mains is not None and args.param == "drive.frequency_hz":
+        raise UsageError("--mains sets drive.frequency_hz: tune another key")
+    design = _mains(args, _load(args.design))
+    target = None if args.max_area else (0.08 if args.margin is None else args.margin)
+    sections = []
+    if args.leaves is not None:
+        counts = None
+        if args.leaves:
+            lo, hi = _span(args.leaves, "--leaves", integer=True)
+            counts = range(int(lo), int(hi) + 1)
+        sections.append(leaf_table(design, counts, margin=target).report())
+    if args.sensitivities:
+        sections.append(sensitivities(design).report())
+    if args.param is not None:
+        bounds = _span(args.range, "--range") if args.range else None
+        objective = "max-area" if args.max_area else "margin"
+        result = tune(design, args.param, margin=target, objective=objective, bounds=bounds, keep_gap=args.keep_gap)
+        text = result.report()
+        if args.output:
+            Path(args.output).write_text(result.design.to_toml(), encoding="utf-8")
+            text += f"\n\ntuned design written to {args.output}"
+        sections.append(text)
+    print("\n\n".join(sections))
+    return 0
+
+
+def _cmd_sensitivities(args: argparse.Namespace) -> int:
+    from .tune import sensitivities
+
+    print(sensitivities(_mains(args, _load(args.design)), sort=args.sort).report())
+    return 0
+
+
+def _cmd_fit(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    try:
+        import scipy.optimize  # noqa: F401
+    except ImportError:
+        raise UsageError("scipy is needed for vbf fit: pip install scipy") from None
+    from .fit import DEFAULT_PARAMETERS, fit
+
+    design = _load(args.design)
+    result = fit(design, args.data, parameters=args.param or DEFAULT_PARAMETERS)
+    print(result.report())
+    if args.output:
+        Path(args.output).write_text(result.design.to_toml(), encoding="utf-8")
+        print(f"\nfitted design written to {args.output}")
+    if args.plot:
+        result.plot(args.plot)
+        print(f"\nplot written to {args.plot}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="vbf", description="Vibratory bowl feeders from first principles.")
     parser.add_argument("--version", action="version", version=f"vbf {__version__}")
@@ -145,6 +315,56 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="FILE.png", help="transmissibility against frequency")
     p.add_argument("--json", action="store_true")
     p.set_defaults(run=_cmd_transmission)
+
+    p = sub.add_parser("sweep", help="evaluate a grid of designs (a spec file) into .zarr, .nc or .csv and list the best")
+    p.add_argument("spec", metavar="SPEC.toml", help="the design and the axes (see docs/sweeps.md)")
+    p.add_argument("-o", "--output", required=True, metavar="OUT", help="output file: .zarr, .nc or .csv (by extension)")
+    p.add_argument("--resume", action="store_true", help="continue an interrupted .zarr run without recomputing its finished chunks")
+    p.add_argument("--objective", metavar="OBJ", help="margin=TARGET, max:OUTPUT or min:OUTPUT (default: the spec's, else max:semi_major)")
+    p.add_argument("--where", action="append", default=[], metavar="OUTPUT=LOW:HIGH", help="keep only points with OUTPUT in [LOW, HIGH] (repeatable)")
+    p.add_argument("--top", type=int, metavar="N", help="how many of the best designs to list (default 5)")
+    p.add_argument("--chunk", type=int, metavar="POINTS", help="points per chunk (default 1048576)")
+    p.add_argument("--engine", choices=["local", "dask"], default="local", help="run chunks here, or as dask tasks on a local cluster")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run chunks on this dask.distributed scheduler")
+    p.set_defaults(run=_cmd_sweep)
+
+    p = sub.add_parser("feed", help="feed rate of the design's parts (its [part] table): velocity, parts per minute, regime")
+    p.add_argument("design", nargs="?", metavar="DESIGN.toml", help="design file with a [part] table")
+    p.add_argument("--map", metavar="FILE.png", help="draw the feed over drive amplitude × frequency, and against amplitude")
+    p.add_argument("--map-axes", choices=["drive", "throw"], default="drive", help="map over drive amplitude × frequency (default) or throw number × vibration angle")
+    p.add_argument("--resolution", type=int, default=81, metavar="N", help="map points along the amplitude axis (default 81)")
+    p.add_argument("--cycles", type=int, default=1000, metavar="N", help="cycle budget of the simulation (default 1000)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(run=_cmd_feed)
+    p = sub.add_parser("tune", help="tune one key to a margin above the drive (or to maximal track area); --leaves, --sensitivities")
+    p.add_argument("design", nargs="?", metavar="DESIGN.toml", help="design file (default: the built-in design)")
+    p.add_argument("--param", metavar="KEY", help="the design key to solve for, e.g. springs.leaf.thickness")
+    goal = p.add_mutually_exclusive_group()
+    goal.add_argument("--margin", type=float, metavar="M", help="working mode at f_drive × (1 + M) (default 0.08)")
+    goal.add_argument("--max-area", action="store_true", help="maximise the track ellipse's area at the drive frequency instead")
+    p.add_argument("--mains", type=int, choices=[50, 60], help="drive from the mains: drive.frequency_hz = 50 or 60 Hz")
+    p.add_argument("--rectified", action="store_true", help="with --mains: a rectified drive, at twice the mains frequency")
+    p.add_argument("--range", metavar="LOW:HIGH", help="search KEY over [LOW, HIGH] (default: 1/10 to 10 × its value)")
+    p.add_argument("--keep-gap", action="store_true", help="tuning springs.leaf.thickness: move the spacing with it (same spacers)")
+    p.add_argument("--leaves", nargs="?", const="", metavar="MIN:MAX", help="table of working mode, margin and stroke for each leaf count")
+    p.add_argument("--sensitivities", action="store_true", help="also print the sensitivities (as vbf sensitivities)")
+    p.add_argument("-o", "--output", metavar="TUNED.toml", help="write the tuned design")
+    p.set_defaults(run=_cmd_tune)
+
+    p = sub.add_parser("sensitivities", help="derivatives of the working mode and the stroke with respect to every numeric key")
+    p.add_argument("design", nargs="?", metavar="DESIGN.toml", help="design file (default: the built-in design)")
+    p.add_argument("--sort", choices=["frequency", "stroke"], default="frequency", help="order by the elasticity of the working mode (default) or of the stroke")
+    p.add_argument("--mains", type=int, choices=[50, 60], help="drive from the mains: drive.frequency_hz = 50 or 60 Hz")
+    p.add_argument("--rectified", action="store_true", help="with --mains: a rectified drive, at twice the mains frequency")
+    p.set_defaults(run=_cmd_sensitivities)
+
+    p = sub.add_parser("fit", help="fit design keys (default: drive.damping, bowl.radius_of_gyration) to a measured frequency sweep")
+    p.add_argument("design", metavar="DESIGN.toml", help="design file: the starting values")
+    p.add_argument("data", metavar="DATA.csv", help="columns frequency_hz and any of theta_amplitude, z_amplitude, track_amplitude, phase_difference (optional <column>_std)")
+    p.add_argument("--param", action="extend", nargs="+", metavar="KEY", help="keys to fit (repeatable; default drive.damping bowl.radius_of_gyration)")
+    p.add_argument("--plot", metavar="FILE.png", help="draw the fitted curves against the data")
+    p.add_argument("-o", "--output", metavar="FITTED.toml", help="write the fitted design")
+    p.set_defaults(run=_cmd_fit)
     return parser
 
 
@@ -153,14 +373,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.run(args))
+    except BrokenPipeError:  # e.g. `vbf sensitivities | head`: the reader has all it wants
+        sys.stderr.close()
+        return 0
     except (ValueError, TypeError, UsageError, OSError) as e:
         print(f"vbf: error: {e}", file=sys.stderr)
         return 2
     except ImportError as e:
         print(f"vbf: error: {e.name or e} is needed for this command: pip install 'vbf[plot]'", file=sys.stderr)
         return 2
-    except BrokenPipeError:  # pragma: no cover - e.g. `vbf analyze | head`
-        return 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -11,7 +11,7 @@
 use crate::design::Design;
 use crate::error::{Result, VbfError};
 use crate::layout::{feet_stiffness, FullDesign};
-use crate::response::{modes, AxialSystem, Modes, C64};
+use crate::response::{modes, AxialSystem, EquilibratedLu, Modes, C64};
 use crate::track::point_displacement;
 use nalgebra::{DMatrix, DVector, Matrix2, Matrix6, Vector2, Vector3, Vector6};
 
@@ -146,9 +146,7 @@ impl Model {
             return Err(VbfError::invalid("omega", omega, "must be finite and ≥ 0"));
         }
         let rhs = self.wrench.map(|v| C64::new(v, 0.0));
-        let x = self
-            .dynamic_stiffness(omega)
-            .lu()
+        let x = EquilibratedLu::new(self.dynamic_stiffness(omega))
             .solve(&rhs)
             .ok_or_else(|| VbfError::model(format!("the dynamic stiffness is singular at ω = {omega} rad/s")))?;
         if x.iter().any(|v| !(v.re.is_finite() && v.im.is_finite())) {

@@ -5,13 +5,13 @@
 use crate::error::{Result, VbfError};
 use crate::model::{bowl_twist, Model};
 use crate::numeric::brent_root;
-use crate::response::C64;
+use crate::response::{EquilibratedLu, C64};
 use std::f64::consts::PI;
 
 /// `ab(ω)` and its derivative `d(ab)/dω`, exact (no finite differences):
 /// `X = Z⁻¹W`, `X' = −Z⁻¹ Z' X` with `Z' = iC − 2ωN` (`C = νK`), and `ab = |Im(d̄y dz)|`.
 pub fn axes_product_and_slope(model: &Model, omega: f64) -> Result<(f64, f64)> {
-    let lu = model.dynamic_stiffness(omega).lu();
+    let lu = EquilibratedLu::new(model.dynamic_stiffness(omega));
     let w = model.wrench.map(|v| C64::new(v, 0.0));
     let singular = || VbfError::model(format!("the dynamic stiffness is singular at ω = {omega} rad/s"));
     let x = lu.solve(&w).ok_or_else(singular)?;

@@ -74,6 +74,34 @@ pub fn dynamic_stiffness(inertia: &DMatrix<f64>, stiffness: &DMatrix<f64>, dampi
     DMatrix::from_fn(inertia.nrows(), inertia.ncols(), |i, j| c * stiffness[(i, j)] - omega * omega * inertia[(i, j)])
 }
 
+/// `Z X = B` for several right-hand sides, with `Z` equilibrated first: `S Z S y = S B`,
+/// `X = S y`, `S = diag(1/√|Z_ii|)`. Rotations (rad) and translations (m) give Z entries
+/// that differ by orders of magnitude (ξ/u ≈ r²); equilibration keeps partial pivoting
+/// from losing the phase of nearly in-phase components — the ones `ab` (and the
+/// semi-minor axis) are made of — to that scaling.
+pub struct EquilibratedLu {
+    scale: DVector<f64>,
+    lu: nalgebra::LU<C64, nalgebra::Dyn, nalgebra::Dyn>,
+}
+
+impl EquilibratedLu {
+    pub fn new(z: DMatrix<C64>) -> EquilibratedLu {
+        let n = z.nrows();
+        let scale = DVector::from_fn(n, |i, _| {
+            let d = z[(i, i)].norm();
+            if d > 0.0 && d.is_finite() { 1.0 / d.sqrt() } else { 1.0 }
+        });
+        let scaled = DMatrix::from_fn(n, n, |i, j| z[(i, j)] * (scale[i] * scale[j]));
+        EquilibratedLu { scale, lu: scaled.lu() }
+    }
+
+    pub fn solve(&self, rhs: &DVector<C64>) -> Option<DVector<C64>> {
+        let scaled = DVector::from_fn(rhs.len(), |i, _| rhs[i] * self.scale[i]);
+        let y = self.lu.solve(&scaled)?;
+        Some(DVector::from_fn(y.len(), |i, _| y[i] * self.scale[i]))
+    }
+}
+
 /// The complex amplitude `X` of the steady state under `W cos ωt`: solves `Z(ω) X = W`.
 pub fn steady_state(
     inertia: &DMatrix<f64>,
@@ -96,8 +124,7 @@ pub fn steady_state(
     }
     let z = dynamic_stiffness(inertia, stiffness, damping, omega);
     let rhs = wrench.map(|w| C64::new(w, 0.0));
-    let x = z
-        .lu()
+    let x = EquilibratedLu::new(z)
         .solve(&rhs)
         .ok_or_else(|| VbfError::model(format!("the dynamic stiffness is singular at ω = {omega} rad/s (undamped resonance)")))?;
     if x.iter().any(|v| !v.re.is_finite() || !v.im.is_finite()) {

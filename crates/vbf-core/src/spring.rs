@@ -183,7 +183,19 @@ pub fn symmetric_stiffness(stack: &Matrix6<f64>, count: usize) -> Result<Matrix6
     }
     // Symmetrise: the sum is symmetric in exact arithmetic; this removes round-off
     // asymmetry so that downstream symmetric eigen-solvers see an exactly symmetric K.
-    Ok((total + total.transpose()) * 0.5)
+    let mut k = (total + total.transpose()) * 0.5;
+    // The n-fold symmetry (n ≥ 2: the rotation by π is enough) makes the couplings between
+    // the axial pair (θz, z) and the four off-axis coordinates vanish exactly (eqs. 14–16).
+    // Summation leaves round-off of ~1e-16·|K| there, which would drive a spurious off-axis
+    // motion and, through it, corrupt the small phase difference that the track ellipse's
+    // minor axis is made of. Set the zeros the symmetry guarantees.
+    for axial in [2, 5] {
+        for off in [0, 1, 3, 4] {
+            k[(axial, off)] = 0.0;
+            k[(off, axial)] = 0.0;
+        }
+    }
+    Ok(k)
 }
 
 #[cfg(test)]

@@ -1,0 +1,731 @@
+"""Identification: fitting design parameters to a measured frequency sweep.
+
+The paper (§VIII) expects experiments to identify "model parameters which are
+difficult to predict from simple measurements, such as the damping factor ν and the
+radius of gyration k". :func:`fit` does that by nonlinear least squares
+(``scipy.optimize.least_squares``), the model's response at each measured frequency
+computed by the Rust core (:func:`vbf.frequency_response`).
+
+A sweep holds a column ``frequency_hz`` (Hz, > 0) and any of
+
+- ``theta_amplitude``: |θz|, the amplitude of the bowl's rotation about its axis, rad;
+- ``z_amplitude``: |z|, the amplitude of its axial motion, m;
+- ``track_amplitude``: the semi-major axis of the track ellipse at the track radius, m;
+- ``phase_difference``: φ2 − φ1, the phase of z minus that of θz, rad;
+
+each optionally with a standard deviation column ``<column>_std`` (same units).
+
+Residuals: (model − data)/std where the std is given; otherwise log(model/data) for
+amplitudes (the relative error, to first order) and the error in radians for the
+phase (wrapped to (−π, π]), all with one common, unknown noise level estimated from
+the residuals.
+Positive parameters (those whose negative the design rejects) are fitted in log space.
+
+Note: ``vbf.fit`` is this module's function; import the module's other names with
+``from vbf.fit import ...``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Optional, Sequence, Union
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .design import KEYS, Design
+from .model import frequency_response
+from .tune import _ZERO_SCALE, _check_key
+
+__all__ = ["DATA_COLUMNS", "FitResult", "Sweep", "fit", "load_sweep", "save_sweep", "synthesize_sweep"]
+
+#: The measured columns a sweep may hold (besides ``frequency_hz``), and their units.
+DATA_COLUMNS: dict[str, str] = {
+    "theta_amplitude": "rad",
+    "z_amplitude": "m",
+    "track_amplitude": "m",
+    "phase_difference": "rad",
+}
+_AMPLITUDES = ("theta_amplitude", "z_amplitude", "track_amplitude")
+_KEY_BY_NAME = {k["name"]: k for k in KEYS}
+DEFAULT_PARAMETERS = ("drive.damping", "bowl.radius_of_gyration")
+
+
+def _wrap(phi: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Angles to (−π, π]."""
+    w = np.mod(phi + np.pi, 2 * np.pi) - np.pi
+    return np.where(w <= -np.pi, w + 2 * np.pi, w)
+
+
+def model_columns(design: Design, frequency_hz: ArrayLike) -> dict[str, NDArray[np.float64]]:
+    """The sweep's columns as the model gives them, at each frequency (Hz)."""
+    r = frequency_response(design, np.asarray(frequency_hz, dtype=np.float64))
+    theta, z = r["theta"], r["z"]
+    return {
+        "theta_amplitude": np.abs(theta),
+        "z_amplitude": np.abs(z),
+        "track_amplitude": np.asarray(r["semi_major"], dtype=np.float64),
+        "phase_difference": _wrap(np.angle(z) - np.angle(theta)),
+    }
+
+
+# ---------------------------------------------------------------------- sweeps
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A checked frequency sweep: ``frequency_hz`` (Hz), the measured ``values`` by
+    column, and the standard deviations ``stds`` of the columns that have them."""
+
+    frequency_hz: NDArray[np.float64]
+    values: dict[str, NDArray[np.float64]]
+    stds: dict[str, NDArray[np.float64]]
+    source: str = "data"
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        return tuple(self.values)
+
+    @property
+    def size(self) -> int:
+        """The number of measured values (residuals)."""
+        return sum(len(v) for v in self.values.values())
+
+    def to_dict(self) -> dict[str, NDArray[np.float64]]:
+        out = {"frequency_hz": self.frequency_hz}
+        for c, v in self.values.items():
+            out[c] = v
+            if c in self.stds:
+                out[f"{c}_std"] = self.stds[c]
+        return out
+
+
+def _valid_columns() -> str:
+    return "frequency_hz and any of " + ", ".join(DATA_COLUMNS) + " (each with an optional <column>_std)"
+
+
+def _read_csv(path: Path) -> tuple[dict[str, list[float]], dict[str, list[int]]]:
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except OSError as e:
+        raise ValueError(f"{path}: cannot read: {e.strerror}") from None
+    header: Optional[list[str]] = None
+    columns: dict[str, list[float]] = {}
+    lines: dict[str, list[int]] = {}
+    for number, row in enumerate(csv.reader(text.splitlines()), start=1):
+        if not row or all(not cell.strip() for cell in row) or row[0].lstrip().startswith("#"):
+            continue
+        if header is None:
+            header = [cell.strip() for cell in row]
+            if len(set(header)) != len(header):
+                duplicate = next(h for h in header if header.count(h) > 1)
+                raise ValueError(f"{path}, line {number}: column {duplicate!r} appears twice")
+            columns = {h: [] for h in header}
+            lines = {h: [] for h in header}
+            continue
+        if len(row) != len(header):
+            raise ValueError(f"{path}, line {number}: {len(row)} values for {len(header)} columns ({', '.join(header)})")
+        for name, cell in zip(header, row):
+            try:
+                columns[name].append(float(cell))
+            except ValueError:
+                raise ValueError(f"{path}, line {number}: column {name}: {cell.strip()!r} is not a number") from None
+            lines[name].append(number)
+    if header is None:
+        raise ValueError(f"{path}: empty: expected a header row with {_valid_columns()}")
+    return columns, lines
+
+
+def load_sweep(data: Union[str, Path, Sweep, Mapping[str, ArrayLike], NDArray[Any]], source: Optional[str] = None) -> Sweep:
+    """A checked :class:`Sweep` from a CSV path (a header row of column names; lines
+    starting with ``#`` are comments), a mapping of columns, or a numpy structured
+    array. Raises ValueError naming the column: no ``frequency_hz``, an unknown column,
+    a non-numeric or non-finite value, a frequency ≤ 0, a std ≤ 0, no measured column."""
+    if isinstance(data, Sweep):
+        return data
+    rows: Optional[dict[str, list[int]]] = None
+    if isinstance(data, (str, Path)):
+        path = Path(data)
+        source = source or str(path)
+        raw, rows = _read_csv(path)
+        columns: dict[str, NDArray[np.float64]] = {k: np.asarray(v, dtype=np.float64) for k, v in raw.items()}
+    else:
+        source = source or "data"
+        names: Iterable[str]
+        if isinstance(data, np.ndarray) and data.dtype.names is not None:
+            names = data.dtype.names
+        elif hasattr(data, "keys"):
+            names = list(data.keys())  # type: ignore[union-attr]
+        else:
+            raise TypeError(f"{source}: expected a CSV path, a mapping of columns or a structured array, got {type(data).__name__}")
+        columns = {}
+        for name in names:
+            try:
+                columns[str(name)] = np.asarray(data[name], dtype=np.float64).reshape(-1)  # type: ignore[index]
+            except (TypeError, ValueError):
+                raise ValueError(f"{source}: column {name}: values must be numbers") from None
+    if "frequency_hz" not in columns:
+        raise ValueError(f"{source}: no frequency_hz column (columns: {', '.join(columns) or 'none'}); expected {_valid_columns()}")
+    unknown = [c for c in columns if c != "frequency_hz" and c not in DATA_COLUMNS and not (c.endswith("_std") and c[:-4] in DATA_COLUMNS)]
+    if unknown:
+        raise ValueError(f"{source}: unknown column {unknown[0]!r}; expected {_valid_columns()}")
+    def where(name: str, i: int) -> str:
+        return f"line {rows[name][i]}" if rows is not None else f"row {i}"
+
+    def first(name: str, bad: NDArray[np.bool_], what: str) -> None:
+        if np.any(bad):
+            i = int(np.flatnonzero(bad)[0])
+            raise ValueError(f"{source}: column {name}: {float(columns[name][i])!r} at {where(name, i)}: {what}")
+
+    n = len(columns["frequency_hz"])
+    for name, v in columns.items():
+        if len(v) != n:
+            raise ValueError(f"{source}: column {name} has {len(v)} values, frequency_hz has {n}")
+        bad = np.flatnonzero(~np.isfinite(v))
+        if bad.size:
+            raise ValueError(f"{source}: column {name}: non-finite value {float(v[bad[0]])!r} at {where(name, int(bad[0]))}")
+    for c in DATA_COLUMNS:
+        if f"{c}_std" in columns and c not in columns:
+            raise ValueError(f"{source}: column {c}_std without {c}")
+    values = {c: columns[c] for c in DATA_COLUMNS if c in columns}
+    if not values:
+        raise ValueError(f"{source}: no measured column: expected any of {', '.join(DATA_COLUMNS)} besides frequency_hz")
+    if n == 0:
+        raise ValueError(f"{source}: no data rows")
+    f = columns["frequency_hz"]
+    first("frequency_hz", f <= 0, "must be > 0 Hz")
+    stds = {}
+    for c in values:
+        s = columns.get(f"{c}_std")
+        if s is not None:
+            first(f"{c}_std", s <= 0, "a standard deviation must be > 0")
+            stds[c] = s
+    for c in _AMPLITUDES:
+        if c in values and c not in stds:
+            first(c, values[c] <= 0, f"amplitudes must be > 0 to be weighted by their relative error (or give {c}_std)")
+    return Sweep(f, values, stds, source)
+
+
+def save_sweep(data: Union[Sweep, Mapping[str, ArrayLike]], path: Union[str, Path]) -> None:
+    """Write a sweep as CSV (the layout :func:`load_sweep` reads), full precision."""
+    sweep = load_sweep(data)
+    table = sweep.to_dict()
+    with open(path, "w", newline="", encoding="utf-8") as out:
+        writer = csv.writer(out)
+        writer.writerow(list(table))
+        for i in range(len(sweep.frequency_hz)):
+            writer.writerow([repr(float(v[i])) for v in table.values()])
+
+
+def synthesize_sweep(
+    design: Design,
+    frequency_hz: ArrayLike,
+    noise: float = 0.0,
+    *,
+    phase_noise: Optional[float] = None,
+    seed: Optional[int] = None,
+    columns: Sequence[str] = ("theta_amplitude", "z_amplitude", "phase_difference"),
+    stds: bool = True,
+) -> dict[str, NDArray[np.float64]]:
+    """A measured sweep as the model predicts it for ``design``, with noise.
+
+    Amplitudes get Gaussian noise of standard deviation ``noise`` × the true value
+    (relative); the phase difference gets Gaussian noise of ``phase_noise`` rad
+    (default: ``noise``). With ``stds`` and nonzero noise, the ``<column>_std`` columns
+    hold those standard deviations. ``seed`` makes it reproducible.
+
+    >>> data = synthesize_sweep(Design.default(), [100.0, 110.0], noise=0.01, seed=1)
+    >>> sorted(data)[:3]
+    ['frequency_hz', 'phase_difference', 'phase_difference_std']
+    """
+    if not isinstance(design, Design):
+        raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
+    f = np.asarray(frequency_hz, dtype=np.float64).reshape(-1)
+    if not (math.isfinite(noise) and noise >= 0):
+        raise ValueError(f"noise = {noise!r}: must be ≥ 0 (relative)")
+    phase_noise = noise if phase_noise is None else phase_noise
+    if not (math.isfinite(phase_noise) and phase_noise >= 0):
+        raise ValueError(f"phase_noise = {phase_noise!r}: must be ≥ 0 rad")
+    for c in columns:
+        if c not in DATA_COLUMNS:
+            raise ValueError(f"unknown column {c!r}; expected any of {', '.join(DATA_COLUMNS)}")
+    rng = np.random.default_rng(seed)
+    true = model_columns(design, f)
+    out: dict[str, NDArray[np.float64]] = {"frequency_hz": f}
+    for c in columns:
+        if c == "phase_difference":
+            sd = np.full_like(f, phase_noise)
+            out[c] = _wrap(true[c] + sd * rng.standard_normal(f.shape))
+        else:
+            sd = noise * true[c]
+            out[c] = true[c] + sd * rng.standard_normal(f.shape)
+        if stds and np.all(sd > 0):
+            out[f"{c}_std"] = sd
+    return out
+
+
+# ---------------------------------------------------------------------- parameters
+
+
+@dataclass
+class _Parameter:
+    key: str
+    start: float
+    log: bool
+    lower: float  # bounds of the fitted variable u (log or linear)
+    upper: float
+
+    def value(self, u: float) -> float:
+        return math.exp(u) if self.log else u
+
+    def variable(self, x: float) -> float:
+        return math.log(x) if self.log else x
+
+    @property
+    def scale(self) -> float:
+        if self.start != 0:
+            return abs(self.start)
+        return _ZERO_SCALE.get(_KEY_BY_NAME[self.key]["unit"], 1.0)
+
+
+def _valid(design: Design, key: str, value: float) -> bool:
+    try:
+        d = design.replace(**{key: value})
+        frequency_response(d, np.array([float(d["drive.frequency_hz"])]))
+        return True
+    except ValueError:
+        return False
+
+
+def _parameter(design: Design, key: str) -> _Parameter:
+    info = _check_key(design, key, "fitted")
+    if info["kind"] == "count":
+        raise ValueError(f"{key} is a whole number: it cannot be fitted by least squares (fit with each value in turn, or use vbf.tune)")
+    raw = design[key]
+    if isinstance(raw, str) or not math.isfinite(float(raw)):
+        raise ValueError(f"{key} = {raw!r}: an infinite pitch cannot be fitted; start from a finite value")
+    x = float(raw)
+    log = x > 0 and not _valid(design, key, -x)
+    # The searched range: 10⁻³ to 10³ times the start (log), or ±10³ of its scale (linear),
+    # ending where the design's checks do (found by bisection).
+    if log:
+        lo_x, hi_x = x * 1e-3, x * 1e3
+    else:
+        s = abs(x) if x != 0 else _ZERO_SCALE.get(info["unit"], 1.0)
+        lo_x, hi_x = x - 1e3 * s, x + 1e3 * s
+
+    def edge(good: float, bad: float) -> float:
+        if _valid(design, key, bad):
+            return bad
+        for _ in range(200):
+            mid = math.copysign(math.sqrt(good * bad), good) if log else 0.5 * (good + bad)
+            if abs(mid - good) <= 1e-9 * max(abs(good), 1e-300):
+                break
+            if _valid(design, key, mid):
+                good = mid
+            else:
+                bad = mid
+        return good
+
+    lo = edge(x, lo_x)
+    hi = edge(x, hi_x)
+    # Stay a hair inside the range, where every value is valid.
+    p = _Parameter(key, x, log, 0.0, 0.0)
+    ul, uh, u0 = p.variable(lo), p.variable(hi), p.variable(x)
+    margin = 1e-9 * max(1.0, abs(uh - ul))
+    p.lower = min(ul + margin, u0)
+    p.upper = max(uh - margin, u0)
+    if p.lower == p.upper:
+        raise ValueError(f"{key} = {x!r}: no room to vary it within the design's checks")
+    return p
+
+
+# ---------------------------------------------------------------------- results
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """The outcome of :func:`fit`; ``result[key]`` is the estimate of ``key``.
+
+    - ``estimates``, ``standard_errors`` (units of the key) and ``relative_errors``
+      (standard error / |estimate|; for log-space parameters the standard error of
+      the log): NaN for an undetermined parameter;
+    - ``undetermined``: the parameters the data cannot determine, each held at its
+      start value (the design's own) while the others were fitted, with the reason in
+      ``reasons``; ``determined[key]`` is the flag;
+    - ``correlation``: the correlation matrix of the estimates, in ``parameters``
+      order (NaN rows and columns for undetermined parameters);
+    - ``design``: the design with the estimates (undetermined ones at their start);
+    - ``chi2`` (sum of squared weighted residuals), ``dof`` (values − fitted
+      parameters), ``residual_scale`` (√(χ²/dof): the noise level in the residuals'
+      units when no stds are given, ~1 when the stds are right); ``weighted``: whether
+      every column came with stds (the standard errors are then not rescaled);
+    - ``sweep``: the data; ``nfev``: model evaluations; ``message`` from the solver.
+    """
+
+    parameters: tuple[str, ...]
+    start: dict[str, float]
+    estimates: dict[str, float]
+    standard_errors: dict[str, float]
+    relative_errors: dict[str, float]
+    log_space: dict[str, bool]
+    undetermined: tuple[str, ...]
+    reasons: dict[str, str]
+    correlation: NDArray[np.float64]
+    design: Design
+    start_design: Design
+    sweep: Sweep
+    chi2: float
+    dof: int
+    residual_scale: float
+    weighted: bool
+    nfev: int
+    message: str
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def determined(self) -> dict[str, bool]:
+        return {k: k not in self.undetermined for k in self.parameters}
+
+    def __getitem__(self, key: str) -> float:
+        return self.estimates[key]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "parameters": {
+                k: {
+                    "start": self.start[k],
+                    "estimate": self.estimates[k],
+                    "standard_error": self.standard_errors[k],
+                    "relative_error": self.relative_errors[k],
+                    "determined": k not in self.undetermined,
+                    "reason": self.reasons.get(k, ""),
+                    "log_space": self.log_space[k],
+                }
+                for k in self.parameters
+            },
+            "correlation": self.correlation.tolist(),
+            "chi2": self.chi2,
+            "dof": self.dof,
+            "residual_scale": self.residual_scale,
+            "weighted": self.weighted,
+            "nfev": self.nfev,
+        }
+
+    def report(self) -> str:
+        s = self.sweep
+        f = s.frequency_hz
+        cols = ", ".join(f"{c}{' ± std' if c in s.stds else ''}" for c in s.columns)
+        lines = [
+            f"vbf fit: {len(f)} frequencies ({f.min():g} to {f.max():g} Hz) from {s.source}: {cols}",
+            "",
+            f"  {'parameter':<28} {'start':>12} {'estimate':>14} {'std. error':>12} {'relative':>9}  unit",
+        ]
+        for k in self.parameters:
+            unit = _KEY_BY_NAME[k]["unit"]
+            if k in self.undetermined:
+                lines.append(f"  {k:<28} {self.start[k]:12.6g} {'UNDETERMINED':>14} {'':>12} {'':>9}  {unit}")
+            else:
+                lines.append(
+                    f"  {k:<28} {self.start[k]:12.6g} {self.estimates[k]:14.8g} {self.standard_errors[k]:12.3g} {100 * self.relative_errors[k]:8.3g}%  {unit}"
+                )
+        for k in self.undetermined:
+            lines.append(f"  ! {k}: undetermined by these data ({self.reasons[k]}); held at its start value {self.start[k]:g}")
+        free = [k for k in self.parameters if k not in self.undetermined]
+        if len(free) > 1:
+            lines += ["", "  correlation"]
+            idx = [self.parameters.index(k) for k in free]
+            for i, k in zip(idx, free):
+                lines.append(f"    {k:<28} " + " ".join(f"{self.correlation[i, j]:+8.4f}" for j in idx))
+        lines.append("")
+        if self.weighted and self.dof == 0:
+            lines.append(f"  χ² = {self.chi2:.4g} for 0 degrees of freedom (as many values as parameters: nothing left to check the stds)")
+        elif self.weighted:
+            lines.append(f"  χ² = {self.chi2:.4g} for {self.dof} degrees of freedom (χ²/dof = {self.chi2 / self.dof:.3g}; ~1 if the stds are right)")
+        else:
+            lines.append(
+                f"  no stds given: residuals are relative errors (log ratios) of amplitudes and radians of phase; their scale {self.residual_scale:.3g} "
+                f"({self.dof} degrees of freedom) scales the standard errors"
+            )
+        for note in self.notes:
+            lines.append(f"  note: {note}")
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.report()
+
+    def curves(self, frequency_hz: ArrayLike) -> dict[str, NDArray[np.float64]]:
+        """The fitted model's columns at the given frequencies (Hz)."""
+        return model_columns(self.design, frequency_hz)
+
+    def plot(self, path: Union[str, Path]) -> None:
+        """The data (with ±1 std error bars where given) and the fitted curve (and the
+        start design's, dashed), one panel per measured column, written to ``path``."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        s = self.sweep
+        lo, hi = float(s.frequency_hz.min()), float(s.frequency_hz.max())
+        pad = 0.03 * (hi - lo) if hi > lo else 0.05 * lo
+        grid = np.linspace(max(lo - pad, lo / 2), hi + pad, 800)
+        fitted, start = self.curves(grid), model_columns(self.start_design, grid)
+        labels = {
+            "theta_amplitude": ("|θz|, mrad", 1e3),
+            "z_amplitude": ("|z|, mm", 1e3),
+            "track_amplitude": ("track semi-major axis, mm", 1e3),
+            "phase_difference": ("φ2 − φ1, deg", 180 / np.pi),
+        }
+        fig, axes = plt.subplots(len(s.columns), 1, figsize=(8, 2.6 * len(s.columns) + 0.6), sharex=True, squeeze=False)
+        for ax, c in zip(axes[:, 0], s.columns):
+            label, k = labels[c]
+            err = s.stds[c] * k if c in s.stds else None
+            ax.errorbar(s.frequency_hz, s.values[c] * k, yerr=err, fmt="o", ms=3, color="k", lw=0.8, label="data")
+            ax.plot(grid, start[c] * k, "--", color="0.6", lw=1, label="start design")
+            ax.plot(grid, fitted[c] * k, color="tab:blue", lw=1.5, label="fit")
+            if c != "phase_difference":
+                ax.set_yscale("log")
+            ax.set_ylabel(label)
+            ax.grid(True, which="both", alpha=0.3)
+        axes[0, 0].legend(fontsize=8)
+        axes[-1, 0].set_xlabel("drive frequency, Hz")
+        title = ", ".join(
+            f"{k} = {self.estimates[k]:.5g} ± {self.standard_errors[k]:.2g}" if k not in self.undetermined else f"{k} undetermined"
+            for k in self.parameters
+        )
+        fig.suptitle(title, fontsize=9)
+        fig.tight_layout()
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+
+
+# ---------------------------------------------------------------------- fit
+
+
+def _residual_function(design: Design, sweep: Sweep, params: Sequence[_Parameter]):  # type: ignore[no-untyped-def]
+    f = sweep.frequency_hz
+    # Without stds an amplitude's residual is log(model / data), its relative error to
+    # first order (and less biased by the noise than (model − data)/data).
+    logs = {c: np.log(v) for c, v in sweep.values.items() if c not in sweep.stds and c != "phase_difference"}
+
+    def residuals(u: NDArray[np.float64]) -> NDArray[np.float64]:
+        d = design.replace(**{p.key: p.value(float(ui)) for p, ui in zip(params, u)})
+        model = model_columns(d, f)
+        parts = []
+        for c, v in sweep.values.items():
+            if c in logs:
+                with np.errstate(divide="ignore"):
+                    parts.append(np.log(model[c]) - logs[c])
+                continue
+            diff = model[c] - v
+            if c == "phase_difference":
+                diff = _wrap(diff)
+            parts.append(diff / sweep.stds[c] if c in sweep.stds else diff)
+        return np.concatenate(parts)
+
+    return residuals
+
+
+def _assess(
+    params: Sequence[_Parameter], u: NDArray[np.float64], jac: NDArray[np.float64], s2: float, rel_limit: float, max_correlation: float, condition_limit: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], dict[str, str]]:
+    """Covariance of u, standard errors (of u), relative errors and the reasons a
+    parameter is undetermined."""
+    p = len(params)
+    norms = np.linalg.norm(jac, axis=0)
+    reasons: dict[str, str] = {}
+    for i, par in enumerate(params):
+        if not norms[i] > 0:
+            reasons[par.key] = "the data do not depend on it"
+    safe = np.where(norms > 0, norms, 1.0)
+    jn = jac / safe
+    _, sv, vt = np.linalg.svd(jn, full_matrices=False)
+    # Collinearity among the columns the data do depend on.
+    live = np.flatnonzero(norms > 0)
+    _, sv_live, vt_live = np.linalg.svd(jn[:, live], full_matrices=False) if live.size else (None, np.ones(1), np.zeros((1, 0)))
+    condition = sv_live[0] / sv_live[-1] if sv_live[-1] > 0 else math.inf
+    inv_sv2 = np.where(sv > sv[0] * 1e-15, 1.0 / np.where(sv > 0, sv, 1.0) ** 2, 0.0)
+    cov_n = (vt.T * inv_sv2) @ vt * s2
+    cov = cov_n / np.outer(safe, safe)
+    se = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    se = np.where(norms > 0, se, math.inf)
+    rel = np.empty(p)
+    for i, par in enumerate(params):
+        if par.log:
+            rel[i] = se[i]
+        else:
+            rel[i] = se[i] / max(abs(par.value(u[i])), abs(par.start), 1e-300) if (par.value(u[i]) or par.start) else se[i] / par.scale
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(se, se)
+    found: dict[str, list[str]] = {k: [v] for k, v in reasons.items()}
+
+    def flag(i: int, why: str) -> None:
+        found.setdefault(params[i].key, []).append(why)
+
+    if condition > condition_limit:
+        involved = [int(live[j]) for j in range(live.size) if abs(vt_live[-1][j]) > 0.1]
+        names = ", ".join(params[j].key for j in involved)
+        for j in involved:
+            flag(j, f"JᵀJ is near-singular, condition number {condition ** 2:.2g}: only a combination of {names} is determined")
+    for i, par in enumerate(params):
+        if not norms[i] > 0:
+            continue
+        if rel[i] > rel_limit:
+            flag(i, f"relative standard error {100 * rel[i]:.3g} % > {100 * rel_limit:g} %")
+        width = par.upper - par.lower
+        if min(u[i] - par.lower, par.upper - u[i]) <= 1e-7 * width:
+            flag(i, f"the fit ran to the edge of the allowed range ({par.value(u[i]):g})")
+    for i in range(p):
+        for j in range(i + 1, p):
+            if np.isfinite(corr[i, j]) and abs(corr[i, j]) > max_correlation:
+                k = i if rel[i] >= rel[j] else j
+                other = params[j if k == i else i].key
+                flag(k, f"correlation {corr[i, j]:+.6f} with {other}: the data determine only a combination")
+    reasons = {k: "; ".join(dict.fromkeys(v)) for k, v in found.items()}
+    return cov, se, rel, reasons
+
+
+def fit(
+    design: Design,
+    data: Union[str, Path, Sweep, Mapping[str, ArrayLike], NDArray[Any]],
+    parameters: Sequence[str] = DEFAULT_PARAMETERS,
+    *,
+    relative_error_limit: float = 0.5,
+    max_correlation: float = 0.999,
+) -> FitResult:
+    """Fit design keys to a measured frequency sweep by nonlinear least squares.
+
+    ``data``: a CSV path, a mapping of columns or a structured array (see
+    :func:`load_sweep` and the module's docstring for the columns and units).
+    ``parameters``: real design keys (default: ``drive.damping``, ν in s, and
+    ``bowl.radius_of_gyration``, k in m), started from the design's own values.
+
+    Standard errors come from the Jacobian at the solution, (JᵀJ)⁻¹ in the fitted
+    variables, scaled by χ²/dof when the data have no stds. A parameter is reported as
+    undetermined — not given a value — when the data do not depend on it, when JᵀJ is
+    near-singular, when its relative standard error exceeds ``relative_error_limit``,
+    when it is correlated with another beyond ``max_correlation``, or when the fit runs
+    to the edge of its allowed range; it is then held at its start value and the
+    others refitted. Needs scipy.
+
+    Raises ValueError for a bad key or bad data (naming it), and when there are fewer
+    measured values than parameters (or as many, with no stds to give the noise).
+    """
+    try:
+        from scipy.optimize import least_squares
+    except ImportError as e:  # pragma: no cover - scipy is a test dependency
+        raise ImportError("scipy is needed for vbf.fit: pip install scipy", name="scipy") from e
+    if not isinstance(design, Design):
+        raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
+    if isinstance(parameters, str):
+        parameters = [parameters]
+    parameters = tuple(parameters)
+    if not parameters:
+        raise ValueError("no parameters to fit")
+    duplicates = sorted({p for p in parameters if parameters.count(p) > 1})
+    if duplicates:
+        raise ValueError(f"{duplicates[0]} is given twice")
+    params = [_parameter(design, k) for k in parameters]
+    sweep = load_sweep(data)
+    weighted = all(c in sweep.stds for c in sweep.columns)
+    m = sweep.size
+    if m < len(params) or (m == len(params) and not weighted):
+        need = "more than" if not weighted else "at least"
+        raise ValueError(
+            f"{sweep.source}: {m} measured values ({len(sweep.frequency_hz)} frequencies × {len(sweep.columns)} columns) "
+            f"for {len(params)} parameters: need {need} {len(params)}" + ("" if weighted else " (or stds for every column)")
+        )
+    if 0 < len(sweep.stds) < len(sweep.columns):
+        notes = ["some columns have stds and some not: those without are weighted by their relative error (phase: 1 rad), and all residuals share one noise scale"]
+    else:
+        notes = []
+
+    held: dict[str, str] = {}
+    nfev = 0
+    while True:
+        free = [p for p in params if p.key not in held]
+        if not free:
+            u = np.empty(0)
+            break
+        base = design  # held parameters stay at the design's values
+        fun = _residual_function(base, sweep, free)
+        u0 = np.array([p.variable(p.start) for p in free])
+        try:
+            res = least_squares(
+                fun,
+                u0,
+                jac="3-point",
+                bounds=(np.array([p.lower for p in free]), np.array([p.upper for p in free])),
+                x_scale="jac",
+                method="trf",
+                ftol=1e-12,
+                xtol=1e-12,
+                gtol=1e-12,
+                max_nfev=200 * (len(free) + 1),
+            )
+        except ValueError as e:
+            raise ValueError(f"the fit failed: {e}") from None
+        nfev += int(res.nfev) + 2 * len(free) * int(res.njev or 0)
+        u = res.x
+        r = res.fun
+        dof = m - len(free)
+        chi2 = float(r @ r)
+        s2 = 1.0 if weighted else chi2 / dof
+        cov, se, rel, reasons = _assess(free, u, res.jac, s2, relative_error_limit, max_correlation, 1e4)
+        if not reasons:
+            break
+        # Hold the worst one at its start value and fit the rest again.
+        worst = max(reasons, key=lambda k: rel[[p.key for p in free].index(k)])
+        held[worst] = reasons[worst]
+
+    p_all = len(params)
+    estimates = {p.key: math.nan for p in params}
+    errors = {p.key: math.nan for p in params}
+    relative = {p.key: math.nan for p in params}
+    corr = np.full((p_all, p_all), math.nan)
+    values = {}
+    if free:
+        idx = [parameters.index(p.key) for p in free]
+        for i, p in enumerate(free):
+            x = p.value(float(u[i]))
+            estimates[p.key] = x
+            errors[p.key] = abs(x) * float(se[i]) if p.log else float(se[i])
+            relative[p.key] = float(rel[i])
+            values[p.key] = x
+        with np.errstate(invalid="ignore", divide="ignore"):
+            c = cov / np.outer(se, se)
+        for a, i in enumerate(idx):
+            for b, j in enumerate(idx):
+                corr[i, j] = c[a, b]
+        residual_scale = math.sqrt(chi2 / dof) if dof > 0 else math.nan
+    else:
+        residual_scale = math.nan
+        chi2, dof, res = math.nan, m, None
+    fitted = design.replace(**values) if values else design
+    if weighted and free and dof > 0 and chi2 / dof > 4.0:
+        notes.append(f"χ²/dof = {chi2 / dof:.3g} ≫ 1: the model with these parameters does not fit the data within their stds")
+    return FitResult(
+        parameters=parameters,
+        start={p.key: p.start for p in params},
+        estimates=estimates,
+        standard_errors=errors,
+        relative_errors=relative,
+        log_space={p.key: p.log for p in params},
+        undetermined=tuple(k for k in parameters if k in held),
+        reasons=dict(held),
+        correlation=corr,
+        design=fitted,
+        start_design=design,
+        sweep=sweep,
+        chi2=chi2,
+        dof=dof,
+        residual_scale=residual_scale,
+        weighted=weighted,
+        nfev=nfev,
+        message=str(res.message) if res is not None else "every parameter undetermined",
+        notes=tuple(notes),
+    )

@@ -1,0 +1,395 @@
+"""Tuning to the drive (vbf.tune), the leaf-count table, sensitivities, and `vbf tune`."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from conftest import designs
+from hypothesis import given, settings
+
+import vbf
+from vbf.cli import main
+from vbf.tune import numeric_keys, with_mains
+
+DEFAULT = vbf.Design.default()
+
+
+def analysed(design: vbf.Design) -> tuple[float, float, float]:
+    """(margin, working mode Hz, track area) as vbf.analyze reports them."""
+    a = vbf.analyze(design)
+    return a.resonance["margin"], a.resonance["_nearest_mode_hz"], a.track["area"]
+
+
+# ---------------------------------------------------------------- margin
+
+
+@pytest.mark.parametrize(
+    ("key", "target"),
+    [
+        ("springs.leaf.thickness", 0.08),
+        ("springs.leaf.length", 0.08),
+        ("springs.leaf.width", 0.05),
+        ("springs.incline_deg", 0.08),
+        ("springs.radius", 0.12),
+        ("bowl.mass", 0.08),
+        ("bowl.radius_of_gyration", -0.04),
+        ("springs.leaf.youngs_modulus", 0.08),
+        ("drive.frequency_hz", 0.08),
+    ],
+)
+def test_tuned_design_hits_the_margin(key: str, target: float) -> None:
+    r = vbf.tune(DEFAULT, key, margin=target)
+    margin, mode_hz, area = analysed(r.design)
+    assert abs(margin - target) < 1e-9
+    assert r.margin == margin and r.mode_hz == mode_hz and r.area == area
+    assert r.value == r["value"] == r.design[key]
+    assert r.design == DEFAULT.replace(**{key: r.value})
+    lo, hi = r.bracket
+    assert lo <= r.value <= hi and r.iterations > 0 and r.exact
+    assert r.drive_hz == r.design["drive.frequency_hz"]
+    assert math.isclose(r.mode_hz / r.drive_hz - 1, r.margin, rel_tol=1e-12, abs_tol=1e-15)
+    assert r.stroke == 2 * vbf.analyze(r.design).track["semi_major"]
+    assert f"margin {100 * target:+.6f} %" in r.report()
+
+
+def test_default_target_and_dict() -> None:
+    r = vbf.tune(DEFAULT, "springs.leaf.thickness")
+    assert r.target == 0.08 and abs(r.margin - 0.08) < 1e-9
+    d = r.to_dict()
+    assert d["value"] == r.value and d["design"]["springs.leaf.thickness"] == r.value
+    # Thinner leaves lower the mode: from +10.7 % to +8 %.
+    assert r.value < DEFAULT["springs.leaf.thickness"] and r.start_margin > 0.1
+
+
+@settings(max_examples=12, deadline=None)
+@given(designs())
+def test_random_designs_hit_the_margin_or_say_why_not(design: vbf.Design) -> None:
+    try:
+        r = vbf.tune(design, "springs.leaf.length", margin=0.08)
+    except ValueError as e:
+        message = str(e)
+        assert message.startswith("springs.leaf.length: no value in [") and "gives margin +8 %" in message
+        return
+    assert abs(analysed(r.design)[0] - 0.08) < 1e-9
+
+
+def test_mains_set_the_drive_frequency() -> None:
+    assert with_mains(DEFAULT, 50)["drive.frequency_hz"] == 50.0
+    assert with_mains(DEFAULT, 60, rectified=True)["drive.frequency_hz"] == 120.0
+    r = vbf.tune(DEFAULT, "springs.leaf.length", margin=0.08, mains=60, rectified=True)
+    assert r.drive_hz == 120.0 and abs(r.margin - 0.08) < 1e-9
+    assert math.isclose(r.mode_hz, 129.6, rel_tol=1e-12)
+    with pytest.raises(ValueError, match="rectified needs the mains"):
+        vbf.tune(DEFAULT, "springs.leaf.thickness", rectified=True)
+    with pytest.raises(ValueError, match="set by the mains"):
+        vbf.tune(DEFAULT, "drive.frequency_hz", mains=50)
+    with pytest.raises(ValueError, match="mains = 0"):
+        with_mains(DEFAULT, 0)
+
+
+def test_keep_gap_moves_the_spacing() -> None:
+    gap = DEFAULT["springs.leaf.spacing"] - DEFAULT["springs.leaf.thickness"]
+    r = vbf.tune(DEFAULT, "springs.leaf.thickness", margin=0.3, keep_gap=True)
+    assert r.value > DEFAULT["springs.leaf.spacing"]  # beyond the fixed spacing's bound
+    assert math.isclose(r.design["springs.leaf.spacing"] - r.value, gap, rel_tol=1e-9)
+    assert abs(analysed(r.design)[0] - 0.3) < 1e-9
+    assert set(r.changes) == {"springs.leaf.thickness", "springs.leaf.spacing"}
+
+
+def test_bounds_restrict_the_search() -> None:
+    r = vbf.tune(DEFAULT, "springs.incline_deg", margin=0.08, bounds=(-30, -5))
+    assert -30 <= r.value <= -5 and abs(r.margin - 0.08) < 1e-9
+    with pytest.raises(ValueError, match="no value in"):
+        vbf.tune(DEFAULT, "springs.incline_deg", margin=0.08, bounds=(25, 40))
+    with pytest.raises(ValueError, match="low < high"):
+        vbf.tune(DEFAULT, "springs.incline_deg", bounds=(5, 5))
+
+
+# ---------------------------------------------------------------- maximal area
+
+
+def area_of(key: str, value: float) -> float:
+    return vbf.analyze(DEFAULT.replace(**{key: value})).track["area"]
+
+
+def test_max_area_is_a_maximum() -> None:
+    key = "springs.leaf.thickness"
+    r = vbf.tune(DEFAULT, key, objective="max-area")
+    assert r.objective == "max-area" and r.target is None
+    assert r.area == area_of(key, r.value)
+    for delta in (1e-7, 1e-5, 1e-3, 1e-1):
+        assert area_of(key, r.value * (1 - delta)) <= r.area
+        if r.value * (1 + delta) <= DEFAULT["springs.leaf.spacing"]:
+            assert area_of(key, r.value * (1 + delta)) <= r.area
+    # Stationary: the Richardson-extrapolated slope, in relative terms, is at round-off
+    # (10⁻⁸ of the value away from the peak it would be ~10⁻⁴).
+    x, h = r.value, 1e-4 * r.value
+    d1 = (area_of(key, x + h) - area_of(key, x - h)) / (2 * h)
+    d2 = (area_of(key, x + h / 2) - area_of(key, x - h / 2)) / h
+    assert abs((4 * d2 - d1) / 3) * x / r.area < 1e-7
+    # The largest over a dense scan of the range.
+    dense = max(area_of(key, t) for t in np.linspace(0.0004, 0.0045, 400))
+    assert dense <= r.area * (1 + 1e-12)
+    # The resonance: the working mode at the drive (within the half-power band).
+    assert abs(r.margin) < 0.01
+
+
+def test_max_area_in_drive_frequency_is_the_resonance() -> None:
+    r = vbf.tune(DEFAULT, "drive.frequency_hz", objective="max-area")
+    peak = vbf.analyze(DEFAULT).resonance["frequency_hz"]  # the core's own exact-slope search
+    assert math.isclose(r.value, peak, rel_tol=1e-9)
+
+
+def test_max_area_needs_an_interior_maximum() -> None:
+    # The area grows as A²: no maximum inside the range.
+    with pytest.raises(ValueError, match=r"drive.amplitude: the track area at 100 Hz has no maximum inside \[20 N, 2000 N\]"):
+        vbf.tune(DEFAULT, "drive.amplitude", objective="max-area")
+    with pytest.raises(ValueError, match="either a margin or"):
+        vbf.tune(DEFAULT, "springs.leaf.thickness", margin=0.1, objective="max-area")
+
+
+# ---------------------------------------------------------------- whole numbers
+
+
+@pytest.mark.parametrize("key", ["springs.leaf.count", "springs.count"])
+def test_count_keys_report_both_neighbours(key: str) -> None:
+    r = vbf.tune(DEFAULT, key, margin=0.08)
+    a, b = r.neighbours
+    assert b.value == a.value + 1 and not r.exact
+    assert (a.margin - 0.08) * (b.margin - 0.08) < 0  # either side of the target
+    for n in (a, b):
+        margin, mode_hz, area = analysed(DEFAULT.replace(**{key: n.value}))
+        assert (n.margin, n.mode_hz, n.area) == (margin, mode_hz, area)
+    nearer = a if abs(a.margin - 0.08) <= abs(b.margin - 0.08) else b
+    assert r.value == nearer.value and isinstance(r.value, int) and r.design[key] == r.value
+    text = r.report()
+    assert f"{key} = {a.value}" in text and f"{key} = {b.value}" in text and "<- chosen" in text
+
+
+def test_leaf_count_neighbours_of_the_default() -> None:
+    r = vbf.tune(DEFAULT, "springs.leaf.count", margin=0.08)
+    assert [n.value for n in r.neighbours] == [3, 4] and r.value == 4
+    # A margin a whole number meets exactly.
+    exact = analysed(DEFAULT.replace(**{"springs.leaf.count": 6}))[0]
+    r6 = vbf.tune(DEFAULT, "springs.leaf.count", margin=exact)
+    assert r6.value == 6 and r6.exact and r6.margin == exact
+
+
+def test_count_max_area_and_unreachable() -> None:
+    r = vbf.tune(DEFAULT, "springs.leaf.count", objective="max-area")
+    left, right = r.neighbours
+    assert (left.value, r.value, right.value) == (2, 3, 4)
+    assert r.area >= left.area and r.area >= right.area
+    with pytest.raises(ValueError, match=r"springs.leaf.count: no value in \[1, 40\].*gives margin \+2000 %: the working-mode margin ranges from"):
+        vbf.tune(DEFAULT, "springs.leaf.count", margin=20.0)
+
+
+# ---------------------------------------------------------------- unreachable and bad input
+
+
+def test_unreachable_targets_give_the_reachable_range() -> None:
+    with pytest.raises(ValueError) as info:
+        vbf.tune(DEFAULT, "springs.leaf.thickness", margin=0.5)
+    message = str(info.value)
+    assert message.startswith("springs.leaf.thickness: no value in [0.0004 m, 0.0045 m]")
+    assert "springs.leaf.spacing = 0.0045: must be ≥ springs.leaf.thickness" in message
+    assert "the working-mode margin ranges from -74.69 % to +24.7 %" in message
+    assert "keep_gap" in message
+    # The stated range is what the range's ends give.
+    top = analysed(DEFAULT.replace(**{"springs.leaf.thickness": 0.0045}))[0]
+    assert math.isclose(top, 0.247, abs_tol=5e-4)
+    with pytest.raises(ValueError, match=r"drive.damping does not move the working mode \(margin \+10.71 % throughout\)"):
+        vbf.tune(DEFAULT, "drive.damping", margin=0.08)
+
+
+@pytest.mark.parametrize(
+    ("key", "message"),
+    [
+        ("bowl.colour", r"^unknown key 'bowl.colour'; numeric keys: bowl.mass, bowl.radius_of_gyration, "),
+        ("springs.leaf.torsion", r'^springs.leaf.torsion is not numeric \(one of "saint-venant", "polar"\): it cannot be tuned; numeric keys: bowl.mass'),
+        ("part.mu_static", r"^part.mu_static does not enter the bowl's dynamics"),
+    ],
+)
+def test_bad_keys(key: str, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        vbf.tune(DEFAULT, key)
+
+
+def test_bad_arguments() -> None:
+    with pytest.raises(ValueError, match="objective = 'area'"):
+        vbf.tune(DEFAULT, "bowl.mass", objective="area")
+    with pytest.raises(ValueError, match="margin = nan: must be a finite number > -1"):
+        vbf.tune(DEFAULT, "bowl.mass", margin=math.nan)
+    with pytest.raises(ValueError, match="keep_gap applies to springs.leaf.thickness only"):
+        vbf.tune(DEFAULT, "bowl.mass", keep_gap=True)
+    with pytest.raises(ValueError, match=r"drive.pitch = inf \(a pure torque; drive.amplitude in N·m\): tune from a finite pitch"):
+        vbf.tune(DEFAULT.replace(**{"drive.pitch": "inf"}), "drive.pitch", objective="max-area")
+    with pytest.raises(TypeError, match="expected a vbf.Design"):
+        vbf.tune(DEFAULT.to_flat(), "bowl.mass")  # type: ignore[arg-type]
+
+
+def test_numeric_keys() -> None:
+    keys = numeric_keys()
+    assert "springs.leaf.torsion" not in keys and not any(k.startswith("part.") for k in keys)
+    assert {"springs.leaf.count", "springs.count", "drive.pitch", "drive.damping"} <= set(keys)
+
+
+# ---------------------------------------------------------------- leaf table
+
+
+def test_leaf_table_rows_are_the_analysis() -> None:
+    table = vbf.leaf_table(DEFAULT)
+    assert [r.count for r in table.rows] == list(range(1, 9))
+    for row in table.rows:
+        a = vbf.analyze(DEFAULT.replace(**{"springs.leaf.count": row.count}))
+        assert row.mode_hz == a.resonance["_nearest_mode_hz"] and row.margin == a.resonance["margin"]
+        assert row.stroke == 2 * a.track["semi_major"]
+    modes = [r.mode_hz for r in table.rows]
+    assert modes == sorted(modes)  # more leaves, stiffer
+    assert table.closest().count == 4
+    text = table.report()
+    assert "<- current, nearest the target" in text and "working mode" in text
+    small = vbf.leaf_table(DEFAULT, range(2, 5), margin=None)
+    assert [r.count for r in small.rows] == [2, 3, 4] and small.closest() is None
+    with pytest.raises(ValueError, match="not a count key"):
+        vbf.leaf_table(DEFAULT, key="bowl.mass")
+
+
+# ---------------------------------------------------------------- sensitivities
+
+
+def plain_difference(design: vbf.Design, key: str, h: float) -> tuple[float, float]:
+    up = vbf.analyze(design.replace(**{key: design[key] + h}))
+    down = vbf.analyze(design.replace(**{key: design[key] - h}))
+    return (
+        (up.resonance["_nearest_mode_hz"] - down.resonance["_nearest_mode_hz"]) / (2 * h),
+        (up.track["semi_major"] - down.track["semi_major"]) / h,  # stroke = 2a
+    )
+
+
+def test_sensitivities_agree_with_finite_differences() -> None:
+    s = vbf.sensitivities(DEFAULT)
+    assert {r.key for r in s.rows} == set(numeric_keys())
+    a = vbf.analyze(DEFAULT)
+    assert s.mode_hz == a.resonance["_nearest_mode_hz"] and s.stroke == 2 * a.track["semi_major"]
+    for r in s.rows:
+        if r.method.startswith("difference"):
+            n = int(r.value)
+            up = vbf.analyze(DEFAULT.replace(**{r.key: n + 1})).resonance["_nearest_mode_hz"]
+            down = vbf.analyze(DEFAULT.replace(**{r.key: n - 1})).resonance["_nearest_mode_hz"]
+            assert r.mode_derivative == pytest.approx((up - down) / 2, rel=1e-12)
+            continue
+        assert r.method == "Richardson central"
+        h = 1e-6 * (abs(r.value) if r.value else 0.1)
+        fd_mode, fd_stroke = plain_difference(DEFAULT, r.key, h)
+        assert r.mode_derivative == pytest.approx(fd_mode, rel=1e-5, abs=1e-9 * s.mode_hz / (abs(r.value) or 1))
+        assert r.stroke_derivative == pytest.approx(fd_stroke, rel=1e-5, abs=1e-9 * s.stroke / (abs(r.value) or 1))
+        # The Richardson error estimate is far below the plain difference's accuracy.
+        assert r.mode_error <= 1e-8 * max(abs(r.mode_derivative), s.mode_hz / (abs(r.value) or 1))
+
+
+def test_sensitivities_know_the_exact_elasticities() -> None:
+    s = vbf.sensitivities(DEFAULT)
+    # f ∝ 1/√m with the radii of gyration held; K is homogeneous of degree 1 in (E, G);
+    # the stroke is linear in the drive amplitude; the mode does not feel the drive.
+    assert s["bowl.mass"].mode_elasticity == pytest.approx(-0.5, abs=1e-9)
+    assert s["springs.leaf.youngs_modulus"].mode_elasticity + s["springs.leaf.shear_modulus"].mode_elasticity == pytest.approx(0.5, abs=1e-9)
+    assert s["drive.amplitude"].stroke_elasticity == pytest.approx(1.0, abs=1e-9)
+    for key in ("drive.amplitude", "drive.damping", "drive.frequency_hz", "drive.pitch"):
+        assert s[key].mode_derivative == 0.0
+    assert math.isnan(s["drive.pitch"].mode_elasticity)  # value 0: no relative change
+    # Sorted by the size of the working mode's elasticity, the biggest knobs first.
+    sizes = [abs(r.mode_elasticity) for r in s.rows if not math.isnan(r.mode_elasticity)]
+    assert sizes == sorted(sizes, reverse=True)
+    assert s.rows[0].key in {"springs.leaf.width", "springs.leaf.length", "springs.leaf.thickness"}
+    by_stroke = vbf.sensitivities(DEFAULT, sort="stroke", keys=["drive.amplitude", "bowl.mass", "drive.damping"])
+    assert [r.key for r in by_stroke.rows] == ["bowl.mass", "drive.amplitude", "drive.damping"]
+
+
+def test_sensitivities_match_eigenvalue_perturbation() -> None:
+    """dλ = φᵀ(dK − λ dN)φ for the N-orthonormal working mode φ, dK and dN from the core."""
+    s = vbf.sensitivities(DEFAULT, keys=["springs.leaf.thickness", "bowl.mass", "springs.incline_deg"])
+    frequencies, shapes = vbf.modes(DEFAULT)
+    i = int(np.argmin(np.abs(frequencies - s.mode_hz)))
+    phi, lam = shapes[:, i], (2 * math.pi * frequencies[i]) ** 2
+    for r in s.rows:
+        h = 1e-4 * r.value
+        up, down = DEFAULT.replace(**{r.key: r.value + h}), DEFAULT.replace(**{r.key: r.value - h})
+        dk = (vbf.stiffness(up) - vbf.stiffness(down)) / (2 * h)
+        dn = (vbf.inertia(up) - vbf.inertia(down)) / (2 * h)
+        expected = phi @ (dk - lam * dn) @ phi / (8 * math.pi**2 * frequencies[i])
+        assert r.mode_derivative == pytest.approx(expected, rel=1e-7)
+
+
+def test_one_sided_at_a_bound() -> None:
+    touching = DEFAULT.replace(**{"springs.leaf.spacing": 0.004})  # leaves touching
+    s = vbf.sensitivities(touching, keys=["springs.leaf.thickness", "springs.leaf.spacing"])
+    assert s["springs.leaf.thickness"].method == "Richardson one-sided (-)"
+    assert s["springs.leaf.spacing"].method == "Richardson one-sided (+)"
+    h = 1e-7
+    base = vbf.analyze(touching).resonance["_nearest_mode_hz"]
+    thinner = vbf.analyze(touching.replace(**{"springs.leaf.thickness": 0.004 - h})).resonance["_nearest_mode_hz"]
+    assert s["springs.leaf.thickness"].mode_derivative == pytest.approx((base - thinner) / h, rel=1e-4)
+
+
+def test_sensitivities_report() -> None:
+    text = vbf.sensitivities(DEFAULT, mains=50, rectified=True).report()
+    assert text.startswith("Sensitivities at the drive 100 Hz")
+    assert "springs.leaf.width" in text and "Richardson central" in text and "difference ±1" in text
+    with pytest.raises(ValueError, match="sort = 'x'"):
+        vbf.sensitivities(DEFAULT, sort="x")
+
+
+# ---------------------------------------------------------------- command line
+
+
+def test_cli_tune_writes_the_tuned_design(tmp_path, capsys) -> None:
+    out = tmp_path / "tuned.toml"
+    assert main(["tune", "--param", "springs.leaf.thickness", "--mains", "50", "--rectified", "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "(100 Hz)" in text and "margin +8.000000 %" in text and "tuned design written" in text
+    tuned = vbf.Design.from_toml(out)
+    assert abs(analysed(tuned)[0] - 0.08) < 1e-9
+
+
+def test_cli_leaves_max_area_and_sensitivities(tmp_path, capsys) -> None:
+    design = tmp_path / "d.toml"
+    design.write_text(DEFAULT.to_toml())
+    assert main(["tune", str(design), "--leaves", "2:6"]) == 0
+    out = capsys.readouterr().out
+    assert "leaves  working mode" in out and "<- current" in out
+    assert [line.split()[0] for line in out.splitlines()[4:9]] == ["2", "3", "4", "5", "6"]
+    assert main(["tune", str(design), "--param", "springs.leaf.count", "--max-area"]) == 0
+    assert "the largest area over whole numbers is at springs.leaf.count = 3" in capsys.readouterr().out
+    assert main(["sensitivities", str(design), "--sort", "stroke"]) == 0
+    assert "sorted by the elasticity of the stroke" in capsys.readouterr().out
+    assert main(["tune", "--sensitivities", "--mains", "60"]) == 0
+    assert "Sensitivities at the drive 60 Hz" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["tune", "--param", "bowl.colour"], "vbf: error: unknown key 'bowl.colour'; numeric keys: bowl.mass"),
+        (["tune", "--param", "springs.leaf.torsion"], "vbf: error: springs.leaf.torsion is not numeric"),
+        (["tune", "--param", "springs.leaf.thickness", "--margin", "0.5"], "vbf: error: springs.leaf.thickness: no value in"),
+        (["tune", "--param", "bowl.mass", "--rectified"], "vbf: error: --rectified needs --mains"),
+        (["tune"], "vbf: error: give --param KEY"),
+        (["tune", "--param", "bowl.mass", "--range", "3"], "vbf: error: --range '3': expected LOW:HIGH"),
+        (["tune", "--leaves", "5:x"], "vbf: error: --leaves '5:x': expected LOW:HIGH with whole numbers"),
+    ],
+)
+def test_cli_bad_input_exits_2_with_one_line(args: list[str], message: str, capsys) -> None:
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(message) and err.count("\n") == 1
+
+
+def test_cli_subprocess_exit_code() -> None:
+    result = subprocess.run([sys.executable, "-m", "vbf", "tune", "--param", "drive.damping"], capture_output=True, text=True)
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert "drive.damping does not move the working mode" in result.stderr
