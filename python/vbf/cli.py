@@ -264,7 +264,7 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     try:
         import scipy.optimize  # noqa: F401
     except ImportError:
-        raise UsageError("scipy is needed for vbf fit: pip install scipy") from None
+        raise UsageError("scipy is needed for vbf fit: pip install 'vbf[fit]'") from None
     from .fit import DEFAULT_PARAMETERS, fit
 
     design = _load(args.design)

@@ -618,7 +618,7 @@ def fit(
     try:
         from scipy.optimize import least_squares
     except ImportError as e:  # pragma: no cover - scipy is a test dependency
-        raise ImportError("scipy is needed for vbf.fit: pip install scipy", name="scipy") from e
+        raise ImportError("scipy is needed for vbf.fit: pip install 'vbf[fit]'", name="scipy") from e
     if not isinstance(design, Design):
         raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
     if isinstance(parameters, str):
