@@ -1,0 +1,27 @@
+"""The examples in the docstrings of the installed package run (doctest)."""
+
+from __future__ import annotations
+
+import doctest
+import importlib
+import pkgutil
+
+import pytest
+
+import vbf
+
+MODULES = sorted(
+    m.name for m in pkgutil.iter_modules(vbf.__path__, "vbf.") if not m.name.endswith(("_core", "__main__", "reference", "reference_convey"))
+)
+
+
+@pytest.mark.parametrize("name", MODULES)
+def test_docstring_examples(name: str) -> None:
+    module = importlib.import_module(name)
+    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert result.failed == 0, f"{result.failed} of {result.attempted} doctest examples failed in {name}"
+
+
+def test_public_functions_have_docstrings() -> None:
+    missing = [n for n in vbf.__all__ if callable(getattr(vbf, n)) and not (getattr(vbf, n).__doc__ or "").strip()]
+    assert not missing, missing
