@@ -98,7 +98,12 @@ class Design(Mapping[str, Value]):
         """From a flat ``{dotted key: value}`` mapping; missing keys take their defaults."""
         flat = dict(values)
         _check_types(flat)
-        object.__setattr__(self, "_values", dict(_core.normalize_design(flat)))
+        try:
+            normalized = _core.normalize_design(flat)
+        except ValueError as e:
+            raise ValueError(str(e) + _unit_slip_hint(flat, str(e))) from None
+        object.__setattr__(self, "_values", dict(normalized))
+        _warn_if_implausible(self._values)
 
     # -- construction -------------------------------------------------------------
     @classmethod
@@ -181,10 +186,68 @@ class Design(Mapping[str, Value]):
         """No ``[[springs.stack]]`` overrides and no ``[base]``: the paper's feeder."""
         return not any(k.startswith(("springs.stack[", "base.")) for k in self._values)
 
+    def _repr_html_(self) -> str:
+        return _html_table([(k, _toml_value(v), _unit(k)) for k, v in self._values.items()], "vbf.Design")
+
     def __repr__(self) -> str:
         width = max(len(k) for k in self._values)
         rows = [f"  {k:<{width}}  {_toml_value(v):>14}  {_unit(k)}" for k, v in self._values.items()]
         return "Design(\n" + "\n".join(rows) + "\n)"
+
+
+_ERROR_KEY = re.compile(r"^(?P<key>[\w.\[\]]+) = ")
+
+#: Units people type by mistake, and the factor to SI: millimetres for metres, GPa or
+#: MPa for Pa.
+_SLIPS = {"m": ((1e-3, "mm"),), "Pa": ((1e9, "GPa"), (1e6, "MPa"))}
+
+
+def _unit_slip_hint(flat: Mapping[str, Any], message: str) -> str:
+    """When a rejected value would be fine in another common unit, say so."""
+    m = _ERROR_KEY.match(message)
+    if not m or m["key"] not in flat or isinstance(flat[m["key"]], str):
+        return ""
+    key, value = m["key"], float(flat[m["key"]])
+    unit = _unit(key)
+    for factor, typed in _SLIPS.get(unit, ()):
+        try:
+            _core.normalize_design({**flat, key: value * factor})
+        except (ValueError, TypeError):
+            continue
+        return f" (did you give {typed}? {value:g} {typed} = {value * factor:g} {unit}; the design file is in SI units)"
+    return ""
+
+
+class PlausibilityWarning(UserWarning):
+    """A value the model accepts but no bowl feeder has: most often a unit slip."""
+
+
+#: Beyond these a value is accepted but almost surely typed in the wrong unit.
+_IMPLAUSIBLE = {"m": (lambda v: abs(v) > 5.0, 1e-3, "mm"), "Pa": (lambda v: 0 < v < 1e8, 1e9, "GPa")}
+
+
+def _warn_if_implausible(values: Mapping[str, Any]) -> None:
+    import warnings
+
+    for key, value in values.items():
+        if isinstance(value, str) or key.endswith((".count", "_deg", "_hz")) or key.startswith("tolerances."):
+            continue
+        rule = _IMPLAUSIBLE.get(_unit(key))
+        if rule and rule[0](float(value)):
+            test, factor, typed = rule
+            warnings.warn(
+                f"{key} = {value:g} {_unit(key)} is implausible for a bowl feeder; did you give {typed}? "
+                f"({value:g} {typed} = {value * factor:g} {_unit(key)})",
+                PlausibilityWarning,
+                stacklevel=3,
+            )
+
+
+def _html_table(rows: list[tuple[str, str, str]], caption: str) -> str:
+    from html import escape
+
+    body = "".join(f"<tr><td><code>{escape(k)}</code></td><td style='text-align:right'>{escape(v)}</td><td>{escape(u)}</td></tr>" for k, v, u in rows)
+    return f"<table><caption>{escape(caption)}</caption><tr><th>key</th><th>value</th><th>unit</th></tr>{body}</table>"
 
 
 def _unit(name: str) -> str:

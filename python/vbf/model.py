@@ -165,9 +165,22 @@ class Analysis:
         """Complex amplitude of the bowl's twist at the drive frequency."""
         return self.response["_twist"]
 
+    @property
+    def feed(self) -> dict[str, Any] | None:
+        """Feed velocity (mm/s), parts per minute and regime of the design's part
+        (``vbf.convey_design``); None when the design has no ``[part]`` table."""
+        if not hasattr(self, "_feed"):
+            from .convey import feed_section
+
+            self._feed = feed_section(self)
+        return self._feed
+
     def to_dict(self) -> dict[str, Any]:
         """The ``vbf analyze --json`` object: plain floats, lists, strings and bools."""
-        return _plain(self._raw)
+        out = _plain(self._raw)
+        if self.feed is not None:
+            out["feed"] = dict(self.feed)
+        return out
 
     def to_json(self, indent: int | None = 2) -> str:
         return json.dumps(self.to_dict(), indent=indent)
@@ -223,10 +236,19 @@ class Analysis:
                 f"  base axial motion       {b['z_amplitude'] * 1e3:10.4f} mm",
                 f"  force on the floor      {b['force_amplitude']:10.3f} N  (transmissibility {b['transmissibility']:.4f})",
             ]
+        if self.feed is not None:
+            from .convey import feed_report
+
+            lines += feed_report(self.feed, d)
         return "\n".join(lines)
 
     def __repr__(self) -> str:
         return self.report()
+
+    def _repr_html_(self) -> str:
+        from html import escape
+
+        return f"<pre>{escape(self.report())}</pre>"
 
 
 def analyze(design: Design | None = None, *, points: int = 72, fraction: float = 0.5) -> Analysis:
