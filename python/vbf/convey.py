@@ -1,0 +1,281 @@
+"""Part motion on the vibrating track: sticking, sliding, hopping and the feed rate.
+
+A part is a point mass on the track. The track moves by ``a_t cos ωt`` along its tangent
+(rising at the track angle θt) and ``a_n cos(ωt + δ)`` along its normal; the part feels
+gravity, Coulomb friction (μs sticking, μk sliding) and, on landing, an impact with
+restitution ``e`` and Coulomb friction during the impact. The Rust core follows the
+motion event by event (every transition a root of the closed-form motion, to
+round-off) until it repeats, and reports the steady state; see docs/part-motion.md.
+
+>>> r = convey(5e-5, 2e-5, 0.0, 100.0, 3.0, 0.3, 0.25)
+>>> str(r["regime"]), round(float(r["mean_velocity"]) * 1e3, 2)
+('slide', -3.4)
+
+Note: ``vbf.convey`` is this module's function of that name; import the module's other
+names with ``from vbf.convey import convey_trace``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+from .design import Design
+
+__all__ = ["convey", "convey_design", "convey_trace", "track_motion", "REGIMES", "STANDARD_GRAVITY"]
+
+#: g, m/s² (the conventional value, as in the core).
+STANDARD_GRAVITY = 9.80665
+
+#: The regime names by the core's regime code (hop with a period k > 1 is "hop-period-k").
+REGIMES = ("stick", "slide", "hop", "irregular")
+
+_ARGS = (
+    "tangential_amplitude",
+    "normal_amplitude",
+    "phase_deg",
+    "frequency_hz",
+    "track_angle_deg",
+    "mu_static",
+    "mu_kinetic",
+    "restitution",
+)
+
+
+def _floats(name: str, value: ArrayLike) -> NDArray[np.float64]:
+    if value is None:
+        raise TypeError(f"{name}: must be a number or an array of numbers, got None")
+    if isinstance(value, (bool, np.bool_)) or (isinstance(value, np.ndarray) and value.dtype == bool):
+        raise TypeError(f"{name}: must be numbers, not bools")
+    try:
+        return np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name}: must be a number or an array of numbers, got {value!r:.60}") from None
+
+
+def _show(x: float) -> str:
+    """A value as the core shows it: whole numbers without ".0"."""
+    x = float(x)
+    return str(int(x)) if math.isfinite(x) and x.is_integer() and abs(x) < 1e15 else repr(x)
+
+
+def regime_names(code: ArrayLike, period: ArrayLike) -> NDArray[np.str_]:
+    """The regime names from the core's codes and periods (``"hop-period-3"``)."""
+    code = np.asarray(code)
+    period = np.asarray(period)
+    names = np.asarray(REGIMES, dtype="<U16")[code]
+    sub = (code == 2) & (period > 1)
+    if np.any(sub):
+        names = names.copy()
+        names[sub] = [f"hop-period-{k}" for k in period[sub]]
+    return names
+
+
+def convey(
+    tangential_amplitude: ArrayLike,
+    normal_amplitude: ArrayLike,
+    phase_deg: ArrayLike,
+    frequency_hz: ArrayLike,
+    track_angle_deg: ArrayLike,
+    mu_static: ArrayLike,
+    mu_kinetic: ArrayLike,
+    restitution: ArrayLike = 0.0,
+    *,
+    part_length: ArrayLike | None = None,
+    gap: ArrayLike = 0.0,
+    cycles: int = 1000,
+    initial_phase_deg: float = 0.0,
+    max_period: int = 16,
+    tolerance: float = 1e-10,
+) -> dict[str, NDArray[Any]]:
+    """The steady motion of a part on the track, for arrays of cases (broadcast together).
+
+    Track displacement ``a_t cos ωt`` along the tangent and ``a_n cos(ωt + δ)`` along the
+    normal (m, ``phase_deg`` = δ, ω = 2π·``frequency_hz``); the track rises at
+    ``track_angle_deg``; friction ``mu_static`` ≥ ``mu_kinetic`` ≥ 0; restitution
+    0 ≤ e < 1. The part is put on the track at rest at drive phase
+    ``initial_phase_deg`` and followed for at most ``cycles`` drive cycles (the budget)
+    until its motion repeats with a period of at most ``max_period`` cycles (section
+    states equal to ``tolerance`` of the velocity scale). The cases run in parallel in
+    Rust, without the GIL.
+
+    Returns a dict of arrays of the broadcast shape:
+
+    - ``mean_velocity``: m/s along the track, positive up the track;
+    - ``regime``: ``"stick"``, ``"slide"``, ``"hop"``, ``"hop-period-k"`` (k > 1) or
+      ``"irregular"`` (not periodic within the budget: statistics over its second half);
+    - ``period`` (cycles; 0 when irregular), ``slide_fraction``, ``backward_fraction``
+      (sliding down the track), ``flight_fraction``, ``impacts_per_cycle``, ``cycles``
+      (simulated);
+    - ``mean_normal_force``, ``mean_friction_force`` (per unit mass, m/s²: in a periodic
+      state ``g cos θt`` and ``g sin θt``, the momentum balance), ``track_power`` and
+      ``dissipation`` (W/kg, periodic states only, else NaN: ``track_power = dissipation
+      + g sin θt · mean_velocity``);
+    - ``parts_per_minute`` = 60·v/(``part_length`` + ``gap``) when ``part_length`` (m)
+      is given (negative when the parts move down the track).
+    """
+    values = [_floats(n, v) for n, v in zip(_ARGS, (tangential_amplitude, normal_amplitude, phase_deg, frequency_hz, track_angle_deg, mu_static, mu_kinetic, restitution))]
+    extra = []
+    if part_length is not None:
+        extra = [_floats("part_length", part_length), _floats("gap", gap)]
+    try:
+        arrays = np.broadcast_arrays(*values, *extra)
+    except ValueError:
+        shapes = ", ".join(f"{n} {np.shape(v)}" for n, v in zip((*_ARGS, "part_length", "gap"), (*values, *extra)))
+        raise ValueError(f"the arguments do not broadcast together: {shapes}") from None
+    shape = arrays[0].shape
+    if part_length is not None:
+        length, gp = arrays[8], arrays[9]
+        bad = ~(np.isfinite(length) & (length > 0))
+        if np.any(bad):
+            raise ValueError(f"part_length = {_show(length[bad].flat[0])}: must be finite and > 0")
+        bad = ~(np.isfinite(gp) & (gp >= 0))
+        if np.any(bad):
+            raise ValueError(f"gap = {_show(gp[bad].flat[0])}: must be finite and ≥ 0")
+    flat = [np.ascontiguousarray(a.ravel(), dtype=np.float64) for a in arrays]
+    raw = _core.convey_batch(*flat[:8], cycles, float(initial_phase_deg), max_period, float(tolerance))
+    out: dict[str, NDArray[Any]] = {k: v.reshape(shape) for k, v in raw.items() if k != "regime_code"}
+    out["regime"] = regime_names(raw["regime_code"], raw["period"]).reshape(shape)
+    if part_length is not None:
+        out["parts_per_minute"] = 60.0 * out["mean_velocity"] / (arrays[8] + arrays[9])
+    order = ["mean_velocity", "parts_per_minute", "regime", "period", "slide_fraction", "backward_fraction", "flight_fraction"]
+    return {k: out[k] for k in order if k in out} | {k: v for k, v in out.items() if k not in order}
+
+
+def convey_trace(
+    tangential_amplitude: float,
+    normal_amplitude: float,
+    phase_deg: float,
+    frequency_hz: float,
+    track_angle_deg: float,
+    mu_static: float,
+    mu_kinetic: float,
+    restitution: float = 0.0,
+    *,
+    cycles: int = 5,
+    initial_phase_deg: float = 0.0,
+) -> dict[str, NDArray[Any]]:
+    """The events of one part's motion from rest for ``cycles`` cycles.
+
+    Arrays ``time`` (s), ``mode`` (the mode that follows: 0 stick, 1 slide forward,
+    2 slide backward, 3 flight), ``s`` (displacement along the track relative to it, m),
+    ``v`` (its rate, m/s), ``h`` (height above the track, m), ``w`` (its rate, m/s) and
+    ``impact_velocity`` (normal velocity just before a landing, else 0): one row at the
+    start, at every event and at every cycle boundary.
+    """
+    args = [float(_floats(n, v)) for n, v in zip(_ARGS, (tangential_amplitude, normal_amplitude, phase_deg, frequency_hz, track_angle_deg, mu_static, mu_kinetic, restitution))]
+    return _core.convey_trace(*args, cycles, float(initial_phase_deg))
+
+
+def track_motion(design: Any) -> dict[str, float]:
+    """The track's motion at the part, in the track frame, from the bowl model.
+
+    ``design`` is a :class:`vbf.Design` or its :class:`vbf.Analysis`. The complex track
+    displacement (dy, dz) (y tangential horizontal, z axial) is turned into the track
+    frame, tangent ``t = (cos θt, sin θt)``, normal ``n = (−sin θt, cos θt)``:
+    ``D_t = cos θt·dy + sin θt·dz``, ``D_n = −sin θt·dy + cos θt·dz``; the amplitudes are
+    ``|D_t|``, ``|D_n|`` and δ = arg D_n − arg D_t.
+    """
+    from .model import Analysis, analyze
+
+    analysis = design if isinstance(design, Analysis) else analyze(design)
+    d = analysis.design
+    dy, dz = complex(analysis.response["_track_y"]), complex(analysis.response["_track_z"])
+    theta_deg = float(d["bowl.track_angle_deg"])
+    c, s = math.cos(math.radians(theta_deg)), math.sin(math.radians(theta_deg))
+    d_t = c * dy + s * dz
+    d_n = -s * dy + c * dz
+    delta = math.degrees(math.atan2((d_n * d_t.conjugate()).imag, (d_n * d_t.conjugate()).real)) if abs(d_t) > 0 and abs(d_n) > 0 else 0.0
+    f = float(d["drive.frequency_hz"])
+    omega = 2 * math.pi * f
+    return {
+        "tangential_amplitude": abs(d_t),
+        "normal_amplitude": abs(d_n),
+        "phase_deg": delta,
+        "frequency_hz": f,
+        "track_angle_deg": theta_deg,
+        "throw_number": abs(d_n) * omega**2 / (STANDARD_GRAVITY * c),
+    }
+
+
+def part_of(design: Design) -> dict[str, float]:
+    """The design's ``[part]`` table; ValueError when it has none."""
+    if design.get("part.mu_static") is None:
+        raise ValueError(
+            "the design has no [part] table: add one with mu_static, mu_kinetic and length "
+            "(m; restitution and gap default to 0) to simulate the parts on the track"
+        )
+    return {k: float(design[f"part.{k}"]) for k in ("mu_static", "mu_kinetic", "restitution", "length", "gap")}
+
+
+def convey_design(design: Any, *, cycles: int = 1000, initial_phase_deg: float = 0.0) -> dict[str, Any]:
+    """Feed rate of a design: the track motion from the bowl model, the part from the
+    design's ``[part]`` table (a ValueError when it has none).
+
+    ``design`` is a :class:`vbf.Design` or its :class:`vbf.Analysis`. Returns plain
+    numbers: ``mean_velocity`` (m/s), ``velocity_mm_s``, ``parts_per_minute``, ``regime``,
+    ``period``, ``slide_fraction``, ``backward_fraction``, ``flight_fraction``, and the
+    track motion used (``tangential_amplitude``, ``normal_amplitude``, ``phase_deg``,
+    ``frequency_hz``, ``track_angle_deg``, ``throw_number``).
+    """
+    from .model import Analysis
+
+    d = design.design if isinstance(design, Analysis) else design
+    if not isinstance(d, Design):
+        raise TypeError(f"design: expected a vbf.Design or vbf.Analysis, got {type(design).__name__}")
+    part = part_of(d)
+    motion = track_motion(design)
+    r = convey(
+        motion["tangential_amplitude"],
+        motion["normal_amplitude"],
+        motion["phase_deg"],
+        motion["frequency_hz"],
+        motion["track_angle_deg"],
+        part["mu_static"],
+        part["mu_kinetic"],
+        part["restitution"],
+        part_length=part["length"],
+        gap=part["gap"],
+        cycles=cycles,
+        initial_phase_deg=initial_phase_deg,
+    )
+    v = float(r["mean_velocity"])
+    return {
+        "mean_velocity": v,
+        "velocity_mm_s": 1e3 * v,
+        "parts_per_minute": float(r["parts_per_minute"]),
+        "regime": str(r["regime"]),
+        "period": int(r["period"]),
+        "slide_fraction": float(r["slide_fraction"]),
+        "backward_fraction": float(r["backward_fraction"]),
+        "flight_fraction": float(r["flight_fraction"]),
+        **motion,
+    }
+
+
+def feed_section(analysis: Any) -> dict[str, Any] | None:
+    """The ``feed`` section of ``vbf analyze`` (None without a ``[part]`` table)."""
+    if analysis.design.get("part.mu_static") is None:
+        return None
+    r = convey_design(analysis)
+    keys = ("velocity_mm_s", "parts_per_minute", "regime", "period", "slide_fraction", "backward_fraction", "flight_fraction")
+    return {k: r[k] for k in keys}
+
+
+def feed_report(feed: dict[str, Any], design: Design) -> list[str]:
+    """Lines of the ``vbf analyze`` report for the feed section."""
+    p = part_of(design)
+    return [
+        "",
+        f"Feed (part μs {p['mu_static']:g}, μk {p['mu_kinetic']:g}, e {p['restitution']:g}, "
+        f"length {p['length'] * 1e3:g} mm, gap {p['gap'] * 1e3:g} mm)",
+        f"  feed velocity           {feed['velocity_mm_s']:10.3f} mm/s ({'up' if feed['velocity_mm_s'] >= 0 else 'DOWN'} the track)",
+        f"  parts per minute        {feed['parts_per_minute']:10.1f}",
+        f"  regime                  {feed['regime']:>10}",
+        f"  sliding / in flight     {100 * feed['slide_fraction']:9.1f} % / {100 * feed['flight_fraction']:.1f} % of the time"
+        f" (backward {100 * feed['backward_fraction']:.1f} %)",
+    ]

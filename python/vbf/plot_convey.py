@@ -1,0 +1,178 @@
+"""The feed map of ``vbf feed --map``: feed velocity over drive amplitude × frequency (or
+throw number × vibration angle) with the regime boundaries, and the feed velocity
+against drive amplitude at the design's frequency (matplotlib, the ``plot`` extra)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Union
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .convey import STANDARD_GRAVITY, convey, part_of
+from .design import Design
+from .model import frequency_response
+
+__all__ = ["feed_map", "amplitude_sweep", "plot_feed_map", "REGIME_CODES"]
+
+#: Codes of the map's regime field: hop is split into period 1 and subharmonic.
+REGIME_CODES = {"stick": 0, "slide": 1, "hop": 2, "hop-period-k": 3, "irregular": 4}
+_REGIME_LABELS = ["stick", "slide", "hop", "hop, period k > 1", "irregular"]
+
+
+def _code(regime: NDArray[np.str_]) -> NDArray[np.int64]:
+    out = np.full(regime.shape, REGIME_CODES["irregular"], dtype=np.int64)
+    for name in ("stick", "slide", "hop"):
+        out[regime == name] = REGIME_CODES[name]
+    out[np.char.startswith(regime.astype(str), "hop-period-")] = REGIME_CODES["hop-period-k"]
+    return out
+
+
+def _track(design: Design, frequency_hz: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """|D_t|, |D_n| (m) and δ (deg) at the design's drive amplitude, per frequency."""
+    r = frequency_response(design, frequency_hz)
+    th = math.radians(float(design["bowl.track_angle_deg"]))
+    d_t = math.cos(th) * r["dy"] + math.sin(th) * r["dz"]
+    d_n = -math.sin(th) * r["dy"] + math.cos(th) * r["dz"]
+    return np.abs(d_t), np.abs(d_n), np.degrees(np.angle(d_n * np.conj(d_t)))
+
+
+def _simulate(design: Design, a_t: Any, a_n: Any, delta: Any, f: Any, cycles: int) -> dict[str, Any]:
+    p = part_of(design)
+    return convey(
+        a_t, a_n, delta, f, float(design["bowl.track_angle_deg"]), p["mu_static"], p["mu_kinetic"], p["restitution"],
+        part_length=p["length"], gap=p["gap"], cycles=cycles,
+    )
+
+
+def amplitude_sweep(design: Design, amplitudes: NDArray[np.float64], *, cycles: int = 600) -> dict[str, Any]:
+    """The steady feed at the design's frequency for each drive amplitude (N, or N·m for
+    a pure torque): the model is linear, so the track motion scales with it."""
+    f = float(design["drive.frequency_hz"])
+    a_t, a_n, delta = _track(design, np.array([f]))
+    scale = np.asarray(amplitudes, dtype=float) / float(design["drive.amplitude"])
+    r = _simulate(design, a_t[0] * scale, a_n[0] * scale, delta[0], f, cycles)
+    g_n = STANDARD_GRAVITY * math.cos(math.radians(float(design["bowl.track_angle_deg"])))
+    r["amplitude"] = np.asarray(amplitudes, dtype=float)
+    r["throw_number"] = a_n[0] * scale * (2 * math.pi * f) ** 2 / g_n
+    return r
+
+
+def feed_map(design: Design, *, axes: str = "drive", resolution: tuple[int, int] = (81, 61), cycles: int = 400) -> dict[str, Any]:
+    """The feed over a grid.
+
+    ``axes="drive"``: drive amplitude from 0 to 8× the design's (x) by drive frequency
+    from 0.6 to 1.4× the design's (y), the track motion from the bowl model.
+    ``axes="throw"``: vibration angle ψ from 2° to 60° to the track (x) by throw number
+    A_n/g_n from 0 to 6 (y), straight-line vibration (δ = 0) at the design's frequency.
+    The part and the track angle are the design's. Returns the axes, ``mean_velocity``
+    (m/s) and ``regime_code`` (see REGIME_CODES) as (y, x) arrays, and the names of the axes.
+    """
+    nx, ny = resolution
+    f0 = float(design["drive.frequency_hz"])
+    theta = math.radians(float(design["bowl.track_angle_deg"]))
+    if axes == "drive":
+        a0 = float(design["drive.amplitude"])
+        x = np.linspace(8 * a0 / nx, 8 * a0, nx)
+        y = np.linspace(0.6 * f0, 1.4 * f0, ny)
+        a_t, a_n, delta = _track(design, y)
+        scale = x[None, :] / a0
+        r = _simulate(design, a_t[:, None] * scale, a_n[:, None] * scale, delta[:, None], y[:, None], cycles)
+        labels = ("drive amplitude, N" + (" m" if design["drive.pitch"] == "inf" else ""), "drive frequency, Hz")
+    elif axes == "throw":
+        x = np.linspace(2.0, 60.0, nx)
+        y = np.linspace(6.0 / ny, 6.0, ny)
+        omega = 2 * math.pi * f0
+        a_n = y[:, None] * STANDARD_GRAVITY * math.cos(theta) / omega**2
+        a_t = a_n / np.tan(np.radians(x))[None, :]
+        r = _simulate(design, a_t, a_n, 0.0, f0, cycles)
+        labels = ("vibration angle ψ to the track, °", "throw number A_n/g_n")
+    else:
+        raise ValueError(f"axes = {axes!r}: must be one of 'drive', 'throw'")
+    return {"x": x, "y": y, "mean_velocity": r["mean_velocity"], "regime_code": _code(r["regime"]), "labels": labels, "axes": axes}
+
+
+def plot_feed_map(design: Design, path: Union[str, Path], *, axes: str = "drive", resolution: tuple[int, int] = (81, 61), cycles: int = 400) -> dict[str, Any]:
+    """Draws the feed map and the velocity against amplitude at the design's frequency
+    to ``path``; returns the data drawn."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import SymLogNorm
+    from matplotlib.patches import Patch
+
+    m = feed_map(design, axes=axes, resolution=resolution, cycles=cycles)
+    a0 = float(design["drive.amplitude"])
+    sweep = amplitude_sweep(design, np.linspace(8 * a0 / 600, 8 * a0, 600), cycles=max(cycles, 600))
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(13, 5.2), gridspec_kw={"width_ratios": [1.25, 1]})
+
+    v = m["mean_velocity"] * 1e3
+    vmax = float(np.nanpercentile(np.abs(v), 98)) or 1.0
+    norm = SymLogNorm(linthresh=max(vmax / 100, 1e-3), vmin=-vmax, vmax=vmax, base=10)
+    X, Y = np.meshgrid(m["x"], m["y"])
+    pc = ax1.pcolormesh(X, Y, v, cmap="RdBu_r", norm=norm, shading="nearest")
+    fig.colorbar(pc, ax=ax1, label="feed velocity, mm/s (red: up the track, blue: down)")
+    code = m["regime_code"].astype(float)
+    ax1.contour(X, Y, code, levels=[0.5, 1.5, 2.5, 3.5], colors="k", linewidths=1.0)
+    if np.any(v > 0) and np.any(v < 0):
+        ax1.contour(X, Y, v, levels=[0.0], colors="0.35", linewidths=0.8, linestyles="--")
+    # Label each regime once, at the middle of its largest region.
+    for c, label in enumerate(_REGIME_LABELS):
+        iy, ix = np.nonzero(m["regime_code"] == c)
+        if len(ix) > 3:
+            ax1.text(np.median(m["x"][ix]), np.median(m["y"][iy]), label, ha="center", va="center", fontsize=8,
+                     bbox={"boxstyle": "round,pad=0.2", "fc": "white", "alpha": 0.7, "lw": 0})
+    if axes == "drive":
+        ax1.plot([a0], [float(design["drive.frequency_hz"])], "k*", ms=12, label="design")
+        ax1.axhline(float(design["drive.frequency_hz"]), color="k", lw=0.6, ls=":")
+    else:
+        p = part_of(design)
+        th = math.radians(float(design["bowl.track_angle_deg"]))
+        psi = np.radians(m["x"])
+        cot = 1 / np.tan(psi)
+        mu = p["mu_static"]
+        ax1.plot(m["x"], (mu + math.tan(th)) / (cot + mu), "g-", lw=1.5, label="forward slip (classical)")
+        back = np.where(cot > mu, (mu - math.tan(th)) / np.where(cot > mu, cot - mu, 1.0), np.nan)
+        ax1.plot(m["x"], back, "m-", lw=1.5, label="backward slip (classical)")
+        ax1.axhline(1.0, color="orange", lw=1.5, label="hop, A_n/g_n = 1")
+        ax1.set_ylim(m["y"][0], m["y"][-1])
+    ax1.set_xlabel(m["labels"][0])
+    ax1.set_ylabel(m["labels"][1])
+    ax1.set_title("Feed velocity and regimes (black lines: regime boundaries, dashed: zero feed)", fontsize=9)
+    ax1.legend(fontsize=8, loc="upper left")
+
+    sv = sweep["mean_velocity"] * 1e3
+    colours = ["0.6", "tab:green", "tab:orange", "tab:purple", "tab:red"]
+    scode = _code(sweep["regime"])
+    amp = sweep["amplitude"]
+    ax2.plot(amp, sv, "k-", lw=1.0)
+    for c, colour in enumerate(colours):
+        sel = scode == c
+        if np.any(sel):
+            ax2.plot(amp[sel], sv[sel], ".", color=colour, ms=3)
+    ax2.axhline(0, color="k", lw=0.6)
+    # The two puzzles: where the parts move down the track, and where more drive gives
+    # less feed (falling by more than 0.2 % of the largest feed from one point to the next).
+    edges = np.concatenate([[amp[0]], 0.5 * (amp[1:] + amp[:-1]), [amp[-1]]])
+    falling = np.concatenate([np.diff(sv) < -0.002 * max(np.max(np.abs(sv)), 1e-9), [False]]) & (sv > 0)
+    for mask, colour, label in ((sv < 0, "tab:blue", "parts move down the track"), (falling, "gold", "more drive, less feed")):
+        first = True
+        for i in np.nonzero(mask)[0]:
+            ax2.axvspan(edges[i], edges[i + 1], color=colour, alpha=0.18, lw=0, label=label if first else None)
+            first = False
+    ax2.axvline(a0, color="k", ls=":", lw=1, label=f"design amplitude {a0:g}")
+    ax2.set_xlabel("drive amplitude, N" + (" m" if design["drive.pitch"] == "inf" else ""))
+    ax2.set_ylabel("feed velocity, mm/s")
+    ax2.set_title(f"Feed velocity at the design's {float(design['drive.frequency_hz']):g} Hz", fontsize=9)
+    handles = [Patch(color=colours[c], label=_REGIME_LABELS[c]) for c in range(5) if np.any(scode == c)]
+    ax2.legend(handles=[*handles, *ax2.get_legend_handles_labels()[0]], fontsize=8, loc="upper left")
+    ax2.grid(True, alpha=0.3)
+    top = ax2.secondary_xaxis("top", functions=(lambda a: a * sweep["throw_number"][-1] / amp[-1], lambda g: g * amp[-1] / sweep["throw_number"][-1]))
+    top.set_xlabel("throw number A_n/g_n", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return {"map": m, "sweep": sweep}

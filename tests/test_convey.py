@@ -1,0 +1,384 @@
+"""Part motion on the track (issue 6): vbf.convey against the classical thresholds of
+vibratory conveying, an independent scipy integration (vbf.reference_convey), the
+momentum and energy balances, and bad input; vbf.convey_design, `vbf analyze` and
+`vbf feed` on the design of docs/part-motion.md."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+import vbf
+from vbf.cli import main
+from vbf.convey import convey_trace, track_motion
+from vbf.reference_convey import reference_convey
+
+G = 9.80665
+F = 50.0
+OMEGA = 2 * math.pi * F
+PUZZLES = Path(__file__).resolve().parent.parent / "examples" / "designs" / "puzzles.toml"
+
+# Derandomized: CI must not meet a new example on each run.
+SETTINGS = settings(max_examples=30, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+
+
+def straight(throw: float, psi_deg: float, theta_deg: float) -> tuple[float, float]:
+    """(a_t, a_n) of straight-line vibration at ψ to the track with A_n/g_n = throw."""
+    a_n = throw * G * math.cos(math.radians(theta_deg)) / OMEGA**2
+    return a_n / math.tan(math.radians(psi_deg)), a_n
+
+
+def run(throw, psi, theta, mu_s, mu_k, e=0.0, **kw):
+    a_t, a_n = straight(throw, psi, theta)
+    r = vbf.convey(a_t, a_n, 0.0, F, theta, mu_s, mu_k, e, **kw)
+    return {k: v.item() for k, v in r.items()}
+
+
+def thresholds(psi, theta, mu):
+    """The classical thresholds of A_n/g_n: forward slip, backward slip (None where
+    cot ψ ≤ μs), hop."""
+    cot, tan = 1 / math.tan(math.radians(psi)), math.tan(math.radians(theta))
+    forward = (mu + tan) / (cot + mu)
+    backward = (mu - tan) / (cot - mu) if cot > mu else None
+    return forward, backward, 1.0
+
+
+# ----------------------------------------------------------------- classical thresholds
+
+threshold_cases = st.tuples(
+    st.floats(5.0, 60.0),  # ψ, degrees
+    st.floats(0.0, 8.0),  # θt, degrees
+    st.floats(0.15, 1.0),  # μs
+    st.floats(0.5, 1.0),  # μk / μs
+)
+
+
+@SETTINGS
+@given(threshold_cases)
+def test_relative_motion_starts_exactly_at_the_classical_thresholds(case):
+    psi, theta, mu_s, ratio = case
+    mu_k = ratio * mu_s
+    assume(math.tan(math.radians(theta)) < mu_k)  # else the part slides down for ever
+    forward, backward, hop = thresholds(psi, theta, mu_s)
+    candidates = [t for t in (forward, backward, hop) if t is not None and t > 0]
+    lowest = min(candidates)
+    below = run(lowest * (1 - 1e-7), psi, theta, mu_s, mu_k)
+    assert below["mean_velocity"] == 0.0
+    assert below["regime"] == "stick"
+    assert below["slide_fraction"] == 0.0 and below["flight_fraction"] == 0.0
+    above = run(lowest * (1 + 1e-7), psi, theta, mu_s, mu_k)
+    if lowest == hop:
+        assert above["flight_fraction"] > 0.0 and above["regime"].startswith("hop")
+    elif lowest == forward:
+        assert above["regime"] == "slide"
+        assert above["mean_velocity"] > 0.0 and above["backward_fraction"] == 0.0
+    else:
+        assert above["regime"] == "slide"
+        assert above["mean_velocity"] < 0.0 and above["backward_fraction"] == above["slide_fraction"] > 0.0
+
+
+@pytest.mark.parametrize("psi, theta, mu_s, mu_k", [(20.0, 3.0, 0.5, 0.4), (30.0, 0.0, 0.3, 0.3), (25.0, 5.0, 0.25, 0.2)])
+def test_each_threshold_switches_its_own_motion_on(psi, theta, mu_s, mu_k):
+    forward, backward, _ = thresholds(psi, theta, mu_s)
+    for t, key in ((forward, "forward"), (backward, "backward")):
+        if t is None or t >= 1:
+            continue
+        lo, hi = run(t * (1 - 1e-8), psi, theta, mu_s, mu_k), run(t * (1 + 1e-8), psi, theta, mu_s, mu_k)
+        slid_forward = lambda r: r["slide_fraction"] - r["backward_fraction"] > 0  # noqa: E731
+        if key == "forward":
+            assert not slid_forward(lo) and slid_forward(hi)
+        else:
+            assert lo["backward_fraction"] == 0.0 and hi["backward_fraction"] > 0.0
+    assert run(1 - 1e-9, psi, theta, mu_s, mu_k)["flight_fraction"] == 0.0
+    assert run(1 + 1e-9, psi, theta, mu_s, mu_k)["flight_fraction"] > 0.0
+
+
+def test_events_are_roots_to_round_off():
+    # Slip starts where |G_t| = μs G_n, lift-off where G_n = 0: check the switching
+    # functions at the traced event times.
+    a_t, a_n, delta, theta, mu_s, mu_k = 1e-4, 1.2e-4, 25.0, 3.0, 0.4, 0.3
+    tr = convey_trace(a_t, a_n, delta, F, theta, mu_s, mu_k, 0.0, cycles=6, initial_phase_deg=10.0)
+    th = math.radians(theta)
+    phase = OMEGA * tr["time"] + math.radians(10.0)
+    g_t = G * math.sin(th) - a_t * OMEGA**2 * np.cos(phase)
+    g_n = G * math.cos(th) - a_n * OMEGA**2 * np.cos(phase + math.radians(delta))
+    scale = G + (a_t + a_n) * OMEGA**2
+    mode = tr["mode"]
+    slips = np.nonzero((mode[:-1] == 0) & np.isin(mode[1:], (1, 2)))[0] + 1
+    liftoffs = np.nonzero(np.isin(mode[:-1], (0, 1, 2)) & (mode[1:] == 3))[0] + 1
+    assert len(slips) >= 3 and len(liftoffs) >= 3
+    assert np.all(np.abs(np.abs(g_t[slips]) - mu_s * g_n[slips]) < 1e-12 * scale)
+    assert np.all(np.abs(g_n[liftoffs]) < 1e-12 * scale)
+    # Where sliding stops the relative velocity is zero exactly.
+    stops = np.nonzero(np.isin(mode[:-1], (1, 2)) & (mode[1:] == 0))[0] + 1
+    assert np.all(tr["v"][stops] == 0.0)
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        (1e-4, 1.2e-4, 25.0, F, 3.0, 0.4, 0.3, 0.0),  # slip, stop, reverse, lift-off, landing
+        (8e-5, 3e-5, 0.0, F, 3.0, 0.3, 0.25, 0.0),  # forward and backward sliding
+    ],
+)
+def test_event_times_agree_with_the_reference(args):
+    tr = convey_trace(*args, cycles=4)
+    T = 1 / F
+    phase = (tr["time"] / T) % 1
+    events = np.minimum(phase, 1 - phase) > 1e-12  # drop the cycle boundaries
+    events[0] = False  # and the start
+    ref = reference_convey(*args, cycles=4, tolerance=1e-300, record=True)
+    ref_t = np.array([e[0] for e in ref.events])
+    ref_mode = np.array([e[1] for e in ref.events])
+    assert len(ref_t) == events.sum() >= 8
+    assert np.all(tr["mode"][events] == ref_mode)
+    assert np.max(np.abs(tr["time"][events] - ref_t)) < 1e-9 * T
+
+
+# ----------------------------------------------------------------- the reference
+
+reference_cases = st.tuples(
+    st.floats(0.2, 3.0),  # A_n/g_n
+    st.floats(12.0, 45.0),  # ψ
+    st.floats(-40.0, 40.0),  # δ
+    st.floats(0.0, 5.0),  # θt
+    st.floats(0.25, 0.8),  # μs
+    st.floats(0.7, 1.0),  # μk/μs
+    st.sampled_from([0.0, 0.0, 0.2, 0.4]),  # e
+)
+
+
+@settings(max_examples=12, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(reference_cases)
+def test_agrees_with_the_independent_integration(case):
+    throw, psi, delta, theta, mu_s, ratio, e = case
+    mu_k = ratio * mu_s
+    assume(math.tan(math.radians(theta)) < mu_k)
+    a_n = throw * G * math.cos(math.radians(theta)) / OMEGA**2
+    a_t = a_n / math.tan(math.radians(psi))
+    r = {k: v.item() for k, v in vbf.convey(a_t, a_n, delta, F, theta, mu_s, mu_k, e).items()}
+    assume(r["regime"] in ("slide", "hop", "hop-period-2") and r["cycles"] <= 100)
+    ref = reference_convey(a_t, a_n, delta, F, theta, mu_s, mu_k, e, cycles=r["cycles"] + 30)
+    assert ref.regime == r["regime"]
+    v_scale = (a_t + a_n) * OMEGA
+    assert abs(ref.mean_velocity - r["mean_velocity"]) < 1e-6 * v_scale + 1e-6 * abs(r["mean_velocity"])
+    for k in ("slide_fraction", "backward_fraction", "flight_fraction"):
+        assert abs(getattr(ref, k) - r[k]) < 1e-6, k
+
+
+def test_reference_agreement_on_the_puzzle_design():
+    # Hopping with a subharmonic and backward feed, at the amplitudes the docs discuss.
+    m = track_motion(vbf.Design.from_toml(PUZZLES))
+    for drive in (300.0, 950.0, 1300.0):
+        s = drive / 200.0
+        args = (m["tangential_amplitude"] * s, m["normal_amplitude"] * s, m["phase_deg"], 100.0, 3.0, 0.3, 0.25, 0.0)
+        r = vbf.convey(*args)
+        ref = reference_convey(*args, cycles=int(r["cycles"]) + 20)
+        assert ref.regime == str(r["regime"])
+        assert abs(ref.mean_velocity - float(r["mean_velocity"])) < 1e-7 * (1 + abs(ref.mean_velocity))
+
+
+# ----------------------------------------------------------------- bookkeeping
+
+balance_cases = st.tuples(
+    st.floats(1e-6, 1.2e-4),  # a_t
+    st.floats(1e-6, 8e-5),  # a_n
+    st.floats(-90.0, 90.0),  # δ
+    st.floats(-3.0, 8.0),  # θt
+    st.floats(0.2, 0.9),  # μs
+    st.floats(0.6, 1.0),  # μk/μs
+    st.floats(0.0, 0.6),  # e
+)
+
+
+@SETTINGS
+@given(balance_cases)
+def test_momentum_and_energy_balance_over_a_period(case):
+    a_t, a_n, delta, theta, mu_s, ratio, e = case
+    mu_k = ratio * mu_s
+    assume(math.tan(abs(math.radians(theta))) < mu_k)
+    r = {k: v.item() for k, v in vbf.convey(a_t, a_n, delta, F, theta, mu_s, mu_k, e).items()}
+    assume(r["period"] > 0)
+    th = math.radians(theta)
+    # Over a period the relative velocity returns: the mean normal force carries the
+    # normal part of gravity, and the mean friction force its tangential part.
+    assert r["mean_normal_force"] == pytest.approx(G * math.cos(th), rel=1e-9)
+    assert r["mean_friction_force"] == pytest.approx(G * math.sin(th), abs=1e-9 * G)
+    # Energy: the track's work = friction and impact losses + the climb.
+    assert r["track_power"] == pytest.approx(r["dissipation"] + G * math.sin(th) * r["mean_velocity"], rel=1e-8, abs=1e-12)
+    assert r["dissipation"] >= 0.0
+
+
+def test_frictionless_bouncing_keeps_its_tangential_motion():
+    # Pure normal vibration on a level track: nothing acts along it.
+    r = vbf.convey(0.0, 2e-4, 0.0, F, 0.0, 0.0, 0.0, 0.5)
+    assert float(r["mean_velocity"]) == 0.0 and float(r["mean_friction_force"]) == 0.0
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        (5e-5, 2e-5, 0.0, F, 3.0, 0.3, 0.25, 0.0),  # slide, backward
+        (8e-5, 4e-5, 10.0, F, 3.0, 0.5, 0.4, 0.0),  # hop
+        (6e-5, 3e-5, 30.0, F, 2.0, 0.6, 0.5, 0.3),  # hop with bounces
+    ],
+)
+def test_steady_state_does_not_depend_on_the_initial_phase(args):
+    results = [vbf.convey(*args, initial_phase_deg=p) for p in (0.0, 57.0, 141.0, 222.0, 313.0)]
+    v = [float(r["mean_velocity"]) for r in results]
+    assert max(v) - min(v) <= 1e-9 * max(abs(x) for x in v)
+    assert len({str(r["regime"]) for r in results}) == 1
+    for k in ("slide_fraction", "flight_fraction"):
+        assert max(float(r[k]) for r in results) - min(float(r[k]) for r in results) < 1e-9
+
+
+# ----------------------------------------------------------------- API and bad input
+
+
+def test_arguments_broadcast_and_regimes_are_strings():
+    r = vbf.convey([[2e-5], [6e-5]], [1e-5, 3e-5, 6e-5], 0.0, F, 3.0, 0.4, 0.3, part_length=0.02, gap=[0.0, 0.005, 0.01])
+    assert r["mean_velocity"].shape == (2, 3) and r["regime"].shape == (2, 3)
+    assert r["regime"].dtype.kind == "U"
+    assert np.allclose(r["parts_per_minute"], 60 * r["mean_velocity"] / (0.02 + np.array([0.0, 0.005, 0.01])))
+    one = vbf.convey(6e-5, 3e-5, 0.0, F, 3.0, 0.4, 0.3)
+    assert float(one["mean_velocity"]) == r["mean_velocity"][1, 1]
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"mu_static": -0.1, "mu_kinetic": -0.2}, "mu_static = -0.1: must be ≥ 0"),
+        ({"mu_kinetic": 0.5}, "mu_kinetic = 0.5: must be ≤ mu_static = 0.4"),
+        ({"restitution": 1.0}, "restitution = 1: must be in [0, 1)"),
+        ({"restitution": -0.5}, "restitution = -0.5: must be ≥ 0"),
+        ({"tangential_amplitude": math.nan}, "tangential_amplitude = NaN: must be finite"),
+        ({"normal_amplitude": math.inf}, "normal_amplitude = inf: must be finite"),
+        ({"normal_amplitude": -1e-5}, "normal_amplitude = -1e-5: must be ≥ 0"),
+        ({"frequency_hz": 0.0}, "frequency_hz = 0: must be > 0"),
+        ({"frequency_hz": math.nan}, "frequency_hz = NaN: must be finite"),
+        ({"phase_deg": math.inf}, "phase_deg = inf: must be finite"),
+        ({"track_angle_deg": 90.0}, "track_angle_deg = 90: must be in (-90, 90) degrees"),
+        ({"tangential_amplitude": 1000.0}, "tangential_amplitude = 1000: with frequency_hz = 50"),
+    ],
+)
+def test_bad_input_names_the_argument(change, message):
+    args = {"tangential_amplitude": 5e-5, "normal_amplitude": 2e-5, "phase_deg": 0.0, "frequency_hz": F, "track_angle_deg": 3.0, "mu_static": 0.4, "mu_kinetic": 0.3, "restitution": 0.0}
+    with pytest.raises(ValueError) as e:
+        vbf.convey(**{**args, **change})
+    assert str(e.value).startswith(message), str(e.value)
+
+
+def test_bad_options_and_arrays():
+    with pytest.raises(ValueError, match="cycles = 0: must be an integer ≥ 1"):
+        vbf.convey(5e-5, 2e-5, 0.0, F, 3.0, 0.4, 0.3, cycles=0)
+    with pytest.raises(ValueError, match=r"mu_kinetic = 0.5: must be ≤ mu_static = 0.4 \(element 1\)"):
+        vbf.convey(5e-5, 2e-5, 0.0, F, 3.0, 0.4, [0.3, 0.5])
+    with pytest.raises(ValueError, match="do not broadcast"):
+        vbf.convey([1e-5, 2e-5], [1e-5, 2e-5, 3e-5], 0.0, F, 3.0, 0.4, 0.3)
+    with pytest.raises(TypeError, match="mu_static"):
+        vbf.convey(5e-5, 2e-5, 0.0, F, 3.0, "rough", 0.3)
+    with pytest.raises(ValueError, match="part_length = 0: must be finite and > 0"):
+        vbf.convey(5e-5, 2e-5, 0.0, F, 3.0, 0.4, 0.3, part_length=0.0)
+
+
+wild = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([0.0, 1e-300, 1e300, -1e300, 5e-324]))
+
+
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(st.lists(wild, min_size=8, max_size=8))
+def test_wild_input_gives_a_result_or_a_value_error(values):
+    start = time.perf_counter()
+    try:
+        r = vbf.convey(*values, cycles=200)
+    except ValueError:
+        return
+    finally:
+        assert time.perf_counter() - start < 5.0
+    assert np.isfinite(r["mean_velocity"]) and str(r["regime"]) != ""
+    assert 0.0 <= float(r["slide_fraction"]) <= 1.0 and 0.0 <= float(r["flight_fraction"]) <= 1.0
+
+
+def test_budget_ends_an_unsettled_case_as_irregular_without_hanging():
+    start = time.perf_counter()
+    # μk < tan θt: the part slides down ever faster and never settles.
+    r = vbf.convey(1e-4, 0.0, 0.0, F, 10.0, 0.1, 0.1, cycles=300)
+    assert str(r["regime"]) == "irregular" and int(r["cycles"]) == 300 and int(r["period"]) == 0
+    assert float(r["mean_velocity"]) < 0 and float(r["slide_fraction"]) == 1.0
+    # Violent bouncing (throw number 8, e = 0.9) within a small budget.
+    r = vbf.convey(2e-4, 8 * G / OMEGA**2, 30.0, F, 0.0, 0.5, 0.4, 0.9, cycles=50)
+    assert int(r["cycles"]) <= 50
+    assert str(r["regime"]) in ("irregular",) or int(r["period"]) > 0
+    assert time.perf_counter() - start < 5.0
+
+
+# ----------------------------------------------------------------- designs, CLI
+
+
+def test_design_without_a_part_table_is_refused():
+    with pytest.raises(ValueError, match=r"no \[part\] table"):
+        vbf.convey_design(vbf.Design.default())
+    assert vbf.analyze(vbf.Design.default()).feed is None
+    assert "feed" not in vbf.analyze(vbf.Design.default()).to_dict()
+
+
+def test_convey_design_rotates_the_track_motion_into_the_track_frame():
+    d = vbf.Design.from_toml(PUZZLES)
+    a = vbf.analyze(d)
+    dy, dz = a.response["_track_y"], a.response["_track_z"]
+    th = math.radians(d["bowl.track_angle_deg"])
+    d_t = math.cos(th) * dy + math.sin(th) * dz
+    d_n = -math.sin(th) * dy + math.cos(th) * dz
+    r = vbf.convey_design(d)
+    assert r["tangential_amplitude"] == pytest.approx(abs(d_t), rel=1e-12)
+    assert r["normal_amplitude"] == pytest.approx(abs(d_n), rel=1e-12)
+    assert r["phase_deg"] == pytest.approx(math.degrees(np.angle(d_n) - np.angle(d_t)), abs=1e-9)
+    direct = vbf.convey(abs(d_t), abs(d_n), r["phase_deg"], d["drive.frequency_hz"], 3.0, 0.3, 0.25, 0.0)
+    assert r["mean_velocity"] == float(direct["mean_velocity"])
+    assert r["parts_per_minute"] == pytest.approx(60 * r["mean_velocity"] / 0.025)
+
+
+def test_the_puzzle_design_shows_both_puzzles():
+    from vbf.plot_convey import amplitude_sweep
+
+    d = vbf.Design.from_toml(PUZZLES)
+    at_design = vbf.convey_design(d)
+    # Puzzle 2: at the design's own drive the parts move down the track.
+    assert at_design["mean_velocity"] < 0 and at_design["regime"] == "slide"
+    drive = np.linspace(20.0, 1600.0, 80)
+    v = amplitude_sweep(d, drive)["mean_velocity"]
+    # ... and over the whole low range, up to the first hops.
+    assert np.all(v[(drive > 40) & (drive < 300)] < 0)
+    # Puzzle 1: ranges where more drive gives less feed, past the best hops (the feed
+    # there is more than 50 mm/s, so these are no small wiggles) ...
+    falling = drive[:-1][(v[:-1] > 0.05) & (np.diff(v) < -0.005)]
+    assert np.any((falling > 800) & (falling < 1000)) and np.any((falling > 1000) & (falling < 1100))
+    # ... down to backward feed again at higher drive.
+    assert np.any(v[drive > 1000] < 0)
+
+
+def test_analyze_reports_the_feed(capsys):
+    assert main(["analyze", str(PUZZLES)]) == 0
+    out = capsys.readouterr().out
+    assert "Feed (part μs 0.3" in out and "mm/s (DOWN the track)" in out and "parts per minute" in out
+    a = vbf.analyze(vbf.Design.from_toml(PUZZLES))
+    feed = a.to_dict()["feed"]
+    assert feed["regime"] == "slide" and feed["velocity_mm_s"] < 0
+    assert feed["parts_per_minute"] == pytest.approx(60 * feed["velocity_mm_s"] * 1e-3 / 0.025)
+
+
+def test_feed_command(capsys, tmp_path):
+    assert main(["feed", str(PUZZLES)]) == 0
+    out = capsys.readouterr().out
+    assert "feed velocity" in out and "mm/s" in out and "parts per minute" in out and "regime" in out and "slide" in out
+    path = tmp_path / "map.png"
+    assert main(["feed", str(PUZZLES), "--map", str(path), "--resolution", "12"]) == 0
+    assert path.stat().st_size > 10_000
+    assert main(["feed", str(PUZZLES), "--map", str(tmp_path / "t.png"), "--map-axes", "throw", "--resolution", "8"]) == 0
+    assert main(["feed"]) == 2
+    assert "no [part] table" in capsys.readouterr().err
