@@ -148,3 +148,23 @@ def test_frequency_response_never_panics(f: float) -> None:
         vbf.frequency_response(DEFAULT, [f])
     except ValueError:
         pass
+
+
+def test_unit_slips_get_a_hint() -> None:
+    with pytest.raises(ValueError) as info:
+        DEFAULT.replace(**{"springs.leaf.thickness": 4.0})
+    assert str(info.value) == (
+        "springs.leaf.thickness = 4: must be ≤ springs.leaf.width = 0.05 (did you give mm? 4 mm = 0.004 m; the design file is in SI units)"
+    )
+    # No hint where no other unit would help.
+    with pytest.raises(ValueError) as info:
+        DEFAULT.replace(**{"springs.leaf.thickness": 0.06})
+    assert "did you give" not in str(info.value)
+
+
+def test_implausible_values_in_a_file_warn(tmp_path) -> None:
+    from vbf.design import PlausibilityWarning
+
+    text = DEFAULT.to_toml().replace("width = 0.05", "width = 50.0")
+    with pytest.warns(PlausibilityWarning, match=r"springs.leaf.width = 50 m is implausible .* did you give mm\? \(50 mm = 0.05 m\)"):
+        vbf.Design.from_toml_string(text)

@@ -103,7 +103,6 @@ class Design(Mapping[str, Value]):
         except ValueError as e:
             raise ValueError(str(e) + _unit_slip_hint(flat, str(e))) from None
         object.__setattr__(self, "_values", dict(normalized))
-        _warn_if_implausible(self._values)
 
     # -- construction -------------------------------------------------------------
     @classmethod
@@ -114,8 +113,11 @@ class Design(Mapping[str, Value]):
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> "Design":
         """From nested tables as in the TOML file (``{"bowl": {"mass": 12.0}, ...}``);
-        flat dotted keys are accepted too."""
-        return cls(_flatten(data))
+        flat dotted keys are accepted too. Values no feeder has (a 50 m leaf, E = 206 Pa)
+        raise a :class:`PlausibilityWarning`: most often a unit slip."""
+        design = cls(_flatten(data))
+        _warn_if_implausible(design._values)
+        return design
 
     @classmethod
     def from_toml_string(cls, text: str, source: str = "<string>") -> "Design":
@@ -197,9 +199,8 @@ class Design(Mapping[str, Value]):
 
 _ERROR_KEY = re.compile(r"^(?P<key>[\w.\[\]]+) = ")
 
-#: Units people type by mistake, and the factor to SI: millimetres for metres, GPa or
-#: MPa for Pa.
-_SLIPS = {"m": ((1e-3, "mm"),), "Pa": ((1e9, "GPa"), (1e6, "MPa"))}
+#: Units people type by mistake: (smallest |value| that suggests it, factor to SI, unit).
+_SLIPS = {"m": ((1.0, 1e-3, "mm"),), "Pa": ((0.0, 1e9, "GPa"), (0.0, 1e6, "MPa"))}
 
 
 def _unit_slip_hint(flat: Mapping[str, Any], message: str) -> str:
@@ -209,7 +210,9 @@ def _unit_slip_hint(flat: Mapping[str, Any], message: str) -> str:
         return ""
     key, value = m["key"], float(flat[m["key"]])
     unit = _unit(key)
-    for factor, typed in _SLIPS.get(unit, ()):
+    for smallest, factor, typed in _SLIPS.get(unit, ()):
+        if abs(value) < smallest or (unit == "Pa" and abs(value) >= 1e6):
+            continue
         try:
             _core.normalize_design({**flat, key: value * factor})
         except (ValueError, TypeError):
