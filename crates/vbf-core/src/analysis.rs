@@ -163,15 +163,18 @@ pub fn axial_participation(model: &Model, modes: &Modes) -> Vec<f64> {
         .collect()
 }
 
+/// The modes whose kinetic energy lies mostly (≥ ½) in the axial coordinates, Hz.
+pub fn axial_modes_hz(model: &Model, modes: &Modes) -> Vec<f64> {
+    modes.frequencies_hz.iter().zip(axial_participation(model, modes)).filter(|(_, p)| *p >= 0.5).map(|(f, _)| *f).collect()
+}
+
 /// A design with its optional tables: unequal stacks, a base on feet.
 pub fn analyze_full(full: &FullDesign, options: AroundOptions) -> Result<Analysis> {
     if full.is_symmetric() && full.base.is_none() {
         return analyze(&full.design);
     }
     let model = Model::from_full(full)?;
-    let modes = model.modes()?;
-    let participation = axial_participation(&model, &modes);
-    let axial_hz: Vec<f64> = modes.frequencies_hz.iter().zip(&participation).filter(|(_, p)| **p >= 0.5).map(|(f, _)| *f).collect();
+    let axial_hz = axial_modes_hz(&model, &model.modes()?);
     if axial_hz.is_empty() {
         return Err(VbfError::model("no mode of this design moves mainly along and about the axis: it is not a bowl feeder"));
     }

@@ -1,4 +1,4 @@
-//! Small numerical tools: a bracketed root finder.
+//! Small numerical tools: a bracketed root finder, the nearest of some values.
 
 /// Brent's method: a root of `f` in `[a, b]` given `f(a)`, `f(b)` of opposite signs
 /// (R. P. Brent, *Algorithms for Minimization without Derivatives*, 1973, ch. 4).
@@ -69,6 +69,11 @@ pub fn brent_root(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, fa: f64, fb: f6
         fb = f(b);
     }
     b
+}
+
+/// The value nearest `target` (NaN for none).
+pub fn nearest(values: impl IntoIterator<Item = f64>, target: f64) -> f64 {
+    values.into_iter().fold(f64::NAN, |best, f| if best.is_nan() || (f - target).abs() < (best - target).abs() { f } else { best })
 }
 
 #[cfg(test)]

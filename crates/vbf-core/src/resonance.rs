@@ -4,7 +4,7 @@
 
 use crate::error::{Result, VbfError};
 use crate::model::{bowl_twist, Model};
-use crate::numeric::brent_root;
+use crate::numeric::{brent_root, nearest};
 use crate::response::{EquilibratedLu, C64};
 use std::f64::consts::PI;
 
@@ -157,10 +157,7 @@ pub fn peak_frequency(model: &Model, f_max: f64, extra_hz: &[f64]) -> Result<(f6
 pub fn resonance(model: &Model, axial_hz: &[f64], drive_hz: f64) -> Result<Resonance> {
     let f_max = 2.0 * axial_hz.iter().fold(0.0_f64, |a, &b| a.max(b));
     let (frequency_hz, peak_axes_product) = peak_frequency(model, f_max, axial_hz)?;
-    let nearest_mode_hz = axial_hz
-        .iter()
-        .copied()
-        .fold(f64::NAN, |best, f| if best.is_nan() || (f - drive_hz).abs() < (best - drive_hz).abs() { f } else { best });
+    let nearest_mode_hz = nearest(axial_hz.iter().copied(), drive_hz);
     let side = if drive_hz < nearest_mode_hz { Side::Below } else { Side::Above };
     Ok(Resonance { frequency_hz, peak_axes_product, nearest_mode_hz, side, margin: nearest_mode_hz / drive_hz - 1.0 })
 }

@@ -5,7 +5,8 @@
 //! `(seed, k)` (SplitMix64, Steele, Lea & Flood, OOPSLA 2014), in a fixed order, so the
 //! numbers do not depend on the number of threads or on how rayon splits the work.
 
-use crate::analysis::axial_participation;
+use crate::analysis::axial_modes_hz;
+use crate::numeric::nearest;
 use crate::circumference::around;
 use crate::error::{Result, VbfError};
 use crate::layout::{Distribution, FullDesign, Stack, Tolerances};
@@ -115,15 +116,8 @@ fn evaluate(full: &FullDesign, stacks: &[Stack], pairs: &[usize], points: usize)
     }
     let model = Model::with_springs(full, &((springs + springs.transpose()) * 0.5))?;
     let modes = model.modes()?;
-    let participation = axial_participation(&model, &modes);
     let drive_hz = full.design.drive_frequency_hz();
-    let working_hz = modes
-        .frequencies_hz
-        .iter()
-        .zip(&participation)
-        .filter(|(_, p)| **p >= 0.5)
-        .map(|(f, _)| *f)
-        .fold(f64::NAN, |best, f| if best.is_nan() || (f - drive_hz).abs() < (best - drive_hz).abs() { f } else { best });
+    let working_hz = nearest(axial_modes_hz(&model, &modes), drive_hz);
     let f = &modes.frequencies_hz;
     let pair_splits = pairs.iter().map(|&i| (f[i + 1] - f[i]) / (0.5 * (f[i + 1] + f[i]))).collect();
     let d = &full.design;
