@@ -323,7 +323,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--objective", metavar="OBJ", help="margin=TARGET, max:OUTPUT or min:OUTPUT (default: the spec's, else max:semi_major)")
     p.add_argument("--where", action="append", default=[], metavar="OUTPUT=LOW:HIGH", help="keep only points with OUTPUT in [LOW, HIGH] (repeatable)")
     p.add_argument("--top", type=int, metavar="N", help="how many of the best designs to list (default 5)")
-    p.add_argument("--chunk", type=int, metavar="POINTS", help="points per chunk (default 1048576)")
+    p.add_argument("--chunk", type=int, metavar="POINTS", help="points per chunk (default 262144)")
     p.add_argument("--engine", choices=["local", "dask"], default="local", help="run chunks here, or as dask tasks on a local cluster")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run chunks on this dask.distributed scheduler")
     p.set_defaults(run=_cmd_sweep)

@@ -1,0 +1,1445 @@
+//! Design sweeps: the outputs of many designs at once, per point or over a grid.
+//!
+//! A sweep starts from a base [`DesignValues`] (file units) and varies some of its
+//! numeric keys, given as structure-of-arrays columns (one slice per key, one entry
+//! per point: [`evaluate_points`]) or as the 1-D axes of an outer-product grid in C
+//! order ([`evaluate_grid`]). Every point gets the [`OUTPUTS`] and a `valid` flag.
+//!
+//! Per point the model is the reduced axial system (eq. 33/34), in closed form:
+//! - ξ, γ, u from the pack's diagonal (the corrected eqs. 25–27 for L leaves and n
+//!   stacks, `d2 = L E Jy/l`, `d3 = L G J/l + Σyᵢ² 12 E Jy/l³`, `d5 = 12 L E Jx/l³`,
+//!   `d6 = L E A/l`, `Σyᵢ² = h² L (L² − 1)/12`): `ξ = n(d2 s² + d3 c² + r²(d5 c² + d6 s²))`,
+//!   `γ = n r (d5 − d6) s c`, `u = n(d5 s² + d6 c²)`, s = sin β, c = cos β (tested
+//!   against [`Design::stiffness`]);
+//! - the axial natural frequencies and steady state as in [`AxialSystem`] (tested
+//!   against the general solve in `response`), the track ellipse as in
+//!   [`crate::track::Ellipse::from_displacement`] and the throw number as in
+//!   [`crate::track::hop`].
+//!
+//! For every design the (θz, z) block of K and N decouples from the other four
+//! coordinates and the drive acts only on it, so these numbers equal the full 6-DOF
+//! ones of [`crate::analyze`] (to round-off; tested).
+//!
+//! A point whose values [`Design::from_values`] would reject (a negative thickness, a
+//! fractional count, a non-finite value, …) or whose outputs overflow gets NaN outputs
+//! and `valid = false`; it never aborts the sweep.
+//!
+//! **Speed.** Points run in parallel (rayon) over contiguous jobs of [`JOB`] points,
+//! and inside a job in blocks of [`LANES`] points whose arithmetic is branch-free and
+//! free of library calls (the elementary functions are the polynomial ones of
+//! [`fastmath`]), so the compiler vectorises it; the block code is compiled for AVX2
+//! and AVX-512 as well and chosen at run time. Nothing is allocated per point. A grid
+//! evaluates the axial system — ξ, γ, u (the leaf's torsion series, the incline's sine
+//! and cosine, the checks of the spring keys), the inertia and the natural frequencies
+//! — once per combination of its spring and bowl-inertia axes, never per frequency or
+//! drive value; the track angle's trigonometry once per value of its axis.
+
+// The kernels index several lane arrays with one lane index: the form the vectoriser wants.
+#![allow(clippy::needless_range_loop)]
+
+use crate::design::{index, Design, DesignValues, Kind, DEFAULT_VALUES, KEYS, N_KEYS};
+use crate::error::{Result, VbfError};
+use crate::response::AxialSystem;
+use crate::track::STANDARD_GRAVITY;
+use rayon::prelude::*;
+use std::f64::consts::PI;
+
+/// One output of a sweep.
+#[derive(Debug, Clone, Copy)]
+pub struct Output {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub description: &'static str,
+}
+
+pub const N_OUTPUTS: usize = 14;
+
+/// The outputs, in this order in every kernel.
+pub const OUTPUTS: [Output; N_OUTPUTS] = [
+    Output { name: "xi", unit: "N·m/rad", description: "ξ = K33, torsional stiffness about the bowl axis" },
+    Output { name: "gamma", unit: "N/rad", description: "γ = K36, coupling of rotation about and translation along the axis" },
+    Output { name: "u", unit: "N/m", description: "u = K66, axial stiffness" },
+    Output { name: "axial_low_hz", unit: "Hz", description: "lower natural frequency of the axial (θz, z) system" },
+    Output { name: "axial_high_hz", unit: "Hz", description: "higher natural frequency of the axial (θz, z) system" },
+    Output { name: "theta_amplitude", unit: "rad", description: "A1, amplitude of the rotation θz" },
+    Output { name: "theta_phase", unit: "rad", description: "φ1, phase of θz (0 when θz is 0)" },
+    Output { name: "z_amplitude", unit: "m", description: "A2, amplitude of the axial motion z" },
+    Output { name: "z_phase", unit: "rad", description: "φ2, phase of z (0 when z is 0)" },
+    Output { name: "phase_difference", unit: "rad", description: "φ2 − φ1 in (−π, π]" },
+    Output { name: "semi_major", unit: "m", description: "a, semi-major axis of the track ellipse" },
+    Output { name: "semi_minor", unit: "m", description: "b, semi-minor axis of the track ellipse" },
+    Output { name: "tilt_deg", unit: "deg", description: "tilt of the major axis from the horizontal tangent" },
+    Output { name: "throw_number", unit: "", description: "Γ, peak normal acceleration over the normal part of gravity" },
+];
+
+/// Index of an output by name.
+pub fn output_index(name: &str) -> Result<usize> {
+    OUTPUTS.iter().position(|o| o.name == name).ok_or_else(|| VbfError::UnknownKey {
+        key: name.to_string(),
+        valid: OUTPUTS.iter().map(|o| o.name.to_string()).collect(),
+    })
+}
+
+/// Whether a key can vary in a sweep: every numeric key except the optional `[part]`
+/// table (which no output depends on). `springs.leaf.torsion` is a choice, not a number.
+pub fn is_sweepable(key: usize) -> bool {
+    key < N_KEYS && !matches!(KEYS[key].kind, Kind::Choice(_)) && !matches!(KEYS[key].default, crate::design::Default::Optional(_))
+}
+
+/// The names of the keys a sweep can vary, in file order.
+pub fn sweepable_keys() -> Vec<&'static str> {
+    (0..N_KEYS).filter(|&i| is_sweepable(i)).map(|i| KEYS[i].name).collect()
+}
+
+/// Whether ξ, γ, u depend on the key (the `springs.*` keys).
+pub fn is_spring_key(key: usize) -> bool {
+    (index::SPRING_COUNT..=index::TORSION).contains(&key)
+}
+
+/// Where a kernel writes: one optional slice per output (in [`OUTPUTS`] order) and the
+/// optional `valid` flags, all of the sweep's length. Outputs left `None` are not written.
+pub struct Outputs<'a> {
+    pub values: [Option<&'a mut [f64]>; N_OUTPUTS],
+    pub valid: Option<&'a mut [bool]>,
+}
+
+impl<'a> Outputs<'a> {
+    pub fn none() -> Outputs<'a> {
+        Outputs { values: std::array::from_fn(|_| None), valid: None }
+    }
+
+    /// The common length of the given slices (`None` when none is given).
+    fn len(&self) -> Result<Option<usize>> {
+        let mut n: Option<usize> = None;
+        let lengths = self.values.iter().enumerate().filter_map(|(i, o)| o.as_ref().map(|s| (OUTPUTS[i].name, s.len())));
+        for (name, len) in lengths.chain(self.valid.as_ref().map(|v| ("valid", v.len()))) {
+            match n {
+                Some(m) if m != len => return Err(VbfError::shape(name, format!("has length {len}, other outputs {m}"))),
+                _ => n = Some(len),
+            }
+        }
+        Ok(n)
+    }
+
+    /// Splits into consecutive pieces of `size` points (the last may be shorter).
+    fn split(self, n: usize, size: usize) -> Vec<Outputs<'a>> {
+        let pieces = n.div_ceil(size);
+        let mut jobs: Vec<Outputs<'a>> = (0..pieces).map(|_| Outputs::none()).collect();
+        for (o, slot) in self.values.into_iter().enumerate() {
+            if let Some(s) = slot {
+                for (job, piece) in jobs.iter_mut().zip(s.chunks_mut(size)) {
+                    job.values[o] = Some(piece);
+                }
+            }
+        }
+        if let Some(v) = self.valid {
+            for (job, piece) in jobs.iter_mut().zip(v.chunks_mut(size)) {
+                job.valid = Some(piece);
+            }
+        }
+        jobs
+    }
+}
+
+/// Points per rayon task.
+pub const JOB: usize = 8192;
+/// Points per vectorised block.
+pub const LANES: usize = 8;
+
+type Lane = [f64; LANES];
+
+/// Checks shared by both kernels: sweepable, distinct keys.
+fn check_keys(what: &str, keys: impl Iterator<Item = usize>) -> Result<()> {
+    let mut seen = [false; N_KEYS];
+    for k in keys {
+        if k >= N_KEYS || !is_sweepable(k) {
+            let valid = sweepable_keys().iter().map(|s| s.to_string()).collect();
+            let key = if k < N_KEYS { KEYS[k].name.to_string() } else { format!("#{k}") };
+            return Err(VbfError::UnknownKey { key: format!("{key} (as a {what})"), valid });
+        }
+        if seen[k] {
+            return Err(VbfError::shape(KEYS[k].name, format!("is given as a {what} twice")));
+        }
+        seen[k] = true;
+    }
+    Ok(())
+}
+
+/// Whether the keys a sweep cannot vary (the torsion choice and the `[part]` table)
+/// are valid: [`Design::from_values`] on them with every sweepable key at the
+/// (valid) built-in default.
+fn fixed_keys_valid(base: &DesignValues) -> bool {
+    let mut v = DEFAULT_VALUES;
+    for i in (0..N_KEYS).filter(|&i| !is_sweepable(i)) {
+        v.0[i] = base.0[i];
+    }
+    Design::from_values(&v).is_ok()
+}
+
+// ------------------------------------------------------------------ per point kernel
+
+/// The outputs of every point of `columns` (key index, values in file units; all of
+/// the same length n), the other keys as in `base`. `out` slices must have length n.
+pub fn evaluate_points(base: &DesignValues, columns: &[(usize, &[f64])], out: Outputs<'_>) -> Result<()> {
+    check_keys("column", columns.iter().map(|c| c.0))?;
+    let Some(n) = out.len()? else { return Ok(()) };
+    for &(k, c) in columns {
+        if c.len() != n {
+            return Err(VbfError::shape(KEYS[k].name, format!("has {} points, the outputs {n}", c.len())));
+        }
+    }
+    let torsion = Torsion::of(base);
+    let fixed_ok = fixed_keys_valid(base);
+    let jobs = out.split(n, JOB);
+    let features = Features::detect();
+    jobs.into_par_iter().enumerate().for_each(|(j, mut out)| {
+        let start = j * JOB;
+        let len = JOB.min(n - start);
+        features.run(PointsJob { base, columns, torsion, fixed_ok, start, len, out: &mut out });
+    });
+    Ok(())
+}
+
+/// One job of the per-point kernel: points `start..start + len`.
+struct PointsJob<'j, 'o> {
+    base: &'j DesignValues,
+    columns: &'j [(usize, &'j [f64])],
+    torsion: Torsion,
+    fixed_ok: bool,
+    start: usize,
+    len: usize,
+    out: &'j mut Outputs<'o>,
+}
+
+impl Job for PointsJob<'_, '_> {
+    #[inline(always)]
+    fn run(self) {
+        let PointsJob { base, columns, torsion, fixed_ok, start, len, out } = self;
+        // Every key as a lane of equal values; the varying ones are overwritten per block.
+        let mut keys: [Lane; N_KEYS] = std::array::from_fn(|k| [base.0[k]; LANES]);
+        let mut done = 0;
+        while done < len {
+            let m = LANES.min(len - done);
+            for &(k, c) in columns {
+                copy_lanes(&mut keys[k], &c[start + done..start + done + m]);
+            }
+            let axial = axial_block(&keys, torsion, fixed_ok);
+            let trig = trig_block(&keys[index::TRACK_ANGLE_DEG]);
+            write_block(&response_block(&axial, &trig, &keys), out, done, m);
+            done += m;
+        }
+    }
+}
+
+/// The first `src.len()` (≤ LANES) lanes from `src`: a move when the block is full (a
+/// copy of runtime length would be a call to memcpy).
+#[inline(always)]
+fn copy_lanes(dst: &mut Lane, src: &[f64]) {
+    if let Ok(full) = <&Lane>::try_from(src) {
+        *dst = *full;
+    } else {
+        dst[..src.len()].copy_from_slice(src);
+    }
+}
+
+/// Writes the first `m` lanes of a block's results at `at`.
+#[inline(always)]
+fn write_block(r: &ResultBlock, out: &mut Outputs<'_>, at: usize, m: usize) {
+    for (o, slot) in out.values.iter_mut().enumerate() {
+        if let Some(dst) = slot {
+            if m == LANES {
+                dst[at..at + LANES].copy_from_slice(&r.values[o]);
+            } else {
+                dst[at..at + m].copy_from_slice(&r.values[o][..m]);
+            }
+        }
+    }
+    if let Some(dst) = &mut out.valid {
+        if m == LANES {
+            dst[at..at + LANES].copy_from_slice(&r.ok);
+        } else {
+            dst[at..at + m].copy_from_slice(&r.ok[..m]);
+        }
+    }
+}
+
+// ------------------------------------------------------------------ grid kernel
+
+/// Whether the axial system (ξ, γ, u, the inertia and the natural frequencies) depends
+/// on the key: the `springs.*` and the bowl's inertia keys.
+fn is_axial_key(key: usize) -> bool {
+    is_spring_key(key) || (index::MASS..=index::COM_HEIGHT).contains(&key)
+}
+
+/// The outputs over the outer product of `axes` (key index, 1-D values in file units),
+/// in C order (the last axis varies fastest); the other keys as in `base`. `out` slices
+/// must have the product of the axes' lengths.
+///
+/// The axial system (the spring pack, the inertia, the natural frequencies) is
+/// evaluated once per combination of the spring and bowl-inertia axes, the track
+/// angle's sine and cosine once per value of its axis; each point then only solves its
+/// steady state and traces its ellipse.
+pub fn evaluate_grid(base: &DesignValues, axes: &[(usize, &[f64])], out: Outputs<'_>) -> Result<()> {
+    check_keys("grid axis", axes.iter().map(|a| a.0))?;
+    let mut n: usize = 1;
+    for &(k, a) in axes {
+        if a.is_empty() {
+            return Err(VbfError::shape(KEYS[k].name, "is an empty axis"));
+        }
+        n = n.checked_mul(a.len()).ok_or_else(|| VbfError::shape(KEYS[k].name, "the grid has more points than fit in memory"))?;
+    }
+    match out.len()? {
+        None => return Ok(()),
+        Some(m) if m != n => return Err(VbfError::shape("outputs", format!("have {m} points, the grid {n}"))),
+        Some(_) => {}
+    }
+    let torsion = Torsion::of(base);
+    let fixed_ok = fixed_keys_valid(base);
+    let table = AxialTable::new(base, axes, torsion, fixed_ok);
+    let plan = GridPlan::new(base, axes, &table);
+    let features = Features::detect();
+    let jobs = out.split(n, JOB);
+    jobs.into_par_iter().enumerate().for_each(|(j, mut out)| {
+        let start = j * JOB;
+        let len = JOB.min(n - start);
+        features.run(GridJob { base, plan: &plan, table: &table, start, len, out: &mut out });
+    });
+    Ok(())
+}
+
+/// The axial system for every combination of the grid's spring and inertia axes, C order.
+struct AxialTable {
+    /// Positions in `axes` of those axes.
+    positions: Vec<usize>,
+    rows: Vec<AxialRow>,
+}
+
+/// One row of an [`AxialTable`].
+#[derive(Debug, Clone, Copy, Default)]
+struct AxialRow {
+    xi: f64,
+    gamma: f64,
+    u: f64,
+    f_low: f64,
+    f_high: f64,
+    n11: f64,
+    m: f64,
+    ok: bool,
+}
+
+impl AxialTable {
+    fn new(base: &DesignValues, axes: &[(usize, &[f64])], torsion: Torsion, fixed_ok: bool) -> AxialTable {
+        let positions: Vec<usize> = (0..axes.len()).filter(|&p| is_axial_key(axes[p].0)).collect();
+        let lens: Vec<usize> = positions.iter().map(|&p| axes[p].1.len()).collect();
+        // At most the grid's size, which the caller has allocated outputs for.
+        let size: usize = lens.iter().product();
+        let mut rows = vec![AxialRow::default(); size];
+        let features = Features::detect();
+        rows.par_chunks_mut(JOB).enumerate().for_each(|(j, rows)| {
+            features.run(TableJob { base, axes, positions: &positions, lens: &lens, torsion, fixed_ok, start: j * JOB, rows });
+        });
+        AxialTable { positions, rows }
+    }
+}
+
+/// Rows `start..start + rows.len()` of an axial table.
+struct TableJob<'j> {
+    base: &'j DesignValues,
+    axes: &'j [(usize, &'j [f64])],
+    positions: &'j [usize],
+    lens: &'j [usize],
+    torsion: Torsion,
+    fixed_ok: bool,
+    start: usize,
+    rows: &'j mut [AxialRow],
+}
+
+impl Job for TableJob<'_> {
+    #[inline(always)]
+    fn run(self) {
+        let TableJob { base, axes, positions, lens, torsion, fixed_ok, start, rows } = self;
+        let mut keys: [Lane; N_KEYS] = std::array::from_fn(|k| [base.0[k]; LANES]);
+        let mut done = 0;
+        while done < rows.len() {
+            let m = LANES.min(rows.len() - done);
+            for lane in 0..m {
+                // The combination's multi-index, last axis fastest.
+                let mut rest = start + done + lane;
+                for (q, &p) in positions.iter().enumerate().rev() {
+                    let (k, a) = axes[p];
+                    keys[k][lane] = a[rest % lens[q]];
+                    rest /= lens[q];
+                }
+            }
+            let a = axial_block(&keys, torsion, fixed_ok);
+            for lane in 0..m {
+                rows[done + lane] = AxialRow {
+                    xi: a.xi[lane],
+                    gamma: a.gamma[lane],
+                    u: a.u[lane],
+                    f_low: a.f_low[lane],
+                    f_high: a.f_high[lane],
+                    n11: a.n11[lane],
+                    m: a.m[lane],
+                    ok: a.ok[lane],
+                };
+            }
+            done += m;
+        }
+    }
+}
+
+/// How a grid's points find their inputs: per axis its stride in the axial table (0
+/// when not an axial axis); the track angle's trigonometry per value of its axis (or
+/// of the base); the positions of the remaining (drive and track radius) axes.
+struct GridPlan<'a> {
+    axes: &'a [(usize, &'a [f64])],
+    table_stride: Vec<usize>,
+    /// Position of the track-angle axis, and its trigonometry per value.
+    angle_axis: Option<usize>,
+    angle: Vec<TrigRow>,
+    drive_axes: Vec<usize>,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct TrigRow {
+    st: f64,
+    ct: f64,
+    inv_gct: f64,
+    ok: bool,
+}
+
+impl<'a> GridPlan<'a> {
+    fn new(base: &DesignValues, axes: &'a [(usize, &'a [f64])], table: &AxialTable) -> GridPlan<'a> {
+        let mut table_stride = vec![0; axes.len()];
+        let mut stride = 1;
+        for &p in table.positions.iter().rev() {
+            table_stride[p] = stride;
+            stride *= axes[p].1.len();
+        }
+        let angle_axis = (0..axes.len()).find(|&p| axes[p].0 == index::TRACK_ANGLE_DEG);
+        let values: &[f64] = match angle_axis {
+            Some(p) => axes[p].1,
+            None => std::slice::from_ref(&base.0[index::TRACK_ANGLE_DEG]),
+        };
+        let angle = values
+            .chunks(LANES)
+            .flat_map(|c| {
+                let mut lane = [0.0; LANES];
+                lane[..c.len()].copy_from_slice(c);
+                let t = trig_block(&lane);
+                (0..c.len()).map(move |j| TrigRow { st: t.st[j], ct: t.ct[j], inv_gct: t.inv_gct[j], ok: t.ok[j] })
+            })
+            .collect();
+        let drive_axes = (0..axes.len()).filter(|&p| !is_axial_key(axes[p].0) && Some(p) != angle_axis).collect();
+        GridPlan { axes, table_stride, angle_axis, angle, drive_axes }
+    }
+}
+
+/// The most axes a grid can have: one per key.
+const MAX_AXES: usize = N_KEYS;
+
+/// Points `start..start + len` of a grid.
+struct GridJob<'j, 'o> {
+    base: &'j DesignValues,
+    plan: &'j GridPlan<'j>,
+    table: &'j AxialTable,
+    start: usize,
+    len: usize,
+    out: &'j mut Outputs<'o>,
+}
+
+impl Job for GridJob<'_, '_> {
+    #[inline(always)]
+    fn run(self) {
+        let GridJob { base, plan, table, start, len, out } = self;
+        let axes = plan.axes;
+        let d = axes.len();
+        // Multi-index of the first point, and its row in the axial table.
+        let mut idx = [0usize; MAX_AXES];
+        let mut rest = start;
+        for p in (0..d).rev() {
+            let l = axes[p].1.len();
+            idx[p] = rest % l;
+            rest /= l;
+        }
+        let mut row: usize = (0..d).map(|p| idx[p] * plan.table_stride[p]).sum();
+        // The drive keys as lanes; those on an axis are overwritten per point.
+        let mut keys: [Lane; N_KEYS] = std::array::from_fn(|k| [base.0[k]; LANES]);
+        let mut axial = AxialBlock::default();
+        let mut trig = TrigBlock::default();
+        let fixed_angle = plan.angle[0];
+        // The common case: the last axis is a drive axis, so along it the table row and
+        // the trigonometry stay the same and the drive values are consecutive.
+        let last = d.saturating_sub(1);
+        let last_is_drive = d > 0 && plan.drive_axes.last() == Some(&last);
+        let mut done = 0;
+        while done < len {
+            let m = LANES.min(len - done);
+            if last_is_drive && idx[last] + m <= axes[last].1.len() {
+                let r = table.rows[row];
+                let t = match plan.angle_axis {
+                    Some(p) => plan.angle[idx[p]],
+                    None => fixed_angle,
+                };
+                axial = AxialBlock {
+                    xi: [r.xi; LANES],
+                    gamma: [r.gamma; LANES],
+                    u: [r.u; LANES],
+                    f_low: [r.f_low; LANES],
+                    f_high: [r.f_high; LANES],
+                    n11: [r.n11; LANES],
+                    m: [r.m; LANES],
+                    ok: [r.ok; LANES],
+                };
+                trig = TrigBlock { st: [t.st; LANES], ct: [t.ct; LANES], inv_gct: [t.inv_gct; LANES], ok: [t.ok; LANES] };
+                for &p in &plan.drive_axes[..plan.drive_axes.len() - 1] {
+                    let (k, a) = axes[p];
+                    keys[k] = [a[idx[p]]; LANES];
+                }
+                let (k, a) = axes[last];
+                copy_lanes(&mut keys[k], &a[idx[last]..idx[last] + m]);
+                idx[last] += m;
+                if idx[last] == a.len() {
+                    // Carry into the axes before the last (its table stride is 0).
+                    idx[last] = 0;
+                    for p in (0..last).rev() {
+                        idx[p] += 1;
+                        row += plan.table_stride[p];
+                        if idx[p] < axes[p].1.len() {
+                            break;
+                        }
+                        row -= idx[p] * plan.table_stride[p];
+                        idx[p] = 0;
+                    }
+                }
+                write_block(&response_block(&axial, &trig, &keys), out, done, m);
+                done += m;
+                continue;
+            }
+            for lane in 0..m {
+                let r = table.rows[row];
+                axial.xi[lane] = r.xi;
+                axial.gamma[lane] = r.gamma;
+                axial.u[lane] = r.u;
+                axial.f_low[lane] = r.f_low;
+                axial.f_high[lane] = r.f_high;
+                axial.n11[lane] = r.n11;
+                axial.m[lane] = r.m;
+                axial.ok[lane] = r.ok;
+                let t = match plan.angle_axis {
+                    Some(p) => plan.angle[idx[p]],
+                    None => fixed_angle,
+                };
+                trig.st[lane] = t.st;
+                trig.ct[lane] = t.ct;
+                trig.inv_gct[lane] = t.inv_gct;
+                trig.ok[lane] = t.ok;
+                for &p in &plan.drive_axes {
+                    let (k, a) = axes[p];
+                    keys[k][lane] = a[idx[p]];
+                }
+                // Odometer step, last axis fastest.
+                for p in (0..d).rev() {
+                    idx[p] += 1;
+                    row += plan.table_stride[p];
+                    if idx[p] < axes[p].1.len() {
+                        break;
+                    }
+                    row -= idx[p] * plan.table_stride[p];
+                    idx[p] = 0;
+                }
+            }
+            write_block(&response_block(&axial, &trig, &keys), out, done, m);
+            done += m;
+        }
+    }
+}
+
+// ------------------------------------------------------------------ the model, per block
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Torsion {
+    SaintVenant,
+    Polar,
+    /// Not a valid choice: every point is invalid (the fixed-key check says so).
+    Invalid,
+}
+
+impl Torsion {
+    fn of(base: &DesignValues) -> Torsion {
+        match base.0[index::TORSION] {
+            0.0 => Torsion::SaintVenant,
+            1.0 => Torsion::Polar,
+            _ => Torsion::Invalid,
+        }
+    }
+}
+
+struct SpringBlock {
+    xi: Lane,
+    gamma: Lane,
+    u: Lane,
+    ok: [bool; LANES],
+}
+
+#[inline(always)]
+fn positive(x: f64) -> bool {
+    x.is_finite() && x > 0.0
+}
+
+/// Mirrors [`crate::error::require_count`].
+#[inline(always)]
+fn count_ok(x: f64, minimum: f64) -> bool {
+    x.is_finite() && x == x.trunc() && x >= minimum && x <= 1.0e6
+}
+
+/// Mirrors the angle check of [`Design::from_values`].
+#[inline(always)]
+fn angle_ok(degrees: f64) -> bool {
+    degrees.is_finite() && degrees.abs() < 90.0
+}
+
+/// ξ, γ, u of each lane from the spring keys (file units), and whether those keys are valid.
+#[inline(always)]
+fn spring_block(keys: &[Lane; N_KEYS], torsion: Torsion, fixed_ok: bool) -> SpringBlock {
+    use index::*;
+    let mut s = SpringBlock { xi: [0.0; LANES], gamma: [0.0; LANES], u: [0.0; LANES], ok: [false; LANES] };
+    for j in 0..LANES {
+        let n = keys[SPRING_COUNT][j];
+        let r = keys[SPRING_RADIUS][j];
+        let incline = keys[INCLINE_DEG][j];
+        let (l, v, w) = (keys[LEAF_LENGTH][j], keys[LEAF_THICKNESS][j], keys[LEAF_WIDTH][j]);
+        let (leaves, h) = (keys[LEAF_COUNT][j], keys[LEAF_SPACING][j]);
+        let (e, g) = (keys[YOUNGS_MODULUS][j], keys[SHEAR_MODULUS][j]);
+        let ok = fixed_ok
+            && count_ok(n, 2.0)
+            && positive(r)
+            && angle_ok(incline)
+            && positive(l)
+            && positive(v)
+            && positive(w)
+            && v <= w
+            && positive(e)
+            && positive(g)
+            && count_ok(leaves, 1.0)
+            && positive(h)
+            && h >= v;
+        // Divisions are the slow part of a vector unit: by constants and by l once.
+        const TWELFTH: f64 = 1.0 / 12.0;
+        let area = v * w;
+        let jx = v * v * v * w * TWELFTH;
+        let jy = v * w * w * w * TWELFTH;
+        let jt = match torsion {
+            Torsion::Polar => v * w * (v * v + w * w) * TWELFTH,
+            _ => fastmath::saint_venant_torsion_constant(v, w),
+        };
+        let inv_l = 1.0 / l;
+        let inv_l3 = inv_l * inv_l * inv_l;
+        let sum_y2 = h * h * leaves * (leaves * leaves - 1.0) * TWELFTH;
+        let d2 = leaves * e * jy * inv_l;
+        let d3 = leaves * g * jt * inv_l + sum_y2 * 12.0 * e * jy * inv_l3;
+        let d5 = leaves * 12.0 * e * jx * inv_l3;
+        let d6 = leaves * e * area * inv_l;
+        let (sb, cb) = fastmath::sin_cos_small(incline * (PI / 180.0));
+        let (s2, c2) = (sb * sb, cb * cb);
+        s.xi[j] = n * (d2 * s2 + d3 * c2 + r * r * (d5 * c2 + d6 * s2));
+        s.gamma[j] = n * r * (d5 - d6) * sb * cb;
+        s.u[j] = n * (d5 * s2 + d6 * c2);
+        s.ok[j] = ok;
+    }
+    s
+}
+
+/// The axial system of each lane: stiffness, inertia `diag(n11, m)` with `n11 = m k²`,
+/// natural frequencies, and whether the spring and bowl keys are valid.
+#[derive(Default)]
+struct AxialBlock {
+    xi: Lane,
+    gamma: Lane,
+    u: Lane,
+    f_low: Lane,
+    f_high: Lane,
+    n11: Lane,
+    m: Lane,
+    ok: [bool; LANES],
+}
+
+#[inline(always)]
+fn axial_block(keys: &[Lane; N_KEYS], torsion: Torsion, fixed_ok: bool) -> AxialBlock {
+    use index::*;
+    let s = spring_block(keys, torsion, fixed_ok);
+    let mut a = AxialBlock::default();
+    for j in 0..LANES {
+        let (xi, gamma, u) = (s.xi[j], s.gamma[j], s.u[j]);
+        let (m, k, k1, cz) = (keys[MASS][j], keys[RADIUS_OF_GYRATION][j], keys[RADIUS_OF_GYRATION_TILT][j], keys[COM_HEIGHT][j]);
+        let ok = s.ok[j] && positive(m) && positive(k) && positive(k1) && cz.is_finite() && k1 > cz.abs();
+        // Natural frequencies as in AxialSystem: det(K − λN) = aλ² − bλ + c, N = diag(m k², m).
+        let n11 = m * k * k;
+        let aq = n11 * m;
+        let bq = xi * m + u * n11;
+        let c = xi * u - gamma * gamma;
+        let disc = (bq * bq - 4.0 * aq * c).max(0.0).sqrt();
+        let high = (bq + disc) / (2.0 * aq);
+        let low = c / (aq * high);
+        a.xi[j] = xi;
+        a.gamma[j] = gamma;
+        a.u[j] = u;
+        a.f_low[j] = low.sqrt() * (0.5 / PI);
+        a.f_high[j] = high.sqrt() * (0.5 / PI);
+        a.n11[j] = n11;
+        a.m[j] = m;
+        a.ok[j] = ok;
+    }
+    a
+}
+
+/// sin θt, cos θt and 1/(g cos θt) of each lane's track angle (degrees), and whether it is valid.
+#[derive(Default)]
+struct TrigBlock {
+    st: Lane,
+    ct: Lane,
+    inv_gct: Lane,
+    ok: [bool; LANES],
+}
+
+#[inline(always)]
+fn trig_block(angle_deg: &Lane) -> TrigBlock {
+    let mut t = TrigBlock::default();
+    for j in 0..LANES {
+        let (st, ct) = fastmath::sin_cos_small(angle_deg[j] * (PI / 180.0));
+        t.st[j] = st;
+        t.ct[j] = ct;
+        t.inv_gct[j] = 1.0 / (STANDARD_GRAVITY * ct);
+        t.ok[j] = angle_ok(angle_deg[j]);
+    }
+    t
+}
+
+struct ResultBlock {
+    values: [Lane; N_OUTPUTS],
+    ok: [bool; LANES],
+}
+
+/// The steady state, the track ellipse and the throw number of each lane (the drive
+/// and track-radius keys from `keys`): [`AxialSystem::steady_state`],
+/// [`crate::track::Ellipse::from_displacement`] and [`crate::track::hop`] written
+/// out branch-free.
+#[inline(always)]
+fn response_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> ResultBlock {
+    use index::*;
+    let mut out = ResultBlock { values: [[0.0; LANES]; N_OUTPUTS], ok: [false; LANES] };
+    for j in 0..LANES {
+        let (xi, gamma, u, n11, m) = (a.xi[j], a.gamma[j], a.u[j], a.n11[j], a.m[j]);
+        let radius = keys[TRACK_RADIUS][j];
+        let (f, amplitude, pitch, nu) = (keys[FREQUENCY_HZ][j], keys[AMPLITUDE][j], keys[PITCH][j], keys[DAMPING][j]);
+        let ok = a.ok[j]
+            && t.ok[j]
+            && positive(radius)
+            && positive(f)
+            && !(pitch.is_nan() || pitch == f64::NEG_INFINITY)
+            && positive(amplitude)
+            && positive(nu);
+
+        // Steady state X = adj(Z) W / det Z, Z = K(1 + iων) − ω²N.
+        let omega = 2.0 * PI * f;
+        let wn = omega * nu;
+        let w2 = omega * omega;
+        let infinite = pitch == f64::INFINITY;
+        let f1 = if infinite { amplitude } else { pitch * amplitude };
+        let f2 = if infinite { 0.0 } else { amplitude };
+        let (z11r, z11i) = (xi - w2 * n11, wn * xi);
+        let (z12r, z12i) = (gamma, wn * gamma);
+        let (z22r, z22i) = (u - w2 * m, wn * u);
+        let det_r = (z11r * z22r - z11i * z22i) - (z12r * z12r - z12i * z12i);
+        let det_i = (z11r * z22i + z11i * z22r) - (z12r * z12i + z12i * z12r);
+        let (p_r, p_i) = (z22r * f1 - z12r * f2, z22i * f1 - z12i * f2);
+        let (q_r, q_i) = (z11r * f2 - z12r * f1, z11i * f2 - z12i * f1);
+        let inv_norm = 1.0 / (det_r * det_r + det_i * det_i);
+        let th_r = (p_r * det_r + p_i * det_i) * inv_norm;
+        let th_i = (p_i * det_r - p_r * det_i) * inv_norm;
+        let z_r = (q_r * det_r + q_i * det_i) * inv_norm;
+        let z_i = (q_i * det_r - q_r * det_i) * inv_norm;
+
+        // The phase of a zero amplitude (θz with p = 0 and β = 0) is reported as 0.
+        let theta_amplitude = (th_r * th_r + th_i * th_i).sqrt();
+        let theta_phase = if theta_amplitude == 0.0 { 0.0 } else { fastmath::atan2(th_i, th_r) };
+        let z_amplitude = (z_r * z_r + z_i * z_i).sqrt();
+        let z_phase = if z_amplitude == 0.0 { 0.0 } else { fastmath::atan2(z_i, z_r) };
+        let mut phase_difference = z_phase - theta_phase;
+        phase_difference = if phase_difference > PI { phase_difference - 2.0 * PI } else { phase_difference };
+        phase_difference = if phase_difference <= -PI { phase_difference + 2.0 * PI } else { phase_difference };
+
+        // The track point moves by (dy, dz) = (R θz, z).
+        let (dy_r, dy_i) = (radius * th_r, radius * th_i);
+        let syy = dy_r * dy_r + dy_i * dy_i;
+        let szz = z_r * z_r + z_i * z_i;
+        let syz = dy_r * z_r + dy_i * z_i;
+        let mean = 0.5 * (syy + szz);
+        let half_difference = 0.5 * (syy - szz);
+        let semi_major = (mean + (half_difference * half_difference + syz * syz).sqrt()).sqrt();
+        let product = (dy_r * z_i - dy_i * z_r).abs();
+        let semi_minor = (product / semi_major).min(semi_major);
+        let mut tilt = 0.5 * fastmath::atan2(2.0 * syz, syy - szz);
+        tilt = if tilt <= -std::f64::consts::FRAC_PI_2 { tilt + PI } else { tilt };
+        let moving = semi_major > 0.0;
+        let semi_minor = if moving { semi_minor } else { 0.0 };
+        let tilt = if moving { tilt } else { 0.0 };
+
+        // Throw number: the normal n = (−sin θt, cos θt) of the track.
+        let (n_r, n_i) = (z_r * t.ct[j] - dy_r * t.st[j], z_i * t.ct[j] - dy_i * t.st[j]);
+        let normal_amplitude = (n_r * n_r + n_i * n_i).sqrt();
+        let throw_number = normal_amplitude * omega * omega * t.inv_gct[j];
+
+        let values = [
+            xi, gamma, u, a.f_low[j], a.f_high[j], theta_amplitude, theta_phase, z_amplitude, z_phase, phase_difference,
+            semi_major, semi_minor, tilt * (180.0 / PI), throw_number,
+        ];
+        let mut finite = true;
+        for v in values {
+            finite &= v.is_finite();
+        }
+        let ok = ok && finite;
+        for (o, v) in values.into_iter().enumerate() {
+            out.values[o][j] = if ok { v } else { f64::NAN };
+        }
+        out.ok[j] = ok;
+    }
+    out
+}
+
+// ------------------------------------------------------------------ CPU features
+
+/// The widest vector instructions this CPU has, detected once per kernel call.
+#[derive(Debug, Clone, Copy)]
+enum Features {
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+    Baseline,
+}
+
+impl Features {
+    fn detect() -> Features {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::env::var_os("VBF_SWEEP_BASELINE").is_none() {
+                if is_x86_feature_detected!("avx512f") && is_x86_feature_detected!("avx512dq") && is_x86_feature_detected!("avx512vl") {
+                    return Features::Avx512;
+                }
+                if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
+                    return Features::Avx2;
+                }
+            }
+        }
+        Features::Baseline
+    }
+
+    /// Runs a job compiled for these features.
+    #[inline(always)]
+    fn run<J: Job>(self, job: J) {
+        match self {
+            // SAFETY: `detect` returns these variants only after checking that this CPU
+            // has the features the functions are compiled for.
+            #[cfg(target_arch = "x86_64")]
+            Features::Avx512 => unsafe { run_avx512(job) },
+            #[cfg(target_arch = "x86_64")]
+            Features::Avx2 => unsafe { run_avx2(job) },
+            Features::Baseline => job.run(),
+        }
+    }
+}
+
+/// A kernel's unit of work. `run` is `#[inline(always)]` in every implementation, and
+/// so are the block functions it calls, so all of it is compiled into each of the
+/// `run_*` functions below with their instruction sets.
+trait Job {
+    fn run(self);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+unsafe fn run_avx512<J: Job>(job: J) {
+    job.run()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn run_avx2<J: Job>(job: J) {
+    job.run()
+}
+
+// ------------------------------------------------------------------ elementary functions
+
+/// Branch-free elementary functions on the ranges the sweep needs, accurate to a few
+/// units in the last place, written so that a loop over lanes vectorises (no calls,
+/// no data-dependent branches). Tested against the standard library.
+pub mod fastmath {
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+
+    /// Odd-series coefficients of atan on |t| ≤ tan(π/8): `atan t = t + t z P(z)`,
+    /// z = t², P a degree-10 Chebyshev fit (relative error of atan below 1e-17).
+    const ATAN_P: [f64; 11] = [
+        -0.01917688711906226,
+        0.03923165829558719,
+        -0.0508544973794026,
+        0.0585814891280221,
+        -0.06664511447381948,
+        0.07692183190826087,
+        -0.09090904578123903,
+        0.11111111015256361,
+        -0.14285714284666542,
+        0.1999999999999552,
+        -0.3333333333333333,
+    ];
+    const TAN_PI_8: f64 = 0.414_213_562_373_095_03;
+
+    /// atan2(y, x) with the standard library's quadrants and signed zeros, for finite
+    /// arguments (NaN in, NaN out).
+    #[inline(always)]
+    pub fn atan2(y: f64, x: f64) -> f64 {
+        let (ax, ay) = (x.abs(), y.abs());
+        let swap = ay > ax;
+        let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
+        // Past tan(π/8), atan t = π/4 + atan((t − 1)/(t + 1)) with t = num/den: one division.
+        let reduce = num > TAN_PI_8 * den;
+        let (num, den) = if reduce { (num - den, num + den) } else { (num, den) };
+        let t = if den == 0.0 { 0.0 } else { num / den };
+        let z = t * t;
+        let mut p = ATAN_P[0];
+        for &c in &ATAN_P[1..] {
+            p = p * z + c;
+        }
+        let mut r = t + t * z * p;
+        r = if reduce { r + FRAC_PI_4 } else { r };
+        r = if swap { FRAC_PI_2 - r } else { r };
+        r = if x.is_sign_negative() { PI - r } else { r };
+        let r = r.copysign(y);
+        if x.is_nan() || y.is_nan() { f64::NAN } else { r }
+    }
+
+    const PIO2_HI: f64 = FRAC_PI_2;
+    const PIO2_LO: f64 = 6.123_233_995_736_766e-17;
+
+    /// (sin x, cos x) for |x| ≤ π/2 (+ a little): one quadrant step, then Taylor series
+    /// on |r| ≤ π/4 to beyond double precision.
+    #[inline(always)]
+    pub fn sin_cos_small(x: f64) -> (f64, f64) {
+        let k = (x * (2.0 / PI)).round().clamp(-1.0, 1.0);
+        let r = (x - k * PIO2_HI) - k * PIO2_LO;
+        let z = r * r;
+        // sin r = r − r³/3! + …, to r¹⁷; cos r = 1 − r²/2! + …, to r¹⁸.
+        let mut s = 1.0 / 355_687_428_096_000.0; // 1/17!
+        for c in [-1.0 / 1_307_674_368_000.0, 1.0 / 6_227_020_800.0, -1.0 / 39_916_800.0, 1.0 / 362_880.0, -1.0 / 5040.0, 1.0 / 120.0, -1.0 / 6.0] {
+            s = s * z + c;
+        }
+        let sin_r = r + r * z * s;
+        let mut c = -1.0 / 6_402_373_705_728_000.0; // −1/18!
+        for q in [1.0 / 20_922_789_888_000.0, -1.0 / 87_178_291_200.0, 1.0 / 479_001_600.0, -1.0 / 3_628_800.0, 1.0 / 40_320.0, -1.0 / 720.0, 1.0 / 24.0] {
+            c = c * z + q;
+        }
+        let cos_r = 1.0 - 0.5 * z + z * z * c;
+        // sin(r + kπ/2), cos(r + kπ/2) for k ∈ {−1, 0, 1}.
+        let sin = if k == 0.0 { sin_r } else { k * cos_r };
+        let cos = if k == 0.0 { cos_r } else { -k * sin_r };
+        (sin, cos)
+    }
+
+    const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+
+    /// eˣ for x ≤ 0 (0 below −708): Cody–Waite reduction x = k ln 2 + r, |r| ≤ ln2/2,
+    /// Taylor series to r¹³, 2ᵏ by its bits.
+    #[inline(always)]
+    pub fn exp_nonpositive(x: f64) -> f64 {
+        const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2⁵², rounds to an integer
+        let xc = x.clamp(-708.0, 0.0);
+        let shifted = xc * std::f64::consts::LOG2_E + SHIFT;
+        let k = shifted - SHIFT;
+        let r = (xc - k * LN2_HI) - k * LN2_LO;
+        let mut p = 1.0 / 6_227_020_800.0; // 1/13!
+        for c in [
+            1.0 / 479_001_600.0,
+            1.0 / 39_916_800.0,
+            1.0 / 3_628_800.0,
+            1.0 / 362_880.0,
+            1.0 / 40_320.0,
+            1.0 / 5040.0,
+            1.0 / 720.0,
+            1.0 / 120.0,
+            1.0 / 24.0,
+            1.0 / 6.0,
+            0.5,
+            1.0,
+            1.0,
+        ] {
+            p = p * r + c;
+        }
+        // 2ᵏ: the integer k sits in the low bits of `shifted`.
+        let k_int = shifted.to_bits().wrapping_sub(SHIFT.to_bits()) as i64;
+        let scale = f64::from_bits(((k_int + 1023) as u64) << 52);
+        let e = p * scale;
+        if x < -708.0 { 0.0 } else if x.is_nan() { f64::NAN } else { e }
+    }
+
+    /// ζ(5), for the closed sum Σ_{n odd} 1/n⁵ = (31/32) ζ(5).
+    const ZETA_5: f64 = 1.036_927_755_143_37;
+
+    /// [`crate::spring::saint_venant_torsion_constant`] with a fixed number of terms:
+    /// with q = e^{−πa/b} ≤ e^{−π}, the tail `Σ_{n odd} (1 − tanh(nπa/2b))/n⁵ =
+    /// Σ 2qⁿ/((1 + qⁿ) n⁵)`, whose terms past n = 11 are below 1e-22. Past n = 1 the
+    /// factor 1/(1 + qⁿ) is its series (qⁿ ≤ 8e-5: error below 1e-20 of the sum).
+    #[inline(always)]
+    pub fn saint_venant_torsion_constant(v: f64, w: f64) -> f64 {
+        let (a, b) = if v >= w { (v, w) } else { (w, v) };
+        let q = exp_nonpositive(-PI * (a / b));
+        let q2 = q * q;
+        let mut tail = 2.0 * q / (1.0 + q);
+        let mut qn = q * q2;
+        for inv_n5 in [1.0 / 243.0, 1.0 / 3125.0, 1.0 / 16807.0, 1.0 / 59049.0, 1.0 / 161051.0] {
+            tail += 2.0 * qn * (1.0 - qn + qn * qn) * inv_n5;
+            qn *= q2;
+        }
+        let series = (31.0 / 32.0) * ZETA_5 - tail;
+        // (a b³/3)(1 − (192/π⁵)(b/a) S), without dividing by a.
+        let b3 = b * b * b;
+        (a * b3 - 192.0 / (PI * PI * PI * PI * PI) * b3 * b * series) * (1.0 / 3.0)
+    }
+}
+
+/// The outputs of one design computed through the general path: [`Design::from_values`],
+/// the full stiffness, [`AxialSystem`] and the library's ellipse and hop. Slow; used to
+/// test the kernels.
+pub fn reference_point(values: &DesignValues) -> Result<[f64; N_OUTPUTS]> {
+    let d = Design::from_values(values)?;
+    let k = d.stiffness()?;
+    let n = d.inertia()?;
+    let w = d.drive_wrench()?;
+    let pick = |m: &nalgebra::Matrix6<f64>| nalgebra::Matrix2::new(m[(2, 2)], m[(2, 5)], m[(5, 2)], m[(5, 5)]);
+    let axial = AxialSystem { inertia: pick(&n), stiffness: pick(&k), wrench: nalgebra::Vector2::new(w[2], w[5]), damping: d.damping };
+    let hz = axial.natural_frequencies_hz();
+    let [theta, z] = axial.steady_state(d.drive_omega);
+    let dy = theta * d.track_radius;
+    let e = crate::track::Ellipse::from_displacement(dy, z);
+    let hop = crate::track::hop(dy, z, d.track_angle, d.drive_omega);
+    Ok([
+        k[(2, 2)],
+        k[(2, 5)],
+        k[(5, 5)],
+        hz[0],
+        hz[1],
+        theta.norm(),
+        theta.arg(),
+        z.norm(),
+        z.arg(),
+        crate::analysis::wrap_angle(z.arg() - theta.arg()),
+        e.semi_major,
+        e.semi_minor,
+        e.tilt.to_degrees(),
+        hop.throw_number,
+    ])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::design::DEFAULT_VALUES;
+
+    /// A small deterministic generator (SplitMix64), so the tests need no crates.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^ (z >> 31)
+        }
+        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+            lo + (hi - lo) * (self.next() >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn pick<T: Copy>(&mut self, xs: &[T]) -> T {
+            xs[(self.next() % xs.len() as u64) as usize]
+        }
+    }
+
+    /// A random physical design around the default.
+    fn random_design(rng: &mut Rng) -> DesignValues {
+        use index::*;
+        let mut v = DEFAULT_VALUES;
+        let thickness = rng.uniform(0.001, 0.008);
+        let set = |v: &mut DesignValues, k: usize, x: f64| v.0[k] = x;
+        set(&mut v, MASS, rng.uniform(2.0, 40.0));
+        set(&mut v, RADIUS_OF_GYRATION, rng.uniform(0.05, 0.3));
+        set(&mut v, RADIUS_OF_GYRATION_TILT, rng.uniform(0.06, 0.3));
+        set(&mut v, COM_HEIGHT, rng.uniform(-0.05, 0.05));
+        set(&mut v, TRACK_RADIUS, rng.uniform(0.05, 0.3));
+        set(&mut v, TRACK_ANGLE_DEG, rng.uniform(-10.0, 10.0));
+        set(&mut v, SPRING_COUNT, rng.pick(&[2.0, 3.0, 4.0, 6.0]));
+        set(&mut v, SPRING_RADIUS, rng.uniform(0.05, 0.3));
+        set(&mut v, INCLINE_DEG, rng.uniform(-60.0, 60.0));
+        set(&mut v, LEAF_LENGTH, rng.uniform(0.05, 0.3));
+        set(&mut v, LEAF_THICKNESS, thickness);
+        set(&mut v, LEAF_WIDTH, rng.uniform(thickness, 0.1));
+        set(&mut v, LEAF_COUNT, rng.pick(&[1.0, 2.0, 3.0, 5.0]));
+        set(&mut v, LEAF_SPACING, thickness * rng.uniform(1.0, 2.0));
+        set(&mut v, TORSION, rng.pick(&[0.0, 1.0]));
+        set(&mut v, FREQUENCY_HZ, rng.uniform(20.0, 200.0));
+        set(&mut v, AMPLITUDE, rng.uniform(10.0, 500.0));
+        set(&mut v, PITCH, rng.pick(&[0.0, 0.05, -0.1, f64::INFINITY, 0.2]));
+        set(&mut v, DAMPING, rng.uniform(1e-5, 1e-3));
+        v
+    }
+
+    fn close(a: f64, b: f64, rtol: f64, atol: f64) -> bool {
+        (a - b).abs() <= rtol * b.abs() + atol
+    }
+
+    #[test]
+    fn closed_form_stiffness_equals_the_matrix_assembly() {
+        let mut rng = Rng(1);
+        for _ in 0..2000 {
+            let v = random_design(&mut rng);
+            let d = Design::from_values(&v).unwrap();
+            let k = d.stiffness().unwrap();
+            let keys: [Lane; N_KEYS] = std::array::from_fn(|i| [v.0[i]; LANES]);
+            let s = spring_block(&keys, Torsion::of(&v), true);
+            let scale = (k[(2, 2)] * k[(5, 5)]).sqrt();
+            assert!(s.ok[0]);
+            assert!(close(s.xi[0], k[(2, 2)], 1e-12, 0.0), "{} {}", s.xi[0], k[(2, 2)]);
+            assert!(close(s.u[0], k[(5, 5)], 1e-12, 0.0));
+            assert!(close(s.gamma[0], k[(2, 5)], 1e-12, 1e-13 * scale), "{} {}", s.gamma[0], k[(2, 5)]);
+        }
+    }
+
+    #[test]
+    fn kernel_equals_the_analysis() {
+        let mut rng = Rng(2);
+        for _ in 0..500 {
+            let v = random_design(&mut rng);
+            let a = crate::analyze(&Design::from_values(&v).unwrap()).unwrap();
+            let reference = reference_point(&v).unwrap();
+            let mut got = [0.0; N_OUTPUTS];
+            let mut slots: Vec<[f64; 1]> = vec![[0.0]; N_OUTPUTS];
+            let mut valid = [false];
+            {
+                let mut out = Outputs::none();
+                for (slot, s) in out.values.iter_mut().zip(slots.iter_mut()) {
+                    *slot = Some(&mut s[..]);
+                }
+                out.valid = Some(&mut valid[..]);
+                evaluate_points(&v, &[], out).unwrap();
+            }
+            for o in 0..N_OUTPUTS {
+                got[o] = slots[o][0];
+            }
+            assert!(valid[0]);
+            let full = [
+                a.xi, a.gamma, a.u, a.axial_hz[0], a.axial_hz[1], a.response.theta_amplitude, a.response.theta_phase,
+                a.response.z_amplitude, a.response.z_phase, a.response.phase_difference, a.track.semi_major,
+                a.track.semi_minor, a.track.tilt.to_degrees(), a.hop.throw_number,
+            ];
+            let gamma_scale = (a.xi * a.u).sqrt();
+            for o in 0..N_OUTPUTS {
+                let (rtol, atol) = match OUTPUTS[o].name {
+                    "gamma" => (1e-10, 1e-12 * gamma_scale),
+                    "theta_phase" | "z_phase" | "phase_difference" => (0.0, 1e-10),
+                    "tilt_deg" => (0.0, 1e-9),
+                    "semi_minor" => (0.0, 1e-10 * a.track.semi_major),
+                    _ => (1e-10, 0.0),
+                };
+                assert!(close(got[o], full[o], rtol, atol), "{}: {} vs analyze {}", OUTPUTS[o].name, got[o], full[o]);
+                assert!(close(got[o], reference[o], rtol, atol), "{}: {} vs reference {}", OUTPUTS[o].name, got[o], reference[o]);
+            }
+        }
+    }
+
+    /// Values at and around every boundary a check draws.
+    fn nasty(rng: &mut Rng, key: usize, base: f64) -> f64 {
+        rng.pick(&[
+            base,
+            -base,
+            0.0,
+            -0.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            base * 1.5,
+            base * 0.5,
+            base + 0.5,
+            90.0,
+            -90.0,
+            89.999,
+            1.0,
+            2.0,
+            1.0e6,
+            1.0e6 + 1.0,
+            if key == index::LEAF_THICKNESS { 0.06 } else { 0.004 },
+            0.0045,
+            0.14,
+            0.05,
+            -0.15,
+        ])
+    }
+
+    #[test]
+    fn validity_mirrors_design_from_values() {
+        let mut rng = Rng(3);
+        let keys: Vec<usize> = (0..N_KEYS).filter(|&k| is_sweepable(k)).collect();
+        let mut invalid = 0;
+        for trial in 0..20_000 {
+            let mut v = DEFAULT_VALUES;
+            let changes = 1 + trial % 3;
+            for _ in 0..changes {
+                let k = rng.pick(&keys);
+                v.0[k] = nasty(&mut rng, k, v.0[k]);
+            }
+            if trial % 7 == 0 {
+                v.0[index::TORSION] = rng.pick(&[0.0, 1.0, 2.0, 0.5]);
+            }
+            if trial % 11 == 0 {
+                v.0[index::PART_MU_STATIC] = 0.5;
+                v.0[index::PART_MU_KINETIC] = rng.pick(&[0.4, 0.6]);
+                v.0[index::PART_RESTITUTION] = 0.0;
+                v.0[index::PART_LENGTH] = 0.01;
+                v.0[index::PART_GAP] = 0.0;
+            }
+            let expected = Design::from_values(&v).is_ok();
+            let mut valid = [false];
+            let mut theta = [0.0];
+            let mut out = Outputs::none();
+            out.valid = Some(&mut valid[..]);
+            out.values[5] = Some(&mut theta[..]);
+            evaluate_points(&v, &[], out).unwrap();
+            // A valid design may still overflow the arithmetic (not with these values).
+            assert_eq!(valid[0], expected, "{:?}: {:?}", v, Design::from_values(&v).err());
+            assert_eq!(theta[0].is_nan(), !expected);
+            invalid += usize::from(!expected);
+        }
+        assert!(invalid > 5000 && invalid < 19_000, "{invalid}");
+    }
+
+    fn all_outputs<'a>(values: &'a mut [Vec<f64>], valid: &'a mut [bool]) -> Outputs<'a> {
+        let mut out = Outputs::none();
+        for (slot, s) in out.values.iter_mut().zip(values.iter_mut()) {
+            *slot = Some(&mut s[..]);
+        }
+        out.valid = Some(valid);
+        out
+    }
+
+    #[test]
+    fn grid_equals_points() {
+        use index::*;
+        let axes_values: Vec<(usize, Vec<f64>)> = vec![
+            (LEAF_THICKNESS, vec![0.003, 0.004, -0.001, 0.0045]),
+            (FREQUENCY_HZ, vec![80.0, 95.0, 100.0, 120.0, f64::NAN]),
+            (LEAF_COUNT, vec![2.0, 3.0, 4.5]),
+            (MASS, vec![10.0, 14.0]),
+            (INCLINE_DEG, vec![15.0, 25.0]),
+            (PITCH, vec![0.0, f64::INFINITY, 0.1]),
+        ];
+        let axes: Vec<(usize, &[f64])> = axes_values.iter().map(|(k, a)| (*k, &a[..])).collect();
+        let n: usize = axes.iter().map(|a| a.1.len()).product();
+        let mut base = DEFAULT_VALUES;
+        base.0[LEAF_SPACING] = 0.005;
+        let mut grid: Vec<Vec<f64>> = vec![vec![0.0; n]; N_OUTPUTS];
+        let mut grid_valid = vec![false; n];
+        evaluate_grid(&base, &axes, all_outputs(&mut grid, &mut grid_valid)).unwrap();
+        // The same points as columns.
+        let mut columns: Vec<(usize, Vec<f64>)> = axes.iter().map(|&(k, _)| (k, Vec::with_capacity(n))).collect();
+        for p in 0..n {
+            let mut rest = p;
+            for (q, &(_, a)) in axes.iter().enumerate().rev() {
+                columns[q].1.push(a[rest % a.len()]);
+                rest /= a.len();
+            }
+        }
+        let cols: Vec<(usize, &[f64])> = columns.iter().map(|(k, c)| (*k, &c[..])).collect();
+        let mut points: Vec<Vec<f64>> = vec![vec![0.0; n]; N_OUTPUTS];
+        let mut points_valid = vec![false; n];
+        evaluate_points(&base, &cols, all_outputs(&mut points, &mut points_valid)).unwrap();
+        assert_eq!(grid_valid, points_valid);
+        for o in 0..N_OUTPUTS {
+            for p in 0..n {
+                let (g, q) = (grid[o][p], points[o][p]);
+                assert!(g == q || (g.is_nan() && q.is_nan()), "{} at {p}: {g} vs {q}", OUTPUTS[o].name);
+            }
+        }
+        let valid = grid_valid.iter().filter(|v| **v).count();
+        assert!(valid > 0 && valid < n);
+        // And every valid point is the reference.
+        for p in (0..n).step_by(7) {
+            let mut v = base;
+            for (k, c) in &columns {
+                v.0[*k] = c[p];
+            }
+            match reference_point(&v) {
+                Ok(r) => {
+                    assert!(points_valid[p]);
+                    assert!(close(points[10][p], r[10], 1e-10, 0.0));
+                }
+                Err(_) => assert!(!points_valid[p]),
+            }
+        }
+    }
+
+    /// A long drive axis last (the fast gather), runs not a multiple of the lanes, a
+    /// track-angle axis, and jobs that start inside a run.
+    fn grid_vs_points(axes_values: &[(usize, Vec<f64>)]) {
+        let axes: Vec<(usize, &[f64])> = axes_values.iter().map(|(k, a)| (*k, &a[..])).collect();
+        let n: usize = axes.iter().map(|a| a.1.len()).product();
+        let mut base = DEFAULT_VALUES;
+        base.0[index::LEAF_SPACING] = 0.005;
+        let mut grid: Vec<Vec<f64>> = vec![vec![0.0; n]; N_OUTPUTS];
+        let mut grid_valid = vec![false; n];
+        evaluate_grid(&base, &axes, all_outputs(&mut grid, &mut grid_valid)).unwrap();
+        let mut columns: Vec<(usize, Vec<f64>)> = axes.iter().map(|&(k, _)| (k, Vec::with_capacity(n))).collect();
+        for p in 0..n {
+            let mut rest = p;
+            for (q, &(_, a)) in axes.iter().enumerate().rev() {
+                columns[q].1.push(a[rest % a.len()]);
+                rest /= a.len();
+            }
+        }
+        let cols: Vec<(usize, &[f64])> = columns.iter().map(|(k, c)| (*k, &c[..])).collect();
+        let mut points: Vec<Vec<f64>> = vec![vec![0.0; n]; N_OUTPUTS];
+        let mut points_valid = vec![false; n];
+        evaluate_points(&base, &cols, all_outputs(&mut points, &mut points_valid)).unwrap();
+        assert_eq!(grid_valid, points_valid);
+        for o in 0..N_OUTPUTS {
+            for p in 0..n {
+                assert_eq!(grid[o][p].to_bits(), points[o][p].to_bits(), "{} at {p}", OUTPUTS[o].name);
+            }
+        }
+    }
+
+    #[test]
+    fn grid_fast_path_equals_points() {
+        use index::*;
+        let freq: Vec<f64> = (0..53).map(|i| 60.0 + 1.3 * i as f64).collect();
+        grid_vs_points(&[
+            (LEAF_THICKNESS, vec![0.003, 0.004, -0.001]),
+            (TRACK_ANGLE_DEG, vec![0.0, 3.0, 95.0]),
+            (MASS, vec![10.0, 14.0, 12.0]),
+            (AMPLITUDE, vec![100.0, 0.0]),
+            (DAMPING, vec![1e-4, 3e-5]),
+            (FREQUENCY_HZ, freq.clone()),
+        ]);
+        // A grid larger than a job, and the angle last (not a drive axis).
+        let many: Vec<f64> = (0..211).map(|i| 0.1 + 1e-3 * i as f64).collect();
+        grid_vs_points(&[(SPRING_RADIUS, many.clone()), (FREQUENCY_HZ, freq.clone()), (TRACK_ANGLE_DEG, vec![1.0, 2.0])]);
+        // Jobs of 8192 points that start inside a run of the last (drive) axis.
+        grid_vs_points(&[(SPRING_RADIUS, many), (FREQUENCY_HZ, freq)]);
+    }
+
+    #[test]
+    fn grid_of_spring_axes_only_and_long_jobs() {
+        use index::*;
+        let t: Vec<f64> = (0..300).map(|i| 0.002 + 1e-5 * i as f64).collect();
+        let l: Vec<f64> = (0..70).map(|i| 0.1 + 1e-3 * i as f64).collect();
+        let axes: Vec<(usize, &[f64])> = vec![(LEAF_LENGTH, &l), (LEAF_THICKNESS, &t)];
+        let n = t.len() * l.len();
+        let mut base = DEFAULT_VALUES;
+        base.0[LEAF_SPACING] = 0.01;
+        let mut major = vec![0.0; n];
+        let mut out = Outputs::none();
+        out.values[10] = Some(&mut major[..]);
+        evaluate_grid(&base, &axes, out).unwrap();
+        for p in (0..n).step_by(997) {
+            let mut v = base;
+            v.0[LEAF_LENGTH] = l[p / t.len()];
+            v.0[LEAF_THICKNESS] = t[p % t.len()];
+            let r = reference_point(&v).unwrap();
+            assert!(close(major[p], r[10], 1e-10, 0.0));
+        }
+    }
+
+    #[test]
+    fn bad_calls_are_errors() {
+        let a = [1.0, 2.0];
+        let b = [1.0, 2.0, 3.0];
+        let mut x = vec![0.0; 2];
+        let mut out = Outputs::none();
+        out.values[0] = Some(&mut x[..]);
+        let e = evaluate_points(&DEFAULT_VALUES, &[(index::MASS, &b)], out).unwrap_err().to_string();
+        assert!(e.contains("bowl.mass: has 3 points"), "{e}");
+        let mut out = Outputs::none();
+        out.values[0] = Some(&mut x[..]);
+        let e = evaluate_points(&DEFAULT_VALUES, &[(index::TORSION, &a)], out).unwrap_err().to_string();
+        assert!(e.contains("springs.leaf.torsion") && e.contains("bowl.mass"), "{e}");
+        let mut out = Outputs::none();
+        out.values[0] = Some(&mut x[..]);
+        let e = evaluate_grid(&DEFAULT_VALUES, &[(index::MASS, &a), (index::MASS, &a)], out).unwrap_err().to_string();
+        assert!(e.contains("twice"), "{e}");
+        let mut out = Outputs::none();
+        out.values[0] = Some(&mut x[..]);
+        let e = evaluate_grid(&DEFAULT_VALUES, &[(index::MASS, &[])], out).unwrap_err().to_string();
+        assert!(e.contains("empty"), "{e}");
+        let mut out = Outputs::none();
+        out.values[0] = Some(&mut x[..]);
+        assert!(evaluate_grid(&DEFAULT_VALUES, &[(index::MASS, &b)], out).is_err());
+        assert!(output_index("nope").unwrap_err().to_string().contains("xi, gamma"));
+        // No axes: one point, the base design.
+        let (mut g, mut p) = ([0.0], [0.0]);
+        let mut out = Outputs::none();
+        out.values[10] = Some(&mut g[..]);
+        evaluate_grid(&DEFAULT_VALUES, &[], out).unwrap();
+        let mut out = Outputs::none();
+        out.values[10] = Some(&mut p[..]);
+        evaluate_points(&DEFAULT_VALUES, &[], out).unwrap();
+        assert!(g[0] > 0.0 && g[0] == p[0]);
+    }
+
+    #[test]
+    fn elementary_functions_match_the_standard_library() {
+        let mut rng = Rng(4);
+        for _ in 0..200_000 {
+            let (y, x) = (rng.uniform(-1.0, 1.0) * 10f64.powf(rng.uniform(-8.0, 8.0)), rng.uniform(-1.0, 1.0) * 10f64.powf(rng.uniform(-8.0, 8.0)));
+            let (a, b) = (fastmath::atan2(y, x), y.atan2(x));
+            assert!((a - b).abs() <= 4.0 * f64::EPSILON * b.abs(), "atan2({y}, {x}) = {a} vs {b}");
+            let t = rng.uniform(-90.0, 90.0).to_radians();
+            let (s, c) = fastmath::sin_cos_small(t);
+            assert!((s - t.sin()).abs() <= 2.0 * f64::EPSILON * t.sin().abs() + 1e-300, "sin {t}");
+            assert!((c - t.cos()).abs() <= 2.0 * f64::EPSILON * t.cos().abs(), "cos {t}: {c} vs {}", t.cos());
+            let e = -rng.uniform(0.0, 700.0);
+            assert!((fastmath::exp_nonpositive(e) - e.exp()).abs() <= 4.0 * f64::EPSILON * e.exp(), "exp {e}");
+            let (v, w) = (rng.uniform(1e-4, 1.0), rng.uniform(1e-4, 1.0));
+            let (j, jr) = (fastmath::saint_venant_torsion_constant(v, w), crate::spring::saint_venant_torsion_constant(v, w));
+            assert!((j - jr).abs() <= 1e-14 * jr, "J({v}, {w}) = {j} vs {jr}");
+        }
+        for (y, x) in [(0.0, 1.0), (0.0, -1.0), (-0.0, -1.0), (1.0, 0.0), (-1.0, 0.0), (0.0, 0.0), (-0.0, 0.0), (0.0, -0.0), (1.0, 1.0), (-2.0, -2.0)] {
+            let (a, b): (f64, f64) = (fastmath::atan2(y, x), y.atan2(x));
+            assert!(a == b || (a - b).abs() <= 2.0 * f64::EPSILON * b.abs(), "atan2({y}, {x}) = {a} vs {b}");
+            assert_eq!(a.is_sign_negative(), b.is_sign_negative(), "atan2({y}, {x})");
+        }
+        assert!(fastmath::atan2(f64::NAN, 1.0).is_nan());
+        assert_eq!(fastmath::exp_nonpositive(-800.0), 0.0);
+        assert_eq!(fastmath::exp_nonpositive(0.0), 1.0);
+    }
+
+    #[test]
+    fn all_instruction_sets_agree_bitwise() {
+        let mut rng = Rng(5);
+        let designs: Vec<DesignValues> = (0..64).map(|_| random_design(&mut rng)).collect();
+        let keys: Vec<usize> = (0..N_KEYS).filter(|&k| is_sweepable(k)).collect();
+        let columns: Vec<(usize, Vec<f64>)> = keys.iter().map(|&k| (k, designs.iter().map(|d| d.0[k]).collect())).collect();
+        let cols: Vec<(usize, &[f64])> = columns.iter().map(|(k, c)| (*k, &c[..])).collect();
+        let run = |f: Features| {
+            let mut outs: Vec<Vec<f64>> = vec![vec![0.0; 64]; N_OUTPUTS];
+            let mut valid = vec![false; 64];
+            let mut out = all_outputs(&mut outs, &mut valid);
+            let torsion = Torsion::of(&DEFAULT_VALUES);
+            f.run(PointsJob { base: &DEFAULT_VALUES, columns: &cols, torsion, fixed_ok: true, start: 0, len: 64, out: &mut out });
+            outs
+        };
+        let baseline = run(Features::Baseline);
+        let best = run(Features::detect());
+        for o in 0..N_OUTPUTS {
+            for p in 0..64 {
+                assert_eq!(baseline[o][p].to_bits(), best[o][p].to_bits(), "{}", OUTPUTS[o].name);
+            }
+        }
+    }
+}

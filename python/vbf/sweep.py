@@ -1,0 +1,962 @@
+"""Design sweeps: the outputs of many designs at once.
+
+* :func:`sweep` evaluates designs given per point: ``params`` maps dotted design keys to
+  arrays that broadcast together; the result arrays have the broadcast shape.
+* :func:`grid` evaluates the outer product of 1-D axes, chunk by chunk, into a labelled
+  :class:`xarray.Dataset`, in memory or streamed to a Zarr or NetCDF store (bounded
+  memory), locally or as dask tasks (``engine="dask"``).
+
+Both run the kernels of the Rust core (``vbf_core::sweep``, the GIL released): the
+reduced axial model in closed form, equal to :func:`vbf.analyze` to round-off. A point
+whose values the design checks reject (a negative thickness, a fractional count, a
+non-finite value) does not stop the sweep: its outputs are NaN and ``valid`` is False.
+
+>>> import vbf
+>>> r = vbf.sweep(vbf.Design.default(), {"springs.leaf.thickness": [0.0035, 0.004, -1.0]})
+>>> r["valid"].tolist()
+[True, True, False]
+>>> bool(r["axial_low_hz"][0] < r["axial_low_hz"][1])
+True
+
+See docs/sweeps.md.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import shutil
+import sys
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Union
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+from .design import KEYS, Design
+
+__all__ = ["OUTPUTS", "PARAMETERS", "grid", "sweep"]
+
+_OUTPUT_INFO: dict[str, dict[str, str]] = {o["name"]: o for o in _core.sweep_outputs()}
+#: The outputs of a sweep, in order (every sweep also returns ``valid``).
+OUTPUTS: tuple[str, ...] = tuple(_OUTPUT_INFO)
+#: The design keys a sweep can vary: every numeric key of the design file.
+PARAMETERS: tuple[str, ...] = tuple(_core.sweep_keys())
+_KEY_INFO = {k["name"]: k for k in KEYS}
+
+#: Points per chunk of a grid when none is given: about 30 MB of outputs (2 MB Zarr
+#: chunks per variable), small enough that reused buffers stay in cache.
+DEFAULT_CHUNK_POINTS = 1 << 18
+
+Progress = Union[bool, Callable[[int, int], None], None]
+
+
+# ---------------------------------------------------------------------------- checks
+
+
+def _design(design: Design) -> dict[str, Any]:
+    if not isinstance(design, Design):
+        raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
+    return design.to_flat()
+
+
+def _check_parameter(name: Any) -> str:
+    if not isinstance(name, str):
+        raise TypeError(f"parameter names must be dotted design keys (strings), got {name!r}")
+    if name not in PARAMETERS:
+        why = ""
+        if name == "springs.leaf.torsion":
+            why = " (a choice, not a number: set it on the design)"
+        elif name in _KEY_INFO:
+            why = " (the [part] table does not enter the sweep's outputs)"
+        raise ValueError(f"unknown parameter {name!r}{why}; valid parameters: {', '.join(PARAMETERS)}")
+    return name
+
+
+def _check_outputs(outputs: Sequence[str] | str | None) -> list[str]:
+    if outputs is None:
+        return list(OUTPUTS)
+    if isinstance(outputs, str):
+        outputs = [outputs]
+    names = list(outputs)
+    for o in names:
+        if o not in OUTPUTS:
+            raise ValueError(f"unknown output {o!r}; valid outputs: {', '.join(OUTPUTS)}")
+    return [o for o in OUTPUTS if o in names]  # core order, no duplicates
+
+
+def _numeric(name: str, value: ArrayLike) -> NDArray[np.float64]:
+    """``value`` as a float64 array; TypeError unless it holds real numbers."""
+    try:
+        a = np.asarray(value)
+    except (ValueError, TypeError) as e:
+        raise TypeError(f"{name}: expected a numeric array: {e}") from None
+    if a.dtype.kind not in "iuf":
+        what = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "bytes", "O": "Python objects"}.get(a.dtype.kind, f"dtype {a.dtype}")
+        raise TypeError(f"{name}: expected a numeric array, got {what} (dtype {a.dtype})")
+    return a.astype(np.float64, copy=False)
+
+
+def _broadcast_shape(arrays: Mapping[str, NDArray[np.float64]]) -> tuple[int, ...]:
+    shape: tuple[int, ...] = ()
+    seen: list[str] = []
+    for name, a in arrays.items():
+        try:
+            shape = np.broadcast_shapes(shape, a.shape)
+        except ValueError:
+            for other in seen:
+                try:
+                    np.broadcast_shapes(arrays[other].shape, a.shape)
+                except ValueError:
+                    raise ValueError(
+                        f"shapes do not broadcast: {other} has shape {arrays[other].shape}, {name} has shape {a.shape}"
+                    ) from None
+            raise ValueError(
+                f"shapes do not broadcast: {name} has shape {a.shape}, the broadcast of {', '.join(seen)} has shape {shape}"
+            ) from None
+        seen.append(name)
+    return shape
+
+
+# ---------------------------------------------------------------------------- sweep
+
+
+def sweep(design: Design, params: Mapping[str, ArrayLike], outputs: Sequence[str] | None = None) -> dict[str, NDArray[Any]]:
+    """The outputs of the designs ``design`` with the keys in ``params`` replaced, per point.
+
+    :param design: the fixed values (a :class:`vbf.Design`)
+    :param params: dotted design keys (any of :data:`PARAMETERS`) → arrays in the design
+        file's units (degrees, Hz, …) that broadcast together by numpy's rules
+    :param outputs: names from :data:`OUTPUTS` (default: all)
+    :return: ``{output: float64 array of the broadcast shape}`` and ``"valid"`` (bool):
+        False where the design is not physical (its outputs are NaN)
+    :raises ValueError: unknown names (listing the valid ones), shapes that do not broadcast
+    :raises TypeError: arrays that are not real numbers
+
+    Values equal :func:`vbf.analyze` of the same design to 1e-10 relative.
+    """
+    base = _design(design)
+    if not isinstance(params, Mapping):
+        raise TypeError(f"params: expected a mapping of design keys to arrays, got {type(params).__name__}")
+    names = _check_outputs(outputs)
+    arrays = {_check_parameter(k): _numeric(k, v) for k, v in params.items()}
+    shape = _broadcast_shape(arrays)
+    n = math.prod(shape)
+    keys, columns = [], []
+    for k, a in arrays.items():
+        if a.size == 1:
+            base[k] = float(a.reshape(-1)[0])  # a constant: no column; checked per point all the same
+        else:
+            keys.append(k)
+            columns.append(np.ascontiguousarray(np.broadcast_to(a, shape)).reshape(-1))
+    values, valid = _core.sweep_points(base, keys, columns, n, names)
+    result: dict[str, NDArray[Any]] = {name: values[name].reshape(shape) for name in names}
+    result["valid"] = valid.reshape(shape)
+    return result
+
+
+# ---------------------------------------------------------------------------- grid plan
+
+
+def _check_axes(axes: Mapping[str, ArrayLike]) -> dict[str, NDArray[np.float64]]:
+    if not isinstance(axes, Mapping):
+        raise TypeError(f"axes: expected a mapping of design keys to 1-D arrays, got {type(axes).__name__}")
+    if not axes:
+        raise ValueError("axes: a grid needs at least one axis")
+    out = {}
+    for k, v in axes.items():
+        a = _numeric(_check_parameter(k), v)
+        if a.ndim != 1:
+            raise ValueError(f"{k}: an axis must be 1-D, got shape {a.shape}")
+        if a.size == 0:
+            raise ValueError(f"{k}: empty axis")
+        out[k] = np.ascontiguousarray(a)
+    return out
+
+
+def _chunk_shape(shape: tuple[int, ...], keys: list[str], chunk: Any) -> tuple[int, ...]:
+    """Chunk lengths per dimension. An int is a number of points: the trailing
+    dimensions are taken whole while they fit, so chunks are contiguous in C order."""
+    if chunk is None or (isinstance(chunk, (int, np.integer)) and not isinstance(chunk, bool)):
+        budget = DEFAULT_CHUNK_POINTS if chunk is None else int(chunk)
+        if budget < 1:
+            raise ValueError(f"chunk = {chunk}: must be ≥ 1 point")
+        cs = [1] * len(shape)
+        for i in reversed(range(len(shape))):
+            if budget >= shape[i]:
+                cs[i] = shape[i]
+                budget //= shape[i]
+            else:
+                cs[i] = budget
+                break
+        return tuple(cs)
+    if isinstance(chunk, Mapping):
+        for k in chunk:
+            if k not in keys:
+                raise ValueError(f"chunk: {k!r} is not an axis of the grid; axes: {', '.join(keys)}")
+        sizes = [chunk.get(k, n) for k, n in zip(keys, shape)]
+    elif isinstance(chunk, Sequence) and not isinstance(chunk, str):
+        sizes = list(chunk)
+        if len(sizes) != len(shape):
+            raise ValueError(f"chunk: {len(sizes)} lengths for {len(shape)} axes")
+    else:
+        raise TypeError(f"chunk: expected a number of points, a mapping axis → length or a sequence of lengths, got {chunk!r}")
+    for k, s in zip(keys, sizes):
+        if isinstance(s, bool) or not isinstance(s, (int, np.integer)) or s < 1:
+            raise ValueError(f"chunk[{k!r}] = {s!r}: must be an integer ≥ 1")
+    return tuple(min(int(s), n) for s, n in zip(sizes, shape))
+
+
+@dataclass
+class _Plan:
+    """A grid: the base design, its axes, outputs and chunks."""
+
+    base: dict[str, Any]
+    axes: dict[str, NDArray[np.float64]]
+    outputs: list[str]
+    chunks: tuple[int, ...]
+    keys: list[str] = field(init=False)
+    shape: tuple[int, ...] = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.keys = list(self.axes)
+        self.shape = tuple(len(a) for a in self.axes.values())
+
+    @property
+    def size(self) -> int:
+        return math.prod(self.shape)
+
+    @property
+    def chunk_grid(self) -> tuple[int, ...]:
+        return tuple(-(-n // c) for n, c in zip(self.shape, self.chunks))
+
+    def chunk_list(self) -> Iterator[tuple[tuple[int, ...], tuple[slice, ...]]]:
+        """(chunk index, slices) in C order."""
+        for cid in np.ndindex(*self.chunk_grid):
+            yield tuple(int(i) for i in cid), tuple(
+                slice(i * c, min((i + 1) * c, n)) for i, c, n in zip(cid, self.chunks, self.shape)
+            )
+
+    def sub_axes(self, slices: tuple[slice, ...]) -> list[NDArray[np.float64]]:
+        return [np.ascontiguousarray(a[s]) for a, s in zip(self.axes.values(), slices)]
+
+    def fingerprint(self) -> str:
+        blob = json.dumps(
+            {
+                "base": {k: (v if not isinstance(v, float) else float(v).hex()) for k, v in sorted(self.base.items())},
+                "axes": {k: [float(x).hex() for x in a] for k, a in self.axes.items()},
+                "outputs": self.outputs,
+                "chunks": self.chunks,
+            },
+            sort_keys=True,
+        )
+        return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def _evaluate(
+    base: dict[str, Any],
+    keys: list[str],
+    sub_axes: list[NDArray[np.float64]],
+    outputs: list[str],
+    into: Mapping[str, NDArray[Any]] | None = None,
+) -> dict[str, NDArray[Any]]:
+    """One chunk of a grid: ``{output: array of the chunk's shape}`` and ``valid``,
+    written into ``into`` (flat contiguous arrays, as long as the chunk or longer:
+    buffers reused from chunk to chunk, or views of the final arrays) when given."""
+    shape = tuple(len(a) for a in sub_axes)
+    size = math.prod(shape)
+    # Arrays unpickled on a dask worker may be unaligned; the kernel wants aligned C order.
+    sub_axes = [np.require(a, np.float64, ["C", "A"]) for a in sub_axes]
+    if into is None:
+        into = {name: np.empty(size) for name in outputs} | {"valid": np.empty(size, dtype=bool)}
+    flat = {name: into[name][:size] for name in [*outputs, "valid"]}
+    _core.sweep_grid_into(base, keys, sub_axes, outputs, [flat[name] for name in outputs], flat["valid"])
+    return {name: arr.reshape(shape) for name, arr in flat.items()}
+
+
+def _buffers(plan: "_Plan") -> dict[str, NDArray[Any]]:
+    """Flat buffers for the largest chunk, reused from chunk to chunk."""
+    size = math.prod(plan.chunks)
+    return {name: np.empty(size) for name in plan.outputs} | {"valid": np.empty(size, dtype=bool)}
+
+
+def _variable_attrs(name: str) -> dict[str, str]:
+    if name == "valid":
+        return {"long_name": "the design is physical and its outputs finite"}
+    info = _OUTPUT_INFO[name]
+    return {"units": info["unit"], "long_name": info["description"]}
+
+
+def _coord_attrs(key: str) -> dict[str, str]:
+    info = _KEY_INFO[key]
+    return {"units": info["unit"], "long_name": info["description"]}
+
+
+def _dataset_attrs(plan: _Plan) -> dict[str, Any]:
+    from . import __version__
+
+    return {
+        "title": "vbf design grid",
+        "vbf_version": __version__,
+        "design": Design(plan.base).to_toml(),
+        "axes": json.dumps(plan.keys),
+        "vbf_fingerprint": plan.fingerprint(),
+    }
+
+
+def _coords(plan: _Plan) -> dict[str, Any]:
+    return {k: (k, a, _coord_attrs(k)) for k, a in plan.axes.items()}
+
+
+# ---------------------------------------------------------------------------- writers
+
+
+class _MemoryWriter:
+    def __init__(self, plan: _Plan) -> None:
+        self.plan = plan
+        self.data = {name: np.empty(plan.shape) for name in plan.outputs}
+        self.data["valid"] = np.zeros(plan.shape, dtype=bool)
+        self.done: set[tuple[int, ...]] = set()
+
+    def target(self, slices: tuple[slice, ...]) -> dict[str, NDArray[Any]] | None:
+        """Views of the final arrays to evaluate a chunk into, when the chunk is one
+        contiguous run in C order (the default chunks are)."""
+        shape = self.plan.shape
+        lengths = [s.stop - s.start for s in slices]
+        d = next((i for i, n in enumerate(lengths) if n > 1), len(shape) - 1)
+        if any(lengths[i] != shape[i] for i in range(d + 1, len(shape))):
+            return None
+        start = int(np.ravel_multi_index([s.start for s in slices], shape))
+        size = math.prod(lengths)
+        return {name: arr.reshape(-1)[start : start + size] for name, arr in self.data.items()}
+
+    def write(self, cid: tuple[int, ...], slices: tuple[slice, ...], block: Mapping[str, NDArray[Any]]) -> None:
+        for name, arr in block.items():
+            dst = self.data[name][slices]
+            if not np.shares_memory(dst, arr):
+                self.data[name][slices] = arr
+
+    def finish(self) -> Any:
+        import xarray as xr
+
+        p = self.plan
+        data_vars = {name: (p.keys, arr, _variable_attrs(name)) for name, arr in self.data.items()}
+        return xr.Dataset(data_vars, coords=_coords(p), attrs=_dataset_attrs(p))
+
+    def abort(self) -> None:
+        pass
+
+
+def _partial(path: Path) -> Path:
+    return path.with_name(path.name + ".partial")
+
+
+def _replace(tmp: Path, path: Path) -> None:
+    """Moves the finished ``tmp`` onto ``path``, replacing what was there."""
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    elif path.exists() or path.is_symlink():
+        path.unlink()
+    os.replace(tmp, path)
+
+
+def _write_zarr_region(store: str, keys: list[str], slices: tuple[slice, ...], block: Mapping[str, NDArray[Any]]) -> None:
+    import xarray as xr
+
+    ds = xr.Dataset({name: (keys, arr) for name, arr in block.items()})
+    ds.to_zarr(store, region=dict(zip(keys, slices)), consolidated=False)
+
+
+class _ZarrWriter:
+    """Streams chunks into ``PATH.partial`` (one Zarr chunk per grid chunk), records each
+    finished chunk in ``PATH.partial.log`` beside it, and renames it to ``PATH`` at the end."""
+
+    def __init__(self, plan: _Plan, path: Path, resume: bool) -> None:
+        import dask.array as da
+        import xarray as xr
+
+        self.plan, self.path, self.tmp = plan, path, _partial(path)
+        self.log = self.tmp.with_name(self.tmp.name + ".log")
+        self.done: set[tuple[int, ...]] = set()
+        self.resumed = False
+        if resume and self.tmp.exists():
+            try:
+                attrs = xr.open_zarr(self.tmp, consolidated=False).attrs
+            except Exception as e:  # noqa: BLE001 - any unreadable store cannot be resumed
+                raise ValueError(f"cannot resume {self.tmp}: not a readable Zarr store ({e})") from None
+            if attrs.get("vbf_fingerprint") != plan.fingerprint():
+                raise ValueError(
+                    f"cannot resume {self.tmp}: it was started with a different design, axes, outputs or chunks; "
+                    "remove it or run without --resume"
+                )
+            if self.log.exists():
+                for line in self.log.read_text().splitlines():
+                    parts = line.strip().split(",")
+                    if len(parts) == len(plan.shape) and all(p.isdigit() for p in parts):
+                        self.done.add(tuple(int(p) for p in parts))
+            self.resumed = True
+        else:
+            if self.tmp.exists():
+                shutil.rmtree(self.tmp) if self.tmp.is_dir() else self.tmp.unlink()
+            self.log.unlink(missing_ok=True)
+            data_vars = {
+                name: (plan.keys, da.empty(plan.shape, chunks=plan.chunks, dtype=bool if name == "valid" else np.float64), _variable_attrs(name))
+                for name in [*plan.outputs, "valid"]
+            }
+            template = xr.Dataset(data_vars, coords=_coords(plan), attrs=_dataset_attrs(plan))
+            encoding = {name: {"chunks": plan.chunks} for name in data_vars}
+            template.to_zarr(self.tmp, compute=False, mode="w", encoding=encoding, consolidated=False)
+        self._log = open(self.log, "a", encoding="ascii")
+
+    def write(self, cid: tuple[int, ...], slices: tuple[slice, ...], block: Mapping[str, NDArray[Any]]) -> None:
+        _write_zarr_region(str(self.tmp), self.plan.keys, slices, block)
+        self.mark_done(cid)
+
+    def mark_done(self, cid: tuple[int, ...]) -> None:
+        self._log.write(",".join(map(str, cid)) + "\n")
+        self._log.flush()
+        self.done.add(cid)
+
+    def read(self, slices: tuple[slice, ...]) -> dict[str, NDArray[Any]]:
+        import xarray as xr
+
+        ds = xr.open_zarr(self.tmp, consolidated=False)
+        region = ds.isel(dict(zip(self.plan.keys, slices)))
+        return {name: region[name].values for name in [*self.plan.outputs, "valid"]}
+
+    def finish(self) -> Any:
+        import xarray as xr
+
+        self._log.close()
+        _replace(self.tmp, self.path)
+        self.log.unlink()
+        return xr.open_zarr(self.path, consolidated=False)
+
+    def abort(self) -> None:
+        self._log.close()
+
+
+class _NetcdfWriter:
+    """Streams chunks into ``PATH.partial`` with netCDF4 and renames it at the end.
+    ``valid`` is stored as int8 with ``dtype = "bool"`` (xarray's convention)."""
+
+    def __init__(self, plan: _Plan, path: Path) -> None:
+        import netCDF4
+
+        self.plan, self.path, self.tmp = plan, path, _partial(path)
+        self.done: set[tuple[int, ...]] = set()
+        self.nc = netCDF4.Dataset(self.tmp, "w", format="NETCDF4")
+        for k, a in plan.axes.items():
+            self.nc.createDimension(k, len(a))
+            v = self.nc.createVariable(k, "f8", (k,))
+            v[:] = a
+            v.setncatts(_coord_attrs(k))
+        for name in plan.outputs:
+            v = self.nc.createVariable(name, "f8", plan.keys, chunksizes=plan.chunks, fill_value=np.nan)
+            v.setncatts(_variable_attrs(name))
+        v = self.nc.createVariable("valid", "i1", plan.keys, chunksizes=plan.chunks)
+        v.setncatts({**_variable_attrs("valid"), "dtype": "bool"})
+        self.nc.setncatts(_dataset_attrs(plan))
+
+    def write(self, cid: tuple[int, ...], slices: tuple[slice, ...], block: Mapping[str, NDArray[Any]]) -> None:
+        for name, arr in block.items():
+            self.nc.variables[name][slices] = arr.astype(np.int8) if name == "valid" else arr
+        self.done.add(cid)
+
+    def finish(self) -> Any:
+        import xarray as xr
+
+        self.nc.close()
+        _replace(self.tmp, self.path)
+        return xr.open_dataset(self.path)
+
+    def abort(self) -> None:
+        self.nc.close()
+
+
+class _CsvWriter:
+    """One row per point (the axes, then the outputs, then ``valid`` as 0/1), chunk by
+    chunk, into ``PATH.partial``, renamed at the end."""
+
+    def __init__(self, plan: _Plan, path: Path) -> None:
+        self.plan, self.path, self.tmp = plan, path, _partial(path)
+        self.done: set[tuple[int, ...]] = set()
+        self.file = open(self.tmp, "w", encoding="utf-8", newline="")
+        self.file.write(",".join([*plan.keys, *plan.outputs, "valid"]) + "\n")
+
+    def write(self, cid: tuple[int, ...], slices: tuple[slice, ...], block: Mapping[str, NDArray[Any]]) -> None:
+        coords = np.meshgrid(*self.plan.sub_axes(slices), indexing="ij")
+        columns = [c.reshape(-1) for c in coords] + [block[n].reshape(-1) for n in self.plan.outputs]
+        columns.append(block["valid"].reshape(-1).astype(np.float64))
+        np.savetxt(self.file, np.column_stack(columns), delimiter=",", fmt="%.17g")
+        self.done.add(cid)
+
+    def finish(self) -> None:
+        self.file.close()
+        _replace(self.tmp, self.path)
+
+    def abort(self) -> None:
+        self.file.close()
+
+
+def _writer(plan: _Plan, store: Union[str, os.PathLike[str], None], resume: bool, csv: bool = False) -> Any:
+    if store is None:
+        if resume:
+            raise ValueError("resume needs a Zarr store (store='out.zarr')")
+        return _MemoryWriter(plan)
+    path = Path(store)
+    suffix = path.suffix.lower()
+    if suffix == ".zarr":
+        return _ZarrWriter(plan, path, resume)
+    if resume:
+        raise ValueError(f"{path}: only a Zarr store (.zarr) can be resumed")
+    if suffix in (".nc", ".nc4", ".netcdf"):
+        return _NetcdfWriter(plan, path)
+    if suffix == ".csv" and csv:
+        return _CsvWriter(plan, path)
+    allowed = ".zarr, .nc or .csv" if csv else ".zarr or .nc"
+    raise ValueError(f"{path}: unknown output format {suffix or '(no extension)'!r}; use {allowed}")
+
+
+# ---------------------------------------------------------------------------- progress
+
+
+class _Bar:
+    """A one-line progress bar on stderr."""
+
+    def __init__(self, total: int, stream: Any = None) -> None:
+        self.total, self.stream, self.start, self.last = total, stream or sys.stderr, time.perf_counter(), 0.0
+
+    def __call__(self, done: int, total: int) -> None:
+        now = time.perf_counter()
+        if done < total and now - self.last < 0.2:
+            return
+        self.last = now
+        frac = done / total if total else 1.0
+        rate = done / max(now - self.start, 1e-9)
+        eta = (total - done) / rate if rate > 0 else math.inf
+        bar = "#" * int(30 * frac)
+        self.stream.write(f"\r[{bar:<30}] {100 * frac:5.1f} %  {done:.3g}/{total:.3g} points  {rate:.3g} points/s  ETA {eta:5.0f} s ")
+        if done >= total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def _progress(progress: Progress, total: int) -> Callable[[int, int], None] | None:
+    if progress is None or progress is False:
+        return None
+    if progress is True:
+        return _Bar(total)
+    if callable(progress):
+        return progress
+    raise TypeError(f"progress: expected a bool or a callable(done, total), got {progress!r}")
+
+
+# ---------------------------------------------------------------------------- engines
+
+
+def _dask_task(base, keys, sub_axes, outputs, store, slices, cid, objective):  # pragma: no cover - runs on workers
+    """One chunk on a dask worker: evaluate, write the Zarr region, summarise."""
+    block = _evaluate(base, keys, sub_axes, outputs)
+    _write_zarr_region(store, keys, slices, block)
+    part = objective.partial(block, dict(zip(keys, sub_axes)), base, slices) if objective is not None else None
+    return cid, part
+
+
+def _client(engine: Any, client: Any) -> tuple[Any, Callable[[], None]]:
+    """A dask.distributed client (the given one, the current one, or a new local
+    cluster of processes) and how to close what was started here."""
+    from distributed import Client, LocalCluster, get_client
+
+    if client is None and engine not in (None, "dask"):
+        client = engine  # a Client passed as the engine
+    if client is not None:
+        return client, lambda: None
+    try:
+        return get_client(), lambda: None
+    except ValueError:
+        pass
+    cluster = LocalCluster(processes=True, n_workers=os.cpu_count() or 1, threads_per_worker=1, host="127.0.0.1", dashboard_address=None)
+    c = Client(cluster)
+
+    def close() -> None:
+        c.close()
+        cluster.close()
+
+    return c, close
+
+
+def _run(plan: _Plan, writer: Any, engine: Any = None, client: Any = None, progress: Progress = None, objective: Any = None) -> Any:
+    """Evaluates every chunk not yet done into ``writer``; returns (writer.finish(), summary)."""
+    report = _progress(progress, plan.size)
+    summary = objective.summary() if objective is not None else None
+    done_points = 0
+
+    def advance(slices: tuple[slice, ...]) -> None:
+        nonlocal done_points
+        done_points += math.prod(s.stop - s.start for s in slices)
+        if report is not None:
+            report(done_points, plan.size)
+
+    local = engine in (None, "local")
+    try:
+        pending = []
+        for cid, slices in plan.chunk_list():
+            if cid in writer.done:
+                if summary is not None:
+                    summary.merge(objective.partial(writer.read(slices), dict(zip(plan.keys, plan.sub_axes(slices))), plan.base, slices))
+                advance(slices)
+            else:
+                pending.append((cid, slices))
+        if local:
+            buffers = None
+            for cid, slices in pending:
+                sub = plan.sub_axes(slices)
+                into = writer.target(slices) if isinstance(writer, _MemoryWriter) else None
+                if into is None:
+                    buffers = buffers or _buffers(plan)
+                    into = buffers
+                block = _evaluate(plan.base, plan.keys, sub, plan.outputs, into)
+                writer.write(cid, slices, block)
+                if summary is not None:
+                    summary.merge(objective.partial(block, dict(zip(plan.keys, sub)), plan.base, slices))
+                advance(slices)
+        else:
+            from distributed import as_completed
+
+            c, close = _client(engine, client)
+            try:
+                by_id = dict(pending)
+                futures = [
+                    c.submit(_dask_task, plan.base, plan.keys, plan.sub_axes(s), plan.outputs, str(writer.tmp), s, cid, objective, pure=False)
+                    for cid, s in pending
+                ]
+                for fut in as_completed(futures):
+                    cid, part = fut.result()
+                    writer.mark_done(cid)
+                    if summary is not None:
+                        summary.merge(part)
+                    advance(by_id[cid])
+            finally:
+                close()
+    except BaseException:
+        writer.abort()
+        raise
+    return writer.finish(), summary
+
+
+def _check_engine(engine: Any, store: Any) -> None:
+    if engine in (None, "local"):
+        return
+    if engine != "dask" and not _is_client(engine):
+        raise ValueError(f"engine = {engine!r}: use None (local), 'dask' or a dask.distributed.Client")
+    if store is None or Path(store).suffix.lower() != ".zarr":
+        raise ValueError("engine='dask' writes to a Zarr store: pass a store path ending in .zarr")
+
+
+def _is_client(x: Any) -> bool:
+    try:
+        from distributed import Client
+    except ImportError:
+        return False
+    return isinstance(x, Client)
+
+
+def _plan(design: Design, axes: Mapping[str, ArrayLike], outputs: Sequence[str] | None, chunk: Any) -> _Plan:
+    base = _design(design)
+    names = _check_outputs(outputs)
+    arrays = _check_axes(axes)
+    keys = list(arrays)
+    shape = tuple(len(a) for a in arrays.values())
+    return _Plan(base, arrays, names, _chunk_shape(shape, keys, chunk))
+
+
+def grid(
+    design: Design,
+    axes: Mapping[str, ArrayLike],
+    outputs: Sequence[str] | None = None,
+    chunk: Any = None,
+    progress: Progress = None,
+    engine: Any = None,
+    *,
+    store: Union[str, os.PathLike[str], None] = None,
+    resume: bool = False,
+    client: Any = None,
+) -> Any:
+    """The outputs over the outer product of ``axes``, as an :class:`xarray.Dataset`.
+
+    :param design: the fixed values (a :class:`vbf.Design`)
+    :param axes: dotted design keys → 1-D arrays (file units); one dimension per key, in
+        this order (C order: the last varies fastest)
+    :param outputs: names from :data:`OUTPUTS` (default: all); ``valid`` is always there
+    :param chunk: points per chunk (default 2**18; the trailing dimensions are kept
+        whole), or chunk lengths per axis (a mapping or a sequence)
+    :param progress: True for a bar on stderr, or a callable ``(done, total)`` points
+    :param engine: None (this process, the kernel's threads), ``"dask"`` (chunks as dask
+        tasks on ``client``, the current client, or a new local cluster of processes;
+        needs a Zarr ``store``), or a ``dask.distributed.Client``
+    :param store: None (in memory), or a ``.zarr`` or ``.nc`` path to stream the chunks
+        to; memory then stays near one chunk whatever the grid's size. The store is
+        written as ``PATH.partial`` and renamed when complete.
+    :param resume: continue an interrupted Zarr store (``PATH.partial``) without
+        recomputing its finished chunks
+    :return: data variables per output (with ``units``), coordinates per axis; read
+        lazily from the store when one is given
+    """
+    plan = _plan(design, axes, outputs, chunk)
+    _check_engine(engine, store)
+    writer = _writer(plan, store, resume)
+    dataset, _ = _run(plan, writer, engine=engine, client=client, progress=progress)
+    return dataset
+
+
+# ---------------------------------------------------------------------------- objectives
+
+
+@dataclass(frozen=True)
+class Objective:
+    """What makes a design best, for the summary of ``vbf sweep``.
+
+    ``kind``: ``"margin"`` (the margin of the nearest axial mode above or below the
+    drive, ``f_mode/f_drive − 1`` as in ``vbf analyze``, closest to ``target``),
+    ``"max"`` or ``"min"`` (of the output ``output``). ``where`` keeps only points whose
+    outputs lie in closed ranges, ``{"tilt_deg": (20, 40)}``. ``top``: how many to keep.
+    """
+
+    kind: str
+    output: str | None = None
+    target: float = 0.0
+    where: tuple[tuple[str, float, float], ...] = ()
+    top: int = 5
+
+    def needs(self) -> set[str]:
+        need = {w[0] for w in self.where}
+        need |= {"axial_low_hz", "axial_high_hz"} if self.kind == "margin" else {self.output or ""}
+        return need
+
+    def describe(self) -> str:
+        what = {"margin": f"margin closest to {self.target:+g}", "max": f"largest {self.output}", "min": f"smallest {self.output}"}[self.kind]
+        return what + "".join(f", {k} in [{lo:g}, {hi:g}]" for k, lo, hi in self.where)
+
+    def summary(self) -> "Summary":
+        return Summary(self.top)
+
+    def partial(self, block: Mapping[str, NDArray[Any]], sub_axes: Mapping[str, NDArray[np.float64]], base: Mapping[str, Any], slices: tuple[slice, ...]) -> "Summary":
+        """The summary of one chunk."""
+        valid = block["valid"]
+        shape = valid.shape
+        keep = valid.copy()
+        with np.errstate(invalid="ignore"):
+            for name, lo, hi in self.where:
+                keep &= (block[name] >= lo) & (block[name] <= hi)
+            if self.kind == "margin":
+                f = sub_axes.get("drive.frequency_hz")
+                if f is None:
+                    f = np.full(shape, float(base["drive.frequency_hz"]))
+                else:
+                    axis = list(sub_axes).index("drive.frequency_hz")
+                    f = np.broadcast_to(f.reshape([-1 if i == axis else 1 for i in range(len(shape))]), shape)
+                low, high = block["axial_low_hz"], block["axial_high_hz"]
+                mode = np.where(np.abs(low - f) <= np.abs(high - f), low, high)
+                margin = mode / f - 1.0
+                score = np.abs(margin - self.target)
+            else:
+                value = block[self.output]
+                score = -value if self.kind == "max" else value
+        score = np.where(keep, score, np.inf)
+        part = Summary(self.top, total=valid.size, invalid=int(valid.size - np.count_nonzero(valid)))
+        flat = score.reshape(-1)
+        k = min(self.top, flat.size)
+        best = np.argpartition(flat, k - 1)[:k] if k < flat.size else np.arange(flat.size)
+        for i in best:
+            if not np.isfinite(flat[i]):
+                continue
+            idx = np.unravel_index(i, shape)
+            point = {key: float(sub_axes[key][j]) for key, j in zip(sub_axes, idx)}
+            values = {name: float(arr[idx]) for name, arr in block.items() if name != "valid"}
+            if self.kind == "margin":
+                values["margin"] = float(margin[idx])
+            part.best.append((float(flat[i]), point, values))
+        part.best.sort(key=lambda b: b[0])
+        return part
+
+
+@dataclass
+class Summary:
+    """Counts and the best points of a grid (merged chunk by chunk)."""
+
+    top: int
+    total: int = 0
+    invalid: int = 0
+    best: list[tuple[float, dict[str, float], dict[str, float]]] = field(default_factory=list)
+
+    def merge(self, other: "Summary") -> None:
+        self.total += other.total
+        self.invalid += other.invalid
+        self.best = sorted(self.best + other.best, key=lambda b: b[0])[: self.top]
+
+
+# ---------------------------------------------------------------------------- spec files
+
+
+def _axis_from_spec(key: str, value: Any) -> NDArray[np.float64]:
+    if isinstance(value, Mapping):
+        unknown = set(value) - {"start", "stop", "num", "log"}
+        if unknown or not {"start", "stop", "num"} <= set(value):
+            raise ValueError(f"axes.{key}: expected a list of numbers or {{start = …, stop = …, num = …[, log = true]}}, got {dict(value)!r}")
+        start, stop, num = value["start"], value["stop"], value["num"]
+        for name, x in (("start", start), ("stop", stop)):
+            if isinstance(x, bool) or not isinstance(x, (int, float)):
+                raise TypeError(f"axes.{key}.{name} = {x!r}: must be a number")
+        if isinstance(num, bool) or not isinstance(num, int):
+            raise TypeError(f"axes.{key}.num = {num!r}: must be an integer")
+        if num < 1:
+            raise ValueError(f"axes.{key}.num = {num}: empty axis (must be ≥ 1)")
+        if value.get("log", False):
+            if not (start > 0 and stop > 0):
+                raise ValueError(f"axes.{key}: a log axis needs start and stop > 0")
+            return np.geomspace(start, stop, num)
+        return np.linspace(start, stop, num)
+    if isinstance(value, (list, tuple)):
+        for x in value:
+            if isinstance(x, bool) or not isinstance(x, (int, float)):
+                raise TypeError(f"axes.{key}: {x!r} is not a number")
+        return np.asarray(value, dtype=np.float64)
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return np.asarray([value], dtype=np.float64)
+    raise TypeError(f"axes.{key}: expected a list of numbers or a {{start, stop, num}} table, got {value!r}")
+
+
+def parse_objective(text: str | None = None, where: Sequence[str] = (), top: int | None = None, spec: Mapping[str, Any] | None = None) -> Objective:
+    """An objective from the command line (``"margin=0.1"``, ``"max:semi_major"``,
+    ``"min:throw_number"``; ``where`` items ``"tilt_deg=20:40"``) or from a spec's
+    ``[objective]`` table (``margin = 0.1`` or ``maximize = "…"`` or ``minimize = "…"``,
+    ``top``, ``where = {tilt_deg = [20, 40]}``). Default: the largest ``semi_major``."""
+    spec = dict(spec or {})
+    unknown = set(spec) - {"margin", "maximize", "minimize", "top", "where"}
+    if unknown:
+        raise ValueError(f"[objective]: unknown keys {sorted(unknown)}; use margin, maximize, minimize, top, where")
+    kind, output, target = "max", "semi_major", 0.0
+    chosen = [k for k in ("margin", "maximize", "minimize") if k in spec]
+    if len(chosen) > 1:
+        raise ValueError(f"[objective]: give one of margin, maximize, minimize, not {', '.join(chosen)}")
+    if chosen:
+        k = chosen[0]
+        if k == "margin":
+            kind, output, target = "margin", None, _number("objective.margin", spec[k])
+        else:
+            kind, output = ("max" if k == "maximize" else "min"), spec[k]
+    if text is not None:
+        text = text.strip()
+        if text.startswith("margin="):
+            kind, output, target = "margin", None, _number("--objective margin", text.split("=", 1)[1])
+        elif text.startswith(("max:", "min:")):
+            kind, output = text[:3], text[4:]
+        else:
+            raise ValueError(f"--objective {text!r}: use margin=TARGET, max:OUTPUT or min:OUTPUT")
+    if output is not None and output not in OUTPUTS:
+        raise ValueError(f"objective: unknown output {output!r}; valid outputs: {', '.join(OUTPUTS)}")
+    ranges: dict[str, tuple[float, float]] = {}
+    spec_where = spec.get("where", {})
+    if not isinstance(spec_where, Mapping):
+        raise TypeError("[objective] where: expected a table {output = [low, high]}")
+    for name, bounds in spec_where.items():
+        if not isinstance(bounds, (list, tuple)) or len(bounds) != 2:
+            raise ValueError(f"objective.where.{name}: expected [low, high]")
+        ranges[name] = (_number(f"objective.where.{name}", bounds[0]), _number(f"objective.where.{name}", bounds[1]))
+    for item in where:
+        name, sep, rest = item.partition("=")
+        lo, sep2, hi = rest.partition(":")
+        if not sep or not sep2:
+            raise ValueError(f"--where {item!r}: use OUTPUT=LOW:HIGH")
+        ranges[name.strip()] = (_number(f"--where {name}", lo), _number(f"--where {name}", hi))
+    for name in ranges:
+        if name not in OUTPUTS:
+            raise ValueError(f"objective: unknown output {name!r} in where; valid outputs: {', '.join(OUTPUTS)}")
+    top = spec.get("top", 5) if top is None else top
+    if isinstance(top, bool) or not isinstance(top, int) or top < 1:
+        raise ValueError(f"objective top = {top!r}: must be an integer ≥ 1")
+    return Objective(kind, output, target, tuple((k, lo, hi) for k, (lo, hi) in ranges.items()), top)
+
+
+def _number(name: str, x: Any) -> float:
+    if isinstance(x, bool):
+        raise TypeError(f"{name} = {x!r}: must be a number")
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} = {x!r}: must be a number") from None
+
+
+def load_spec(path: Union[str, os.PathLike[str]]) -> dict[str, Any]:
+    """Reads a sweep spec (TOML): ``design`` (a path relative to the spec, ``"default"``,
+    or inline ``[design.*]`` tables), ``[axes]``, and optionally ``outputs``, ``chunk`` and
+    ``[objective]``. Returns ``design``, ``axes``, ``outputs``, ``chunk``, ``objective``
+    (the ``[objective]`` table). Every error is a ValueError or TypeError naming the entry."""
+    from .design import tomllib
+
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as e:
+        raise ValueError(f"{path}: cannot read: {e.strerror}") from None
+    try:
+        spec = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ValueError(f"{path}: invalid TOML: {e}") from None
+    unknown = set(spec) - {"design", "axes", "outputs", "chunk", "objective"}
+    if unknown:
+        raise ValueError(f"{path}: unknown entries {sorted(unknown)}; a spec has design, axes, outputs, chunk, objective")
+    d = spec.get("design", "default")
+    if d == "default":
+        design = Design.default()
+    elif isinstance(d, str):
+        design = Design.from_toml(path.parent / d)
+    elif isinstance(d, Mapping):
+        design = Design.from_dict(d)
+    else:
+        raise TypeError(f"{path}: design must be a path, \"default\" or a table, got {d!r}")
+    axes_spec = spec.get("axes")
+    if not isinstance(axes_spec, Mapping) or not axes_spec:
+        raise ValueError(f"{path}: an [axes] table with at least one axis is needed")
+    axes = {}
+    for key, value in _flat_axes(axes_spec):
+        _check_parameter(key)
+        axes[key] = _axis_from_spec(key, value)
+    outputs = spec.get("outputs")
+    if outputs is not None and (not isinstance(outputs, list) or not all(isinstance(o, str) for o in outputs)):
+        raise TypeError(f"{path}: outputs must be a list of output names")
+    objective = spec.get("objective", {})
+    if not isinstance(objective, Mapping):
+        raise TypeError(f"{path}: objective must be a table")
+    return {"design": design, "axes": axes, "outputs": outputs, "chunk": spec.get("chunk"), "objective": objective}
+
+
+def _flat_axes(table: Mapping[str, Any], prefix: str = "") -> Iterator[tuple[str, Any]]:
+    """``[axes]`` entries as dotted keys: quoted (``"bowl.mass" = …``) or nested tables."""
+    for k, v in table.items():
+        name = prefix + k
+        if isinstance(v, Mapping) and not ({"start", "stop", "num"} & set(v)):
+            yield from _flat_axes(v, name + ".")
+        else:
+            yield name, v
+
+
+def _run_spec(spec: Mapping[str, Any], out: Union[str, os.PathLike[str]], resume: bool, objective: Objective,
+              chunk: Any = None, engine: Any = None, client: Any = None, progress: Progress = None) -> tuple[_Plan, Summary]:
+    """The ``vbf sweep`` command's work: checks everything, then streams the grid to
+    ``out`` (.zarr, .nc or .csv) and returns the plan and the summary."""
+    plan = _plan(spec["design"], spec["axes"], spec["outputs"], chunk if chunk is not None else spec["chunk"])
+    missing = objective.needs() - set(plan.outputs)
+    if missing:
+        raise ValueError(f"the objective needs the outputs {sorted(missing)}, which the spec leaves out")
+    _check_engine(engine, out)
+    writer = _writer(plan, out, resume, csv=True)
+    _, summary = _run(plan, writer, engine=engine, client=client, progress=progress, objective=objective)
+    return plan, summary

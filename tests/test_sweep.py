@@ -1,0 +1,415 @@
+"""Design sweeps (vbf.sweep, vbf.grid, ``vbf sweep``): equal to vbf.analyze per point,
+invalid points marked, grid kernel equal to the per-point kernel, bad input refused
+before any work, the dask engine, resumable and never half-written output."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import vbf
+from vbf.cli import main
+from vbf.sweep import OUTPUTS, PARAMETERS
+
+xr = pytest.importorskip("xarray")
+S = sys.modules["vbf.sweep"]  # the module (vbf.sweep is the function)
+
+SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+BASE = vbf.Design.default().replace(**{"springs.leaf.spacing": 0.006})
+
+
+def analyze_outputs(design: vbf.Design) -> dict[str, float]:
+    a = vbf.analyze(design)
+    r, t = a.response, a.track
+    return {
+        "xi": a.stiffness["xi"], "gamma": a.stiffness["gamma"], "u": a.stiffness["u"],
+        "axial_low_hz": a.modes["axial_hz"][0], "axial_high_hz": a.modes["axial_hz"][1],
+        "theta_amplitude": r["theta_amplitude"], "theta_phase": r["theta_phase"], "z_amplitude": r["z_amplitude"],
+        "z_phase": r["z_phase"], "phase_difference": r["phase_difference"], "semi_major": t["semi_major"],
+        "semi_minor": t["semi_minor"], "tilt_deg": t["tilt_deg"], "throw_number": a.hop["throw_number"],
+    }
+
+
+def assert_matches(got: dict[str, float], want: dict[str, float], design: vbf.Design) -> None:
+    """1e-10 relative; angles to 1e-10 rad (1e-9°), γ relative to √(ξu) (it vanishes at
+    β = 0), semi_minor relative to semi_major. An amplitude at round-off level (θz is
+    exactly 0 for p = 0, β = 0; the matrix assembly leaves γ ≈ 1e-16 ξ there) is
+    compared to 1e-13 of the track motion, and its phase not at all."""
+    a, radius = want["semi_major"], design["bowl.track_radius"]
+    omega, track_angle = 2 * math.pi * design["drive.frequency_hz"], math.radians(design["bowl.track_angle_deg"])
+    throw_scale = a * omega**2 / (9.80665 * math.cos(track_angle))
+    tiny = {"theta_amplitude": want["theta_amplitude"] * radius < 1e-9 * a, "z_amplitude": want["z_amplitude"] < 1e-9 * a}
+    for name in OUTPUTS:
+        g, w = float(got[name]), want[name]
+        if name in ("theta_phase", "z_phase", "phase_difference"):
+            if tiny["theta_amplitude"] and name != "z_phase" or tiny["z_amplitude"] and name != "theta_phase":
+                continue
+            tol = 1e-10
+        elif name in tiny:
+            tol = 1e-10 * abs(w) + 1e-13 * (a / radius if name == "theta_amplitude" else a)
+        elif name == "tilt_deg":
+            tol = 1e-9
+        elif name == "gamma":
+            tol = 1e-10 * abs(w) + 1e-12 * math.sqrt(want["xi"] * want["u"])
+        elif name == "semi_minor":
+            tol = 1e-10 * want["semi_major"]
+        elif name == "throw_number":
+            tol = 1e-10 * abs(w) + 1e-13 * throw_scale
+        else:
+            tol = 1e-10 * abs(w)
+        if name == "tilt_deg":  # an axis: ±90° are the same line
+            g = w + ((g - w + 90.0) % 180.0 - 90.0)
+        assert abs(g - w) <= tol, f"{name}: sweep {g!r}, analyze {w!r}"
+
+
+design_points = st.fixed_dictionaries(
+    {
+        "bowl.mass": st.floats(3.0, 40.0),
+        "bowl.radius_of_gyration": st.floats(0.05, 0.3),
+        "bowl.com_height": st.floats(-0.05, 0.05),
+        "bowl.track_radius": st.floats(0.05, 0.3),
+        "bowl.track_angle_deg": st.floats(-10.0, 10.0),
+        "springs.count": st.sampled_from([2, 3, 4, 6]),
+        "springs.radius": st.floats(0.05, 0.3),
+        "springs.incline_deg": st.floats(-60.0, 60.0),
+        "springs.leaf.length": st.floats(0.05, 0.3),
+        "springs.leaf.thickness": st.floats(0.001, 0.006),
+        "springs.leaf.width": st.floats(0.02, 0.1),
+        "springs.leaf.count": st.integers(1, 6),
+        "springs.leaf.youngs_modulus": st.floats(100e9, 220e9),
+        "drive.frequency_hz": st.floats(10.0, 300.0),
+        "drive.amplitude": st.floats(1.0, 1000.0),
+        "drive.pitch": st.sampled_from([0.0, 0.03, -0.1, 0.2, math.inf]),
+        "drive.damping": st.floats(1e-5, 1e-3),
+    }
+)
+
+
+@SETTINGS
+@given(st.lists(design_points, min_size=1, max_size=6), st.sampled_from(["saint-venant", "polar"]))
+def test_sweep_equals_analyze_per_point(points, torsion):
+    base = BASE.replace(**{"springs.leaf.torsion": torsion, "bowl.radius_of_gyration_tilt": 0.2, "springs.leaf.spacing": 0.01})
+    params = {k: np.array([p[k] for p in points]) for k in points[0]}
+    result = vbf.sweep(base, params)
+    assert set(result) == {*OUTPUTS, "valid"}
+    for i, p in enumerate(points):
+        assert result["valid"][i]
+        assert_matches({k: result[k][i] for k in OUTPUTS}, analyze_outputs(base.replace(**p)), base.replace(**p))
+
+
+def test_default_design_and_broadcasting():
+    r = vbf.sweep(BASE, {})
+    assert r["semi_major"].shape == ()
+    assert_matches({k: r[k][()] for k in OUTPUTS}, analyze_outputs(BASE), BASE)
+    r = vbf.sweep(BASE, {"springs.leaf.thickness": [0.003, 0.004, 0.005], "drive.frequency_hz": [[90.0], [100.0]], "bowl.mass": 11.0})
+    assert r["xi"].shape == (2, 3) and r["valid"].all()
+    d = BASE.replace(**{"springs.leaf.thickness": 0.005, "drive.frequency_hz": 100.0, "bowl.mass": 11.0})
+    assert_matches({k: r[k][1, 2] for k in OUTPUTS}, analyze_outputs(d), d)
+    # ξ, γ, u do not depend on the frequency.
+    assert np.array_equal(r["xi"][0], r["xi"][1])
+    only = vbf.sweep(BASE, {"bowl.mass": [10.0, 12.0]}, outputs=["semi_major"])
+    assert set(only) == {"semi_major", "valid"}
+
+
+@pytest.mark.parametrize(
+    "key, bad",
+    [
+        ("springs.leaf.thickness", -0.004),
+        ("springs.leaf.thickness", 0.06),  # > width
+        ("springs.leaf.thickness", 0.007),  # > spacing
+        ("springs.leaf.count", 2.5),
+        ("springs.leaf.count", 0.0),
+        ("springs.count", 1.0),
+        ("bowl.mass", math.nan),
+        ("bowl.mass", math.inf),
+        ("springs.incline_deg", 95.0),
+        ("drive.pitch", -math.inf),
+        ("drive.damping", 0.0),
+        ("bowl.radius_of_gyration_tilt", 0.01),  # ≤ |com_height|
+    ],
+)
+def test_non_physical_points_are_nan_and_invalid(key, bad):
+    good = float(BASE[key]) if key != "springs.leaf.thickness" else 0.004
+    r = vbf.sweep(BASE, {key: [good, bad, good]})
+    assert r["valid"].tolist() == [True, False, True]
+    for name in OUTPUTS:
+        assert np.isnan(r[name][1]) and np.isfinite(r[name][[0, 2]]).all(), name
+    with pytest.raises(ValueError):
+        BASE.replace(**{key: bad})  # the design checks reject it too
+
+
+def test_a_non_physical_constant_makes_every_point_invalid():
+    r = vbf.sweep(BASE, {"drive.frequency_hz": [90.0, 100.0], "bowl.mass": -1.0})
+    assert not r["valid"].any() and np.isnan(r["semi_major"]).all()
+
+
+small_axes = st.lists(
+    st.sampled_from(
+        [
+            ("springs.leaf.thickness", [0.003, 0.004, -0.001]),
+            ("springs.leaf.count", [1.0, 3.0, 2.5]),
+            ("springs.incline_deg", [10.0, 25.0]),
+            ("springs.count", [3.0, 4.0]),
+            ("springs.leaf.length", [0.1, 0.15]),
+            ("bowl.mass", [8.0, 12.0, 0.0]),
+            ("bowl.track_angle_deg", [0.0, 4.0]),
+            ("drive.frequency_hz", [60.0, 100.0, 130.0]),
+            ("drive.pitch", [0.0, math.inf]),
+            ("drive.damping", [1e-5, 1e-4]),
+        ]
+    ),
+    min_size=1,
+    max_size=5,
+    unique_by=lambda a: a[0],
+)
+
+
+@SETTINGS
+@given(small_axes, st.integers(1, 40))
+def test_grid_kernel_equals_point_kernel(axes, chunk):
+    axes = dict(axes)
+    ds = vbf.grid(BASE, axes, chunk=chunk)
+    assert list(ds.sizes) == list(axes)
+    mesh = np.meshgrid(*[np.asarray(a) for a in axes.values()], indexing="ij")
+    points = vbf.sweep(BASE, dict(zip(axes, mesh)))
+    for name in [*OUTPUTS, "valid"]:
+        np.testing.assert_array_equal(ds[name].values, points[name], err_msg=name)
+
+
+def test_grid_labels_and_units():
+    ds = vbf.grid(BASE, {"springs.leaf.thickness": [0.003, 0.004], "drive.frequency_hz": np.linspace(90, 110, 3)}, outputs=["semi_major", "tilt_deg"])
+    assert list(ds.data_vars) == ["semi_major", "tilt_deg", "valid"]
+    assert ds["semi_major"].attrs["units"] == "m" and ds["tilt_deg"].attrs["units"] == "deg"
+    assert ds["drive.frequency_hz"].attrs["units"] == "Hz"
+    assert ds.attrs["axes"] == '["springs.leaf.thickness", "drive.frequency_hz"]'
+    assert vbf.Design.from_toml_string(ds.attrs["design"]) == BASE
+    v = ds["semi_major"].sel({"springs.leaf.thickness": 0.004, "drive.frequency_hz": 100.0}).item()
+    assert abs(v - analyze_outputs(BASE.replace(**{"springs.leaf.thickness": 0.004}))["semi_major"]) < 1e-10 * v
+
+
+# ---------------------------------------------------------------------------- bad input
+
+
+def test_bad_input_is_refused_before_any_work(tmp_path):
+    with pytest.raises(ValueError, match=r"unknown parameter 'bowl\.colour'; valid parameters: bowl\.mass, .*drive\.damping"):
+        vbf.sweep(BASE, {"bowl.colour": [1.0]})
+    with pytest.raises(ValueError, match="a choice, not a number"):
+        vbf.sweep(BASE, {"springs.leaf.torsion": [0.0]})
+    with pytest.raises(ValueError, match=r"\[part\] table"):
+        vbf.grid(BASE, {"part.mu_static": [0.3]})
+    with pytest.raises(ValueError, match=r"bowl\.mass has shape \(3,\), drive\.frequency_hz has shape \(4,\)"):
+        vbf.sweep(BASE, {"bowl.mass": [1.0, 2.0, 3.0], "drive.frequency_hz": [1.0, 2.0, 3.0, 4.0]})
+    for bad in (["a", "b"], [True, False], [1 + 2j], [object()]):
+        with pytest.raises(TypeError, match="bowl.mass: expected a numeric array"):
+            vbf.sweep(BASE, {"bowl.mass": bad})
+    with pytest.raises(TypeError, match="expected a numeric array"):
+        vbf.grid(BASE, {"bowl.mass": ["heavy"]})
+    with pytest.raises(ValueError, match="bowl.mass: empty axis"):
+        vbf.grid(BASE, {"bowl.mass": []})
+    with pytest.raises(ValueError, match="at least one axis"):
+        vbf.grid(BASE, {})
+    with pytest.raises(ValueError, match="must be 1-D"):
+        vbf.grid(BASE, {"bowl.mass": [[1.0, 2.0]]})
+    with pytest.raises(ValueError, match="unknown output 'stroke'; valid outputs: xi, gamma"):
+        vbf.sweep(BASE, {}, outputs=["stroke"])
+    with pytest.raises(TypeError, match="expected a vbf.Design"):
+        vbf.sweep({"bowl.mass": 1.0}, {})
+    with pytest.raises(ValueError, match="chunk"):
+        vbf.grid(BASE, {"bowl.mass": [1.0]}, chunk=0)
+    with pytest.raises(ValueError, match="engine"):
+        vbf.grid(BASE, {"bowl.mass": [1.0]}, engine="spark")
+    with pytest.raises(ValueError, match="Zarr store"):
+        vbf.grid(BASE, {"bowl.mass": [1.0]}, engine="dask")
+    with pytest.raises(ValueError, match="unknown output format"):
+        vbf.grid(BASE, {"bowl.mass": [1.0]}, store=tmp_path / "x.txt")
+    assert not any(tmp_path.iterdir())
+
+
+# ---------------------------------------------------------------------------- stores, resume
+
+
+AXES = {"springs.leaf.thickness": np.linspace(0.003, 0.0055, 6), "springs.leaf.count": [2.0, 3.0, 4.0], "drive.frequency_hz": np.linspace(80, 120, 9)}
+
+
+@pytest.fixture(scope="module")
+def in_memory():
+    return vbf.grid(BASE, AXES)
+
+
+def assert_same(ds, ref):
+    for name in [*OUTPUTS, "valid"]:
+        np.testing.assert_array_equal(ds[name].values, ref[name].values, err_msg=name)
+    for k in AXES:
+        np.testing.assert_array_equal(ds[k].values, ref[k].values)
+
+
+@pytest.mark.parametrize("suffix", [".zarr", ".nc"])
+def test_stores_equal_memory(tmp_path, in_memory, suffix):
+    seen = []
+    ds = vbf.grid(BASE, AXES, chunk=20, store=tmp_path / f"g{suffix}", progress=lambda d, t: seen.append((d, t)))
+    assert_same(ds, in_memory)
+    assert ds["semi_major"].attrs["units"] == "m" and ds["valid"].dtype == bool
+    assert seen[-1] == (162, 162) and len(seen) > 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == [f"g{suffix}"]
+
+
+def interrupt_after(chunks):
+    calls = []
+
+    def progress(done, total):
+        calls.append(done)
+        if len(calls) == chunks:
+            raise KeyboardInterrupt
+
+    return progress
+
+
+def test_zarr_resume_skips_finished_chunks(tmp_path, in_memory, monkeypatch):
+    out = tmp_path / "g.zarr"
+    with pytest.raises(KeyboardInterrupt):
+        vbf.grid(BASE, AXES, chunk=27, store=out, progress=interrupt_after(3))
+    assert not out.exists() and (tmp_path / "g.zarr.partial").is_dir()
+    evaluated = []
+    real = S._evaluate
+    monkeypatch.setattr(S, "_evaluate", lambda *a: evaluated.append(1) or real(*a))
+    ds = vbf.grid(BASE, AXES, chunk=27, store=out, resume=True)
+    assert len(evaluated) == 6 - 3  # 162 points in chunks of 27
+    assert_same(ds, in_memory)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["g.zarr"]
+    # A different spec cannot resume the store of another.
+    with pytest.raises(KeyboardInterrupt):
+        vbf.grid(BASE, AXES, chunk=27, store=out, progress=interrupt_after(1))
+    with pytest.raises(ValueError, match="different design, axes"):
+        vbf.grid(BASE, {**AXES, "drive.frequency_hz": [100.0]}, chunk=27, store=out, resume=True)
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(processes=True, n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None) as c:
+        with distributed.Client(c) as client:
+            yield client
+
+
+def test_dask_engine_equals_local(tmp_path, in_memory, cluster):
+    ds = vbf.grid(BASE, AXES, chunk=30, engine="dask", client=cluster, store=tmp_path / "d.zarr")
+    assert_same(ds, in_memory)
+    assert len(cluster.scheduler_info()["workers"]) == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.zarr"]
+
+
+# ---------------------------------------------------------------------------- command line
+
+
+SPEC = """
+design = "feeder.toml"
+outputs = ["axial_low_hz", "axial_high_hz", "semi_major", "tilt_deg", "throw_number"]
+chunk = 40
+
+[axes]
+"springs.leaf.thickness" = [0.003, 0.0035, 0.004, 0.0045, 0.0065]
+"springs.leaf.count" = [2, 3, 4]
+"drive.frequency_hz" = { start = 90.0, stop = 110.0, num = 11 }
+
+[objective]
+margin = 0.1
+top = 3
+where = { tilt_deg = [10.0, 40.0] }
+"""
+
+
+@pytest.fixture()
+def spec(tmp_path):
+    (tmp_path / "feeder.toml").write_text(BASE.to_toml())
+    path = tmp_path / "spec.toml"
+    path.write_text(SPEC)
+    return path
+
+
+def test_cli_round_trip(spec, tmp_path, capsys):
+    axes = {"springs.leaf.thickness": [0.003, 0.0035, 0.004, 0.0045, 0.0065], "springs.leaf.count": [2.0, 3.0, 4.0],
+            "drive.frequency_hz": np.linspace(90.0, 110.0, 11)}
+    ref = vbf.grid(BASE, axes, outputs=["axial_low_hz", "axial_high_hz", "semi_major", "tilt_deg", "throw_number"])
+    for suffix in (".zarr", ".nc", ".csv"):
+        out = tmp_path / f"out{suffix}"
+        assert main(["sweep", str(spec), "-o", str(out)]) == 0
+        text = capsys.readouterr().out
+        assert "165 points (33 invalid)" in text and "best by margin closest to +0.1, tilt_deg in [10, 40]" in text
+        rows = [line.split() for line in text.splitlines() if line.strip()[:1].isdigit()]
+        assert len(rows) == 3
+        best_margin = float(rows[0][4])
+        assert abs(best_margin - 0.1) <= abs(float(rows[-1][4]) - 0.1)
+        if suffix == ".csv":
+            data = np.genfromtxt(out, delimiter=",", names=True)
+            assert len(data) == 165
+            np.testing.assert_array_equal(data["semi_major"].reshape(5, 3, 11), ref["semi_major"].values)
+            np.testing.assert_array_equal(data["valid"].reshape(5, 3, 11).astype(bool), ref["valid"].values)
+        else:
+            ds = xr.open_zarr(out, consolidated=False) if suffix == ".zarr" else xr.open_dataset(out)
+            np.testing.assert_array_equal(ds["semi_major"].values, ref["semi_major"].values)
+            np.testing.assert_array_equal(ds["valid"].values, ref["valid"].values)
+        # The best design is the objective's over the whole grid.
+        margin = ref["axial_low_hz"].values / ref["drive.frequency_hz"].values - 1.0
+        keep = ref["valid"].values & (ref["tilt_deg"].values >= 10) & (ref["tilt_deg"].values <= 40)
+        assert abs(np.min(np.abs(margin[keep] - 0.1)) - abs(best_margin - 0.1)) < 1e-5
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["feeder.toml", "out.csv", "out.nc", "out.zarr", "spec.toml"]
+
+
+def test_cli_interrupt_and_resume(spec, tmp_path, capsys, monkeypatch):
+    out = tmp_path / "out.zarr"
+    real = S._evaluate
+    calls, fail_at = [], [3]
+
+    def flaky(*args):
+        calls.append(1)
+        if len(calls) == fail_at[0]:
+            raise KeyboardInterrupt
+        return real(*args)
+
+    monkeypatch.setattr(S, "_evaluate", flaky)
+    assert main(["sweep", str(spec), "-o", str(out)]) == 130
+    assert "--resume" in capsys.readouterr().err
+    assert not out.exists() and (tmp_path / "out.zarr.partial").exists()
+    calls.clear()
+    fail_at[0] = None
+    assert main(["sweep", str(spec), "-o", str(out), "--resume"]) == 0
+    assert len(calls) == 5 - 2  # 165 points in chunks of 40: two were done
+    assert "165 points (33 invalid)" in capsys.readouterr().out
+    assert out.exists() and not (tmp_path / "out.zarr.partial").exists()
+    # NetCDF and CSV cannot resume: an interrupted run leaves nothing.
+    calls.clear()
+    fail_at[0] = 2
+    assert main(["sweep", str(spec), "-o", str(tmp_path / "out.nc")]) == 130
+    assert not list(tmp_path.glob("out.nc*"))
+
+
+@pytest.mark.parametrize(
+    "extra, text, message",
+    [
+        ([], SPEC.replace('"bowl.mass"', '"bowl.mass"').replace("springs.leaf.count", "springs.leaf.colour"), "unknown parameter 'springs.leaf.colour'; valid parameters"),
+        ([], SPEC.replace("[2, 3, 4]", "[]"), "springs.leaf.count: empty axis"),
+        ([], SPEC.replace("[2, 3, 4]", '["two"]'), "axes.springs.leaf.count: 'two' is not a number"),
+        ([], SPEC.replace("num = 11", "num = 0"), "empty axis"),
+        ([], SPEC + "\n[extra]\n", "unknown entries ['extra']"),
+        (["--objective", "max:stroke"], SPEC, "unknown output 'stroke'"),
+        (["--objective", "best"], SPEC, "use margin=TARGET"),
+        (["--where", "tilt_deg=1"], SPEC, "OUTPUT=LOW:HIGH"),
+        (["--resume"], SPEC, "--resume needs a Zarr output"),
+        ([], SPEC.replace('"throw_number"]', '"throw_number"]').replace('"tilt_deg", ', ""), "the objective needs the outputs ['tilt_deg']"),
+    ],
+)
+def test_cli_bad_input_exits_2(tmp_path, capsys, extra, text, message):
+    (tmp_path / "feeder.toml").write_text(BASE.to_toml())
+    spec = tmp_path / "spec.toml"
+    spec.write_text(text)
+    out = tmp_path / ("out.nc" if "--resume" in extra else "out.zarr")
+    assert main(["sweep", str(spec), "-o", str(out), *extra]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("vbf: error: ") and message in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["feeder.toml", "spec.toml"]
