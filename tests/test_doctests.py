@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import doctest
+import inspect
 import importlib
 import pkgutil
 
@@ -24,4 +25,10 @@ def test_docstring_examples(name: str) -> None:
 
 def test_public_functions_have_docstrings() -> None:
     missing = [n for n in vbf.__all__ if callable(getattr(vbf, n)) and not (getattr(vbf, n).__doc__ or "").strip()]
+    assert not missing, missing
+
+
+def test_public_functions_have_an_example() -> None:
+    functions = [n for n in vbf.__all__ if inspect.isfunction(getattr(vbf, n))]
+    missing = [n for n in functions if ">>>" not in (getattr(vbf, n).__doc__ or "")]
     assert not missing, missing

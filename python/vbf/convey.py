@@ -117,6 +117,10 @@ def convey(
       + g sin θt · mean_velocity``);
     - ``parts_per_minute`` = 60·v/(``part_length`` + ``gap``) when ``part_length`` (m)
       is given (negative when the parts move down the track).
+
+    >>> r = convey(5e-5, 2e-5, 0.0, 100.0, 3.0, 0.3, 0.25)   # m, m, deg, Hz, deg
+    >>> str(r["regime"]), round(float(r["mean_velocity"]) * 1e3, 2)   # mm/s: down the track
+    ('slide', -3.4)
     """
     values = [_floats(n, v) for n, v in zip(_ARGS, (tangential_amplitude, normal_amplitude, phase_deg, frequency_hz, track_angle_deg, mu_static, mu_kinetic, restitution))]
     extra = []
@@ -221,6 +225,10 @@ def convey_design(design: Any, *, cycles: int = 1000, initial_phase_deg: float =
     ``period``, ``slide_fraction``, ``backward_fraction``, ``flight_fraction``, and the
     track motion used (``tangential_amplitude``, ``normal_amplitude``, ``phase_deg``,
     ``frequency_hz``, ``track_angle_deg``, ``throw_number``).
+
+    >>> d = Design.default().replace(**{"part.mu_static": 0.3, "part.mu_kinetic": 0.25, "part.length": 0.02})
+    >>> convey_design(d)["regime"]
+    'slide'
     """
     from .model import Analysis
 

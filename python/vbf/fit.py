@@ -614,6 +614,12 @@ def fit(
 
     Raises ValueError for a bad key or bad data (naming it), and when there are fewer
     measured values than parameters (or as many, with no stds to give the noise).
+
+    >>> truth = Design.default().replace(**{"drive.damping": 9e-5})
+    >>> data = synthesize_sweep(truth, np.linspace(95.0, 130.0, 20), noise=0.01, seed=3)
+    >>> r = fit(Design.default(), data, ["drive.damping"])
+    >>> abs(r.estimates["drive.damping"] - 9e-5) < 3 * r.standard_errors["drive.damping"]
+    True
     """
     try:
         from scipy.optimize import least_squares

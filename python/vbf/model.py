@@ -52,12 +52,22 @@ def torsion_constant(thickness: float, width: float, method: str = "saint-venant
 
 
 def leaf_stiffness(length: float, thickness: float, width: float, youngs_modulus: float, shear_modulus: float, torsion: str = "saint-venant") -> NDArray[np.float64]:
-    """6×6 stiffness of one leaf at its centre (eq. 17): beam axis z, thickness along y."""
+    """6×6 stiffness of one leaf at its centre (eq. 17): beam axis z, thickness along y.
+
+    >>> K = leaf_stiffness(0.15, 0.004, 0.05, 206e9, 79.3e9)   # N/m, N·m/rad
+    >>> round(float(K[4, 4]))   # 12 E Jx / l³, the flexible direction
+    195319
+    """
     return _core.leaf_stiffness(float(length), float(thickness), float(width), float(youngs_modulus), float(shear_modulus), torsion)
 
 
 def pack_stiffness(length: float, thickness: float, width: float, count: int, spacing: float, youngs_modulus: float, shear_modulus: float, torsion: str = "saint-venant") -> NDArray[np.float64]:
-    """6×6 stiffness of a stack of ``count`` leaves at centre-to-centre ``spacing`` (m)."""
+    """6×6 stiffness of a stack of ``count`` leaves at centre-to-centre ``spacing`` (m).
+
+    >>> K = pack_stiffness(0.15, 0.004, 0.05, 4, 0.0045, 206e9, 79.3e9)
+    >>> round(float(K[4, 4]))   # four leaves in parallel
+    781274
+    """
     return _core.pack_stiffness(float(length), float(thickness), float(width), count, float(spacing), float(youngs_modulus), float(shear_modulus), torsion)
 
 
@@ -72,36 +82,62 @@ def stiffness(design: Design) -> NDArray[np.float64]:
 
 
 def stack_stiffness(design: Design) -> NDArray[np.float64]:
-    """K0 (6×6): the stack at azimuth 0, inclined and placed at the spring radius."""
+    """K0 (6×6): the stack at azimuth 0, inclined and placed at the spring radius.
+
+    >>> stack_stiffness(Design.default()).shape
+    (6, 6)
+    """
     return _core.stack_stiffness(_design(design))
 
 
 def inertia(design: Design) -> NDArray[np.float64]:
-    """N (6×6), the bowl's inertia about the origin (eqs. 29–31), kg and kg·m."""
+    """N (6×6), the bowl's inertia about the origin (eqs. 29–31), kg and kg·m.
+
+    >>> float(inertia(Design.default())[5, 5])   # the mass, kg
+    12.0
+    """
     return _core.inertia(_design(design))
 
 
 def drive_wrench(design: Design) -> NDArray[np.float64]:
-    """Amplitude of the drive wrench (M, F) (eq. 32), N·m and N."""
+    """Amplitude of the drive wrench (M, F) (eq. 32), N·m and N.
+
+    >>> drive_wrench(Design.default()).tolist()   # pitch 0: a pure axial force of 200 N
+    [0.0, 0.0, 0.0, 0.0, 0.0, 200.0]
+    """
     return _core.drive_wrench(_design(design))
 
 
 def solve_modes(inertia: ArrayLike, stiffness: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Natural frequencies (Hz, ascending) and N-orthonormal mode shapes (columns) of
-    K φ = ω² N φ for any square N (positive definite) and K."""
+    K φ = ω² N φ for any square N (positive definite) and K.
+
+    >>> f, shapes = solve_modes(np.eye(2), np.diag([4.0, 9.0]))   # ω² = 4, 9
+    >>> (2 * np.pi * f).round(12).tolist()
+    [2.0, 3.0]
+    """
     return _core.modes(np.ascontiguousarray(inertia, dtype=np.float64), np.ascontiguousarray(stiffness, dtype=np.float64))
 
 
 def modes(design: Design) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Natural frequencies (Hz, ascending) and N-orthonormal mode shapes of the design's
-    full model: 6 (the bowl on its springs) or 12 (with a ``[base]`` on feet)."""
+    full model: 6 (the bowl on its springs) or 12 (with a ``[base]`` on feet).
+
+    >>> f, shapes = modes(Design.default())
+    >>> round(float(f[0]), 2)   # the working mode, Hz
+    110.71
+    """
     return _core.design_modes(_design(design))
 
 
 def steady_state(inertia: ArrayLike, stiffness: ArrayLike, wrench: ArrayLike, damping: float, omega: float) -> NDArray[np.complex128]:
     """Complex amplitude X of N s'' + νK s' + K s = W cos ωt, s = Re(X e^{iωt}).
 
-    ``damping`` is ν (s), ``omega`` the angular frequency (rad/s)."""
+    ``damping`` is ν (s), ``omega`` the angular frequency (rad/s).
+
+    >>> steady_state(np.eye(1), 100.0 * np.eye(1), [1.0], 0.0, 0.0)   # static: 1/100
+    array([0.01+0.j])
+    """
     as_f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
     return _core.steady_state(as_f64(inertia), as_f64(stiffness), as_f64(wrench), float(damping), float(omega))
 
@@ -112,6 +148,10 @@ def frequency_response(design: Design, frequency_hz: ArrayLike) -> dict[str, NDA
     Keys: ``theta`` and ``z`` (complex θz, rad, and z, m), ``dy`` and ``dz`` (complex
     track displacement, m), ``semi_major``, ``semi_minor`` (m), ``tilt_deg``, ``ab``
     (m²) and ``ab_slope`` (d(ab)/dω, m²·s).
+
+    >>> r = frequency_response(Design.default(), [100.0])
+    >>> round(float(r["semi_major"][0]) * 1e6, 1)   # µm
+    62.6
     """
     f = np.ascontiguousarray(frequency_hz, dtype=np.float64)
     return _core.frequency_response(_design(design), f)

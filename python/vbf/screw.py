@@ -32,41 +32,73 @@ def _motion(rotation: ArrayLike, translation: ArrayLike) -> tuple[NDArray[np.flo
 
 
 def skew(v: ArrayLike) -> NDArray[np.float64]:
-    """[v]× with [v]× x = v × x, for v of shape (..., 3)."""
+    """[v]× with [v]× x = v × x, for v of shape (..., 3).
+
+    >>> skew([1.0, 2.0, 3.0]).tolist()
+    [[0.0, -3.0, 2.0], [3.0, 0.0, -1.0], [-2.0, 1.0, 0.0]]
+    """
     return _core.skew(_f64(v))
 
 
 def rotation_x(angle: ArrayLike) -> NDArray[np.float64]:
-    """Active rotation by ``angle`` (rad) about x, shape (..., 3, 3)."""
+    """Active rotation by ``angle`` (rad) about x, shape (..., 3, 3).
+
+    >>> rotation_x(np.pi / 2).round(12).tolist()
+    [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]
+    """
     a = np.asarray(angle, dtype=np.float64)
     c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
     return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1), np.stack([z, s, c], -1)], -2)
 
 
 def rotation_z(angle: ArrayLike) -> NDArray[np.float64]:
-    """Active rotation by ``angle`` (rad) about z, shape (..., 3, 3)."""
+    """Active rotation by ``angle`` (rad) about z, shape (..., 3, 3).
+
+    >>> rotation_z(np.pi / 2).round(12).tolist()
+    [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+    """
     a = np.asarray(angle, dtype=np.float64)
     c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
     return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
 
 
 def adjoint(rotation: ArrayLike, translation: ArrayLike) -> NDArray[np.float64]:
-    """H(R, t) = [[R, 0], [T R, R]] (eq. 3)."""
+    """H(R, t) = [[R, 0], [T R, R]] (eq. 3).
+
+    >>> H = adjoint(np.eye(3), [0.0, 0.0, 1.0])   # a lift of 1 m
+    >>> H[3:, :3].tolist()   # T R: a rotation about x at the origin moves the lifted point along −y
+    [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+    """
     return _core.adjoint(*_motion(rotation, translation))
 
 
 def adjoint_inverse(rotation: ArrayLike, translation: ArrayLike) -> NDArray[np.float64]:
-    """H⁻¹ = [[Rᵀ, 0], [−Rᵀ T, Rᵀ]]."""
+    """H⁻¹ = [[Rᵀ, 0], [−Rᵀ T, Rᵀ]].
+
+    >>> bool(np.allclose(adjoint_inverse(np.eye(3), [1, 2, 3]) @ adjoint(np.eye(3), [1, 2, 3]), np.eye(6)))
+    True
+    """
     return _core.adjoint_inverse(*_motion(rotation, translation))
 
 
 def coadjoint(rotation: ArrayLike, translation: ArrayLike) -> NDArray[np.float64]:
-    """H⁻ᵀ = [[R, T R], [0, R]] (eq. 5), acting on wrenches."""
+    """H⁻ᵀ = [[R, T R], [0, R]] (eq. 5), acting on wrenches.
+
+    >>> H = adjoint(rotation_z(0.3), [1, 2, 3])
+    >>> bool(np.allclose(coadjoint(rotation_z(0.3), [1, 2, 3]), np.linalg.inv(H).T))
+    True
+    """
     return _core.coadjoint(*_motion(rotation, translation))
 
 
 def transform_stiffness(stiffness: ArrayLike, rotation: ArrayLike, translation: ArrayLike) -> NDArray[np.float64]:
-    """K' = H⁻ᵀ K H⁻¹ (eq. 8) for K (..., 6, 6)."""
+    """K' = H⁻ᵀ K H⁻¹ (eq. 8) for K (..., 6, 6).
+
+    >>> from vbf import Design, stiffness
+    >>> K = stiffness(Design.default())   # three stacks: invariant under a third of a turn
+    >>> bool(np.allclose(transform_stiffness(K, rotation_z(2 * np.pi / 3), np.zeros(3)), K, atol=1e-9 * abs(K).max()))
+    True
+    """
     k = _f64(stiffness)
     r, t = _motion(rotation, translation)
     if k.shape[-2:] != (6, 6):

@@ -140,6 +140,11 @@ def sweep(design: Design, params: Mapping[str, ArrayLike], outputs: Sequence[str
     :raises TypeError: arrays that are not real numbers
 
     Values equal :func:`vbf.analyze` of the same design to 1e-10 relative.
+
+    >>> from vbf import Design
+    >>> r = sweep(Design.default(), {"springs.leaf.count": [3, 4, 5]}, outputs=["axial_low_hz"])
+    >>> r["axial_low_hz"].round(1).tolist(), bool(r["valid"].all())
+    ([94.8, 110.7, 125.5], True)
     """
     base = _design(design)
     if not isinstance(params, Mapping):
@@ -708,6 +713,11 @@ def grid(
         recomputing its finished chunks
     :return: data variables per output (with ``units``), coordinates per axis; read
         lazily from the store when one is given
+
+    >>> from vbf import Design
+    >>> ds = grid(Design.default(), {"drive.frequency_hz": [95.0, 100.0]}, outputs=["semi_major"])
+    >>> ds["semi_major"].dims, ds["semi_major"].attrs["units"]
+    (('drive.frequency_hz',), 'm')
     """
     plan = _plan(design, axes, outputs, chunk)
     _check_engine(engine, store)

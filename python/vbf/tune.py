@@ -891,7 +891,12 @@ def leaf_table(design: Design, counts: Optional[Iterable[int]] = None, *, margin
     working-mode frequency (Hz), the margin and the stroke (2 × semi-major axis of the
     track ellipse at the drive frequency, m), as a technician tunes by adding or
     removing leaves. ``margin`` marks the row nearest that target; ``key`` may also be
-    ``springs.count``."""
+    ``springs.count``.
+
+    >>> t = leaf_table(Design.default(), range(3, 6))
+    >>> [r.count for r in t.rows]
+    [3, 4, 5]
+    """
     if not isinstance(design, Design):
         raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
     info = _check_key(design, key, "tabulated")
@@ -1029,6 +1034,10 @@ def sensitivities(design: Design, *, sort: str = "frequency", mains: Optional[fl
     estimate; counts: the central (else one-sided) difference over ±1 whole step.
     Partial derivatives: every other key held (the spacing does not follow the
     thickness). An infinite pitch is skipped.
+
+    >>> s = sensitivities(Design.default(), keys=["bowl.mass"])
+    >>> round(s.rows[0].mode_elasticity, 3)   # f ∝ m^(−1/2)
+    -0.5
     """
     if not isinstance(design, Design):
         raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
