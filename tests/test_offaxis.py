@@ -262,3 +262,17 @@ def test_cli_off_axis_commands(tmp_path) -> None:
     design = tmp_path / "default.toml"
     design.write_text(DEFAULT.to_toml())
     assert main(["transmission", str(design)]) == 2
+
+
+def test_a_free_rigid_body_mode_is_reported_not_computed() -> None:
+    # Feet that barely resist sideways motion leave the base free to slide: the model is
+    # singular, and says so rather than returning zero or NaN frequencies.
+    design = DEFAULT.replace(**{**BASE, "base.feet.stiffness_across": 1e-30})
+    with pytest.raises(ValueError, match=r"the stiffness matrix is singular \(a rigid-body mode is free\)"):
+        vbf.analyze(design)
+
+
+def test_a_nearly_singular_inertia_is_named() -> None:
+    design = DEFAULT.replace(**{"bowl.com_height": 0.14 * (1 - 1e-15)})
+    with pytest.raises(ValueError, match="the inertia matrix is nearly singular"):
+        vbf.analyze(design)

@@ -316,10 +316,9 @@ impl Design {
         use index::*;
         let v = &values.0;
         let name = |i: usize| KEYS[i].name;
-        let torsion_index = v[TORSION];
-        let torsion = match torsion_index {
-            x if x == 0.0 => Torsion::SaintVenant,
-            x if x == 1.0 => Torsion::Polar,
+        let torsion = match v[TORSION] {
+            0.0 => Torsion::SaintVenant,
+            1.0 => Torsion::Polar,
             x => return Err(VbfError::invalid(name(TORSION), x, "must be one of \"saint-venant\", \"polar\"")),
         };
         let bowl = BowlInertia {

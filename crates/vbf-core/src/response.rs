@@ -39,10 +39,17 @@ pub fn modes(inertia: &DMatrix<f64>, stiffness: &DMatrix<f64>) -> Result<Modes> 
     let chol = sym(inertia)
         .cholesky()
         .ok_or_else(|| VbfError::model("the inertia matrix is not positive definite"))?;
-    let l_inv = chol
-        .l()
-        .try_inverse()
-        .ok_or_else(|| VbfError::model("the inertia matrix is singular"))?;
+    let l = chol.l();
+    // N = L Lᵀ: the spread of L's diagonal bounds N's conditioning. Beyond ~1e13 the
+    // reduced matrix L⁻¹KL⁻ᵀ is round-off, and its eigenvalues would be blamed on K.
+    let (dmin, dmax) = l.diagonal().iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), d| (lo.min(d.abs()), hi.max(d.abs())));
+    if !(dmin * dmin > 1e-13 * dmax * dmax) {
+        return Err(VbfError::model(format!(
+            "the inertia matrix is nearly singular (condition ≈ {:.1e}): is the radius of gyration about the tilt axes barely above the centre-of-mass height?",
+            (dmax / dmin).powi(2)
+        )));
+    }
+    let l_inv = l.try_inverse().ok_or_else(|| VbfError::model("the inertia matrix is singular"))?;
     let reduced = sym(&(&l_inv * sym(stiffness) * l_inv.transpose()));
     let eigen = SymmetricEigen::new(reduced);
     let largest = eigen.eigenvalues.iter().fold(0.0_f64, |a, &b| a.max(b.abs()));

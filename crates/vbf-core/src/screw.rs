@@ -71,7 +71,7 @@ pub mod batch {
     use rayon::prelude::*;
 
     fn count(name: &str, data: &[f64], per_item: usize) -> Result<usize> {
-        if data.len() % per_item != 0 {
+        if !data.len().is_multiple_of(per_item) {
             return Err(VbfError::shape(name, format!("length {} is not a multiple of {per_item}", data.len())));
         }
         Ok(data.len() / per_item)

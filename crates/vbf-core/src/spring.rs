@@ -48,8 +48,8 @@ impl FromStr for Torsion {
     }
 }
 
-/// ζ(5), Apéry-like constant, for the closed sum Σ_{n odd} 1/n⁵ = (31/32) ζ(5).
-const ZETA_5: f64 = 1.036_927_755_143_369_9;
+/// ζ(5) = 1.0369277551433699263…, for the closed sum Σ_{n odd} 1/n⁵ = (31/32) ζ(5).
+const ZETA_5: f64 = 1.036_927_755_143_37;
 
 /// Saint-Venant torsion constant of a solid rectangle with sides `v`, `w` (m⁴).
 ///

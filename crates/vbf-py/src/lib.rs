@@ -301,8 +301,11 @@ fn drive_wrench<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<B
 
 // ---------------------------------------------------------------- dynamics
 
+/// Frequencies (Hz) and mode shapes, as numpy arrays.
+type ModesPair<'py> = (Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>);
+
 #[pyfunction]
-fn modes<'py>(py: Python<'py>, inertia: &Bound<'py, PyAny>, stiffness: &Bound<'py, PyAny>) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+fn modes<'py>(py: Python<'py>, inertia: &Bound<'py, PyAny>, stiffness: &Bound<'py, PyAny>) -> PyResult<ModesPair<'py>> {
     let n = square_arg("inertia", inertia)?;
     let k = square_arg("stiffness", stiffness)?;
     if n.shape() != k.shape() {

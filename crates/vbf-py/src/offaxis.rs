@@ -2,7 +2,7 @@
 //! feet, tolerance studies, and the modes of the full model.
 
 use crate::{array_arg, complex, dmatrix_to_py, full_design, to_array, value_error};
-use numpy::{Complex64, PyArrayDyn};
+use numpy::Complex64;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use vbf_core::analysis::BaseResponse;
@@ -82,7 +82,7 @@ fn base_response<'py>(py: Python<'py>, design: &Bound<'py, PyDict>, frequency_hz
 /// Natural frequencies (Hz) and N-orthonormal mode shapes of the design's full model
 /// (6 DOF, or 12 with a base).
 #[pyfunction]
-fn design_modes<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<(Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)> {
+fn design_modes<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<crate::ModesPair<'py>> {
     let full = full_design(design)?;
     let model = Model::from_full(&full).map_err(value_error)?;
     let m = model.modes().map_err(value_error)?;
