@@ -566,7 +566,7 @@ def tune(
     - ``objective="max-area"``: the track ellipse's area πab at the drive frequency is
       maximal (an interior maximum: the paper's resonance condition, §VI).
 
-    The key is scanned geometrically from 10⁻³ to 10³ times its current value (both
+    The key is scanned geometrically from 1/10 to 10 times its current value (both
     signs and 0 where the design's checks allow; 0.1 m or 10° scale for a key now at
     0; counts from their minimum to max(64, 4 × now)), or over ``bounds = (lo, hi)``;
     values the design rejects are outside the range, and the range's edges are found by
