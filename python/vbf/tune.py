@@ -568,7 +568,7 @@ def tune(
 
     The key is scanned geometrically from 1/10 to 10 times its current value (both
     signs and 0 where the design's checks allow; 0.1 m or 10° scale for a key now at
-    0; counts from their minimum to max(64, 4 × now)), or over ``bounds = (lo, hi)``;
+    0; counts from their minimum to max(10 × now, minimum + 9)), or over ``bounds = (lo, hi)``;
     values the design rejects are outside the range, and the range's edges are found by
     bisection. Of several solutions the one nearest the current value is taken.
     For a count key (``springs.leaf.count``, ``springs.count``) the result is the nearer
