@@ -1240,34 +1240,9 @@ mod tests {
             (INCLINE_DEG, vec![15.0, 25.0]),
             (PITCH, vec![0.0, f64::INFINITY, 0.1]),
         ];
-        let axes: Vec<(usize, &[f64])> = axes_values.iter().map(|(k, a)| (*k, &a[..])).collect();
-        let n: usize = axes.iter().map(|a| a.1.len()).product();
-        let mut base = DEFAULT_VALUES;
-        base.0[LEAF_SPACING] = 0.005;
-        let mut grid: Vec<Vec<f64>> = vec![vec![0.0; n]; N_OUTPUTS];
-        let mut grid_valid = vec![false; n];
-        evaluate_grid(&base, &axes, all_outputs(&mut grid, &mut grid_valid)).unwrap();
-        // The same points as columns.
-        let mut columns: Vec<(usize, Vec<f64>)> = axes.iter().map(|&(k, _)| (k, Vec::with_capacity(n))).collect();
-        for p in 0..n {
-            let mut rest = p;
-            for (q, &(_, a)) in axes.iter().enumerate().rev() {
-                columns[q].1.push(a[rest % a.len()]);
-                rest /= a.len();
-            }
-        }
-        let cols: Vec<(usize, &[f64])> = columns.iter().map(|(k, c)| (*k, &c[..])).collect();
-        let mut points: Vec<Vec<f64>> = vec![vec![0.0; n]; N_OUTPUTS];
-        let mut points_valid = vec![false; n];
-        evaluate_points(&base, &cols, all_outputs(&mut points, &mut points_valid)).unwrap();
-        assert_eq!(grid_valid, points_valid);
-        for o in 0..N_OUTPUTS {
-            for p in 0..n {
-                let (g, q) = (grid[o][p], points[o][p]);
-                assert!(g == q || (g.is_nan() && q.is_nan()), "{} at {p}: {g} vs {q}", OUTPUTS[o].name);
-            }
-        }
-        let valid = grid_valid.iter().filter(|v| **v).count();
+        let (base, columns, points, points_valid) = grid_vs_points(&axes_values);
+        let n = points_valid.len();
+        let valid = points_valid.iter().filter(|v| **v).count();
         assert!(valid > 0 && valid < n);
         // And every valid point is the reference.
         for p in (0..n).step_by(7) {
@@ -1287,7 +1262,8 @@ mod tests {
 
     /// A long drive axis last (the fast gather), runs not a multiple of the lanes, a
     /// track-angle axis, and jobs that start inside a run.
-    fn grid_vs_points(axes_values: &[(usize, Vec<f64>)]) {
+    #[allow(clippy::type_complexity)]
+    fn grid_vs_points(axes_values: &[(usize, Vec<f64>)]) -> (DesignValues, Vec<(usize, Vec<f64>)>, Vec<Vec<f64>>, Vec<bool>) {
         let axes: Vec<(usize, &[f64])> = axes_values.iter().map(|(k, a)| (*k, &a[..])).collect();
         let n: usize = axes.iter().map(|a| a.1.len()).product();
         let mut base = DEFAULT_VALUES;
@@ -1313,6 +1289,7 @@ mod tests {
                 assert_eq!(grid[o][p].to_bits(), points[o][p].to_bits(), "{} at {p}", OUTPUTS[o].name);
             }
         }
+        (base, columns, points, points_valid)
     }
 
     #[test]
