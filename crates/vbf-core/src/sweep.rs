@@ -190,14 +190,23 @@ pub fn evaluate_points(base: &DesignValues, columns: &[(usize, &[f64])], out: Ou
     }
     let torsion = Torsion::of(base);
     let fixed_ok = fixed_keys_valid(base);
-    let jobs = out.split(n, JOB);
+    let job = points_per_job(n);
+    let jobs = out.split(n, job);
     let features = Features::detect();
     jobs.into_par_iter().enumerate().for_each(|(j, mut out)| {
-        let start = j * JOB;
-        let len = JOB.min(n - start);
+        let start = j * job;
+        let len = job.min(n - start);
         features.run(PointsJob { base, columns, torsion, fixed_ok, start, len, out: &mut out });
     });
     Ok(())
+}
+
+/// Points per task of the per-point kernel: [`JOB`], or fewer for small sweeps so that
+/// every thread gets several tasks (10⁴ points in jobs of 8192 would leave one of two
+/// cores mostly idle); a multiple of [`LANES`], at least 512.
+fn points_per_job(n: usize) -> usize {
+    let per_thread = n.div_ceil(4 * rayon::current_num_threads().max(1));
+    per_thread.div_ceil(LANES).saturating_mul(LANES).clamp(512, JOB)
 }
 
 /// One job of the per-point kernel: points `start..start + len`.
