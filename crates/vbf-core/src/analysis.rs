@@ -106,9 +106,9 @@ pub struct BaseResponse {
 
 impl BaseResponse {
     fn of(model: &Model, x: &nalgebra::DVector<C64>, omega: f64) -> Option<BaseResponse> {
-        let (kf, loss_factor, damping) = model.feet?;
+        let f = model.feet?;
         let twist = Vector6::from_iterator(x.iter().skip(6).take(6).copied());
-        let feet = kf.map(|k| C64::new(k, k * (loss_factor + omega * damping)));
+        let feet = f.stiffness.map(|k| C64::new(k, k * (f.loss_factor + omega * f.damping)));
         let floor_wrench = feet * twist;
         let force_amplitude = (floor_wrench[3].norm_sqr() + floor_wrench[4].norm_sqr() + floor_wrench[5].norm_sqr()).sqrt();
         let moment_amplitude = (floor_wrench[0].norm_sqr() + floor_wrench[1].norm_sqr() + floor_wrench[2].norm_sqr()).sqrt();

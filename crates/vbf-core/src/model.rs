@@ -28,8 +28,18 @@ pub struct Model {
     pub damping: f64,
     /// The track point in the bowl frame, m.
     pub track_point: Vector3<f64>,
-    /// The feet's stiffness (6×6, about the origin) when the base stands on feet.
-    pub feet: Option<(Matrix6<f64>, f64, f64)>,
+    /// The feet, when the base stands on them.
+    pub feet: Option<FeetModel>,
+}
+
+/// What the floor sees of the feet: their stiffness about the origin and their damping.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeetModel {
+    pub stiffness: Matrix6<f64>,
+    /// η: structural damping `i η Kf`.
+    pub loss_factor: f64,
+    /// ν_f, s: viscous damping `ν_f Kf`.
+    pub damping: f64,
 }
 
 fn dmatrix(m: &Matrix6<f64>) -> DMatrix<f64> {
@@ -69,13 +79,13 @@ impl Model {
         let Some(base) = &full.base else {
             return Model::fixed_base(design, &springs);
         };
-        let kf = feet_stiffness(&base.feet);
+        let feet = FeetModel { stiffness: feet_stiffness(&base.feet), loss_factor: base.feet.loss_factor, damping: base.feet.damping };
         let mut k = DMatrix::zeros(12, 12);
         let mut c = DMatrix::zeros(12, 12);
         let mut h = DMatrix::zeros(12, 12);
         let mut n = DMatrix::zeros(12, 12);
         let ks = dmatrix(&springs);
-        let kf = dmatrix(&kf);
+        let kf = dmatrix(&feet.stiffness);
         for (bi, bj, sign) in [(0, 0, 1.0), (0, 6, -1.0), (6, 0, -1.0), (6, 6, 1.0)] {
             k.view_mut((bi, bj), (6, 6)).copy_from(&(&ks * sign));
             c.view_mut((bi, bj), (6, 6)).copy_from(&(&ks * (sign * design.damping)));
@@ -84,9 +94,9 @@ impl Model {
         base_block += &kf;
         k.view_mut((6, 6), (6, 6)).copy_from(&base_block);
         let mut base_c = c.view((6, 6), (6, 6)).into_owned();
-        base_c += &kf * base.feet.damping;
+        base_c += &kf * feet.damping;
         c.view_mut((6, 6), (6, 6)).copy_from(&base_c);
-        h.view_mut((6, 6), (6, 6)).copy_from(&(&kf * base.feet.loss_factor));
+        h.view_mut((6, 6), (6, 6)).copy_from(&(&kf * feet.loss_factor));
         n.view_mut((0, 0), (6, 6)).copy_from(&dmatrix(&design.inertia()?));
         n.view_mut((6, 6), (6, 6)).copy_from(&dmatrix(&base.inertia.matrix()?));
         let w = design.drive_wrench()?;
@@ -103,7 +113,7 @@ impl Model {
             wrench,
             damping: design.damping,
             track_point: design.track_point(),
-            feet: Some((feet_stiffness(&base.feet), base.feet.loss_factor, base.feet.damping)),
+            feet: Some(feet),
         })
     }
 
