@@ -11,8 +11,10 @@ from hypothesis import strategies as st
 
 import vbf
 
-settings.register_profile("ci", max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-settings.register_profile("thorough", max_examples=1000, deadline=None)
+# The default profile is derandomized: CI runs the same examples every time, so a run is
+# reproducible; `HYPOTHESIS_PROFILE=thorough` explores new ones (run it before a release).
+settings.register_profile("ci", max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("thorough", max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
