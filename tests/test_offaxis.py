@@ -93,8 +93,13 @@ def test_unequal_analysis_equals_the_reference(design: vbf.Design) -> None:
     assert close(got["resonance"]["margin"], want["resonance"]["margin"], rel=1e-9, abs_=1e-12)
     f0, f1 = got["resonance"]["frequency_hz"], want["resonance"]["frequency_hz"]
     if not close(f0, f1, rel=1e-9):
-        ab = vbf.frequency_response(design, [f0, f1])["ab"]
-        assert close(ab[0], ab[1], rel=1e-9)
+        f = np.array([f0, f1])
+        # Two peaks within round-off of each other (merged modes, broad damping) may be
+        # picked differently: the core refines every near-best peak and keeps the highest,
+        # so its peak is never lower than the reference's, and both are near-ties.
+        ab = vbf.frequency_response(design, f)["ab"]
+        assert ab[0] >= ab[1] * (1 - 1e-12), (f, ab)
+        assert close(ab[0], ab[1], rel=1e-6), (f, ab)
 
 
 @given(unequal())

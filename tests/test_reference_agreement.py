@@ -33,8 +33,12 @@ def test_analysis_equals_the_reference(design: vbf.Design) -> None:
         assert close(got["stiffness"][key], want["stiffness"][key], abs_=1e-12 * scale), key
     for a, b in zip(got["modes"]["axial_hz"], want["modes"]["axial_hz"]):
         assert close(a, b)
+    # A generalised eigenvalue is accurate to ~ε·λ_max (both solvers are backward stable):
+    # a mode far below the stiffest one (a thin square leaf's 0.7 Hz against kHz) carries
+    # that absolute error, so compare λ = f² on that scale.
+    f_max = max(want["modes"]["all_hz"])
     for a, b in zip(got["modes"]["all_hz"], want["modes"]["all_hz"]):
-        assert close(a, b)
+        assert abs(a * a - b * b) <= 1e-9 * b * b + 1e-12 * f_max**2, (a, b)
     r, rr = got["response"], want["response"]
     assert close(r["theta_amplitude"], rr["theta_amplitude"])
     assert close(r["z_amplitude"], rr["z_amplitude"])
@@ -56,11 +60,13 @@ def test_analysis_equals_the_reference(design: vbf.Design) -> None:
     assert res["side"] == rres["side"]
     assert close(res["margin"], rres["margin"], abs_=1e-12)
     if not close(res["frequency_hz"], rres["frequency_hz"], rel=1e-9):
-        # Two peaks of equal height to round-off may be picked differently; then both
-        # must be maxima of the same height.
         f = np.array([res["frequency_hz"], rres["frequency_hz"]])
+        # Two peaks within round-off of each other (merged modes, broad damping) may be
+        # picked differently: the core refines every near-best peak and keeps the highest,
+        # so its peak is never lower than the reference's, and both are near-ties.
         ab = vbf.frequency_response(design, f)["ab"]
-        assert close(ab[0], ab[1], rel=1e-9), (f, ab)
+        assert ab[0] >= ab[1] * (1 - 1e-12), (f, ab)
+        assert close(ab[0], ab[1], rel=1e-6), (f, ab)
 
 
 @given(designs())

@@ -119,37 +119,53 @@ pub fn peak_frequency(model: &Model, f_max: f64, extra_hz: &[f64]) -> Result<(f6
     for &f in &grid {
         values.push(axes_product_and_slope(model, 2.0 * PI * f)?);
     }
-    let (best, _) = values
-        .iter()
-        .enumerate()
-        .fold((0, f64::NEG_INFINITY), |acc, (i, (ab, _))| if *ab > acc.1 { (i, *ab) } else { acc });
+    let ab_top = values.iter().fold(f64::NEG_INFINITY, |m, v| m.max(v.0));
+    // Two peaks may be within round-off of each other (merged modes, broad damping); the
+    // samples alone cannot rank them. Refine every sampled local maximum within 1e-6 of the
+    // best and keep the highest.
+    let mut best = (grid[0], f64::NEG_INFINITY);
+    for i in 0..grid.len() {
+        let ab = values[i].0;
+        let left = if i > 0 { values[i - 1].0 } else { f64::NEG_INFINITY };
+        let right = if i + 1 < grid.len() { values[i + 1].0 } else { f64::NEG_INFINITY };
+        if ab >= left && ab >= right && ab >= (1.0 - 1e-6) * ab_top {
+            let refined = refine_peak(model, &grid, &values, i)?;
+            if refined.1 > best.1 {
+                best = refined;
+            }
+        }
+    }
+    Ok(best)
+}
+
+/// The peak next to sample `i`: the root of the exact slope between `i` and the
+/// neighbour it rises toward (then the other), or the sample itself when neither brackets
+/// a stationary point (a maximum at the end of the range).
+fn refine_peak(model: &Model, grid: &[f64], values: &[(f64, f64)], i: usize) -> Result<(f64, f64)> {
     let slope = |f: f64| axes_product_and_slope(model, 2.0 * PI * f).map(|v| v.1).unwrap_or(f64::NAN);
-    let (f_best, (ab_best, s_best)) = (grid[best], values[best]);
-    // The peak lies toward the rising side; try it first, then the other.
-    let mut brackets = Vec::new();
-    if best + 1 < grid.len() {
-        brackets.push(best + 1);
+    let (f_i, (ab_i, s_i)) = (grid[i], values[i]);
+    let mut neighbours = Vec::with_capacity(2);
+    if i + 1 < grid.len() {
+        neighbours.push(i + 1);
     }
-    if best > 0 {
-        brackets.push(best - 1);
+    if i > 0 {
+        neighbours.push(i - 1);
     }
-    if s_best < 0.0 {
-        brackets.reverse();
+    if s_i < 0.0 {
+        neighbours.reverse();
     }
-    for j in brackets {
-        let (f_other, s_other) = (grid[j], values[j].1);
-        if s_best.signum() != s_other.signum() && s_best.is_finite() && s_other.is_finite() {
-            let (lo, hi, slo, shi) = if f_other < f_best { (f_other, f_best, s_other, s_best) } else { (f_best, f_other, s_best, s_other) };
+    for j in neighbours {
+        let (f_j, s_j) = (grid[j], values[j].1);
+        if s_i.signum() != s_j.signum() && s_i.is_finite() && s_j.is_finite() {
+            let (lo, hi, slo, shi) = if f_j < f_i { (f_j, f_i, s_j, s_i) } else { (f_i, f_j, s_i, s_j) };
             let f = brent_root(slope, lo, hi, slo, shi, 0.0);
             let ab = axes_product_and_slope(model, 2.0 * PI * f)?.0;
-            if ab >= ab_best {
+            if ab >= ab_i {
                 return Ok((f, ab));
             }
         }
     }
-    // No interior stationary point next to the best sample: the maximum is the sample
-    // itself (at the end of the range).
-    Ok((f_best, ab_best))
+    Ok((f_i, ab_i))
 }
 
 /// Resonance of the model: the peak of ab over 0 < f ≤ 2 × the highest axial mode, and
