@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 from conftest import assert_matrix_close, close, designs
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
 import vbf
@@ -60,6 +60,18 @@ def unequal(draw: st.DrawFn) -> vbf.Design:
     return design.replace(**changes)
 
 
+def solve_tolerance(design: vbf.Design, frequency_hz: float) -> float:
+    """The relative accuracy both implementations can promise for a steady state: both
+    solve Z X = W backward-stably, so their forward errors are ~κ(Z)·ε. For the paper's
+    design κ is modest and this is 1e-9; leaf springs of 1e9 N/m on feet of 1e4 N/m, or a
+    1 mm leaf next to a 50 mm one, reach κ ≈ 1e7–1e8."""
+    n, k, c, h, _ = ref.full_matrices(design.to_dict())
+    omega = 2 * math.pi * frequency_hz
+    z = k + 1j * (omega * c + h) - omega**2 * n
+    scale = 1 / np.sqrt(np.abs(np.diag(z)))  # the core equilibrates the same way
+    return max(1e-9, 10 * np.finfo(float).eps * float(np.linalg.cond(z * np.outer(scale, scale))))
+
+
 @given(unequal())
 def test_full_matrices_equal_the_reference(design: vbf.Design) -> None:
     got = offaxis.matrices(design)
@@ -84,11 +96,12 @@ def test_unequal_analysis_equals_the_reference(design: vbf.Design) -> None:
     for a, b in zip(got["modes"]["axial_hz"], want["modes"]["axial_hz"]):
         assert abs(a * a - b * b) <= 1e-9 * b * b + 1e-12 * f_max**2, (a, b)
     r, rr = got["response"], want["response"]
-    assert close(r["theta_amplitude"], rr["theta_amplitude"], rel=1e-9)
-    assert close(r["z_amplitude"], rr["z_amplitude"], rel=1e-9)
+    tol = solve_tolerance(design, design["drive.frequency_hz"])
+    assert close(r["theta_amplitude"], rr["theta_amplitude"], rel=tol)
+    assert close(r["z_amplitude"], rr["z_amplitude"], rel=tol)
     t, tt = got["track"], want["track"]
-    assert close(t["semi_major"], tt["semi_major"], rel=1e-9)
-    assert abs(t["semi_minor"] - tt["semi_minor"]) <= 1e-9 * tt["semi_major"]
+    assert close(t["semi_major"], tt["semi_major"], rel=tol)
+    assert abs(t["semi_minor"] - tt["semi_minor"]) <= tol * tt["semi_major"]
     assert got["resonance"]["side"] == want["resonance"]["side"]
     assert close(got["resonance"]["margin"], want["resonance"]["margin"], rel=1e-9, abs_=1e-12)
     f0, f1 = got["resonance"]["frequency_hz"], want["resonance"]["frequency_hz"]
@@ -107,23 +120,28 @@ def test_circumference_equals_the_reference(design: vbf.Design) -> None:
     got = offaxis.circumference(design, points=24, fraction=0.9)
     want = ref.circumference(design.to_dict(), points=24, fraction=0.9)
     scale = max(np.max(want["along_amplitude"]), np.max(want["normal_amplitude"]))
+    tol = solve_tolerance(design, design["drive.frequency_hz"])
     for key in ("along_amplitude", "normal_amplitude", "radial_amplitude", "semi_major", "semi_major_3d"):
-        np.testing.assert_allclose(got[key], want[key], rtol=1e-9, atol=1e-12 * scale)
-    np.testing.assert_allclose(got["semi_minor_3d"], want["semi_minor_3d"], rtol=0, atol=1e-9 * scale)
-    np.testing.assert_allclose(got["throw_number"], want["throw_number"], rtol=1e-9, atol=1e-12)
-    assert close(got["worst_ratio"], want["worst_ratio"], rel=1e-9)
+        np.testing.assert_allclose(got[key], want[key], rtol=tol, atol=tol * 1e-3 * scale)
+    np.testing.assert_allclose(got["semi_minor_3d"], want["semi_minor_3d"], rtol=0, atol=tol * scale)
+    np.testing.assert_allclose(got["throw_number"], want["throw_number"], rtol=tol, atol=tol * 1e-3 * np.max(want["throw_number"]))
+    assert close(got["worst_ratio"], want["worst_ratio"], rel=tol)
 
 
 @given(unequal().filter(lambda d: d.get("base.mass") is not None), st.floats(5.0, 500.0))
 def test_base_response_equals_the_reference(design: vbf.Design, f: float) -> None:
     got = offaxis.base_response(design, [f])
     want = ref.base_response(design.to_dict(), np.array([f]))
-    # The two-body solve couples leaf springs of ~1e9 N/m with feet of ~1e4 N/m: the
-    # dynamic stiffness has a condition number up to ~1e6, so both implementations carry
-    # round-off of ~κε ≈ 1e-10 … 1e-9 in the base's (small) motion; 1e-8 bounds it.
+    # The base's own motion is small next to the bowl's: compare it on the scale of the
+    # solve's accuracy (κε), relative to the largest component.
+    x = ref.full_steady_state(design.to_dict(), 2 * math.pi * f)
+    tol = solve_tolerance(design, f) * float(np.linalg.norm(x) / np.linalg.norm(x[6:]))
+    # Where the base barely moves next to the bowl (a 1e6 N/m foot under a 1 kg bowl),
+    # its motion is round-off in both implementations: nothing to compare.
+    assume(tol < 1e-6)
     for key in ("force_amplitude", "moment_amplitude", "transmissibility"):
-        np.testing.assert_allclose(got[key], want[key], rtol=1e-8, atol=1e-12 * np.max(np.abs(want["floor_wrench"])))
-    np.testing.assert_allclose(got["base_twist"], want["base_twist"], rtol=0, atol=1e-8 * np.max(np.abs(want["base_twist"])))
+        np.testing.assert_allclose(got[key], want[key], rtol=tol, atol=1e-12 * np.max(np.abs(want["floor_wrench"])))
+    np.testing.assert_allclose(got["base_twist"], want["base_twist"], rtol=0, atol=tol * np.max(np.abs(want["base_twist"])))
 
 
 def test_symmetric_design_through_the_unequal_path_equals_the_symmetric_path() -> None:
