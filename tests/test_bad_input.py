@@ -168,3 +168,10 @@ def test_implausible_values_in_a_file_warn(tmp_path) -> None:
     text = DEFAULT.to_toml().replace("width = 0.05", "width = 50.0")
     with pytest.warns(PlausibilityWarning, match=r"springs.leaf.width = 50 m is implausible .* did you give mm\? \(50 mm = 0.05 m\)"):
         vbf.Design.from_toml_string(text)
+
+
+def test_mismatched_matrices_are_named() -> None:
+    with pytest.raises(ValueError, match="^stiffness: must be 3×3, got 2×2$"):
+        vbf.solve_modes(np.eye(3), np.eye(2))
+    with pytest.raises(ValueError, match="^stiffness: must be 3×3, got 2×2$"):
+        vbf.steady_state(np.eye(3), np.eye(2), np.ones(3), 1e-4, 1.0)

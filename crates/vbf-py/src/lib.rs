@@ -308,9 +308,6 @@ type ModesPair<'py> = (Bound<'py, PyArrayDyn<f64>>, Bound<'py, PyArrayDyn<f64>>)
 fn modes<'py>(py: Python<'py>, inertia: &Bound<'py, PyAny>, stiffness: &Bound<'py, PyAny>) -> PyResult<ModesPair<'py>> {
     let n = square_arg("inertia", inertia)?;
     let k = square_arg("stiffness", stiffness)?;
-    if n.shape() != k.shape() {
-        return Err(PyValueError::new_err(format!("inertia {:?} and stiffness {:?} must have the same shape", n.shape(), k.shape())));
-    }
     let m = vbf_core::response::modes(&n, &k).map_err(value_error)?;
     let len = m.frequencies_hz.len();
     Ok((to_array(py, m.frequencies_hz, &[len])?, dmatrix_to_py(py, &m.shapes)?))
@@ -331,12 +328,9 @@ fn steady_state<'py>(
     if ws.len() != 1 {
         return Err(PyValueError::new_err(format!("wrench: expected a vector, got shape {ws:?}")));
     }
-    if n.shape() != k.shape() {
-        return Err(PyValueError::new_err(format!("inertia {:?} and stiffness {:?} must have the same shape", n.shape(), k.shape())));
-    }
     let x = vbf_core::response::steady_state(&n, &k, &nalgebra::DVector::from_vec(w), damping, omega).map_err(value_error)?;
     let len = x.len();
-    to_array(py, x.iter().map(|c| Complex64::new(c.re, c.im)).collect(), &[len])
+    to_array(py, x.iter().map(|c| complex(*c)).collect(), &[len])
 }
 
 fn complex(c: C64) -> Complex64 {
