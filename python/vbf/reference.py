@@ -1003,24 +1003,11 @@ def resonance(design):
 
     f = _resonance_grid(axial_hz, nu)
     ab = frequency_response(design, f)["ab"]
-    k = int(np.argmax(ab))
-    f_res = float(f[k])
 
     def slope(freq):
         return _ab_slope(design, N, K, W, nu, 2.0 * math.pi * freq)
 
-    if 0 < k < len(f) - 1:
-        s_k = slope(f[k])
-        if s_k != 0.0:
-            brackets = [(k, k + 1), (k - 1, k)] if s_k > 0 else [(k - 1, k), (k, k + 1)]
-            for lo, hi in brackets:
-                s_lo = s_k if lo == k else slope(f[lo])
-                s_hi = s_k if hi == k else slope(f[hi])
-                if s_lo > 0.0 > s_hi:
-                    f_res = brentq(slope, float(f[lo]), float(f[hi]),
-                                   xtol=1e-14 * f_res, rtol=4.0 * np.finfo(float).eps,
-                                   maxiter=200)
-                    break
+    f_res = _refine_peak(f, ab, slope)
 
     f_drive = float(design["drive"]["frequency_hz"])
     f_mode = float(axial_hz[int(np.argmin(np.abs(axial_hz - f_drive)))])
