@@ -209,6 +209,22 @@ fn points_per_job(n: usize) -> usize {
     per_thread.div_ceil(LANES).saturating_mul(LANES).clamp(512, JOB)
 }
 
+/// Advances the grid position `idx` over the axes before `upto` by one point, last of
+/// them fastest (an odometer), and returns the table row moved with it.
+#[inline(always)]
+fn odometer_step(idx: &mut [usize], mut row: usize, axes: &[(usize, &[f64])], stride: &[usize], upto: usize) -> usize {
+    for p in (0..upto).rev() {
+        idx[p] += 1;
+        row += stride[p];
+        if idx[p] < axes[p].1.len() {
+            break;
+        }
+        row -= idx[p] * stride[p];
+        idx[p] = 0;
+    }
+    row
+}
+
 /// One job of the per-point kernel: points `start..start + len`.
 struct PointsJob<'j, 'o> {
     base: &'j DesignValues,
@@ -512,15 +528,7 @@ impl Job for GridJob<'_, '_> {
                 if idx[last] == a.len() {
                     // Carry into the axes before the last (its table stride is 0).
                     idx[last] = 0;
-                    for p in (0..last).rev() {
-                        idx[p] += 1;
-                        row += plan.table_stride[p];
-                        if idx[p] < axes[p].1.len() {
-                            break;
-                        }
-                        row -= idx[p] * plan.table_stride[p];
-                        idx[p] = 0;
-                    }
+                    row = odometer_step(&mut idx, row, axes, &plan.table_stride, last);
                 }
                 write_block(&response_block(&axial, &trig, &keys), out, done, m);
                 done += m;
@@ -548,16 +556,7 @@ impl Job for GridJob<'_, '_> {
                     let (k, a) = axes[p];
                     keys[k][lane] = a[idx[p]];
                 }
-                // Odometer step, last axis fastest.
-                for p in (0..d).rev() {
-                    idx[p] += 1;
-                    row += plan.table_stride[p];
-                    if idx[p] < axes[p].1.len() {
-                        break;
-                    }
-                    row -= idx[p] * plan.table_stride[p];
-                    idx[p] = 0;
-                }
+                row = odometer_step(&mut idx, row, axes, &plan.table_stride, d);
             }
             write_block(&response_block(&axial, &trig, &keys), out, done, m);
             done += m;
