@@ -35,6 +35,11 @@ fn key_indices(keys: &[String]) -> PyResult<Vec<usize>> {
     keys.iter().map(|k| key_index(k).map_err(value_error)).collect()
 }
 
+/// Each key's index with its array's values (contiguous), in order.
+fn keyed<'a>(keys: &[String], arrays: &'a [PyReadonlyArray1<'_, f64>]) -> PyResult<Vec<(usize, &'a [f64])>> {
+    key_indices(keys)?.into_iter().zip(keys.iter().zip(arrays.iter())).map(|(i, (k, a))| Ok((i, contiguous(k, a)?))).collect()
+}
+
 fn contiguous<'a>(name: &str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a [f64]> {
     a.as_slice().map_err(|_| PyValueError::new_err(format!("{name}: expected a contiguous array")))
 }
@@ -109,9 +114,7 @@ pub fn sweep_points<'py>(
         return Err(PyValueError::new_err(format!("{} keys but {} columns", keys.len(), columns.len())));
     }
     let base = base_values(design)?;
-    let indices = key_indices(&keys)?;
-    let cols: Vec<(usize, &[f64])> =
-        indices.iter().zip(keys.iter().zip(columns.iter())).map(|(&i, (k, c))| Ok((i, contiguous(k, c)?))).collect::<PyResult<_>>()?;
+    let cols = keyed(&keys, &columns)?;
     run(py, n, &outputs, |out| sweep::evaluate_points(&base, &cols, out))
 }
 
@@ -128,9 +131,7 @@ pub fn sweep_grid<'py>(
         return Err(PyValueError::new_err(format!("{} keys but {} axes", keys.len(), axes.len())));
     }
     let base = base_values(design)?;
-    let indices = key_indices(&keys)?;
-    let ax: Vec<(usize, &[f64])> =
-        indices.iter().zip(keys.iter().zip(axes.iter())).map(|(&i, (k, a))| Ok((i, contiguous(k, a)?))).collect::<PyResult<_>>()?;
+    let ax = keyed(&keys, &axes)?;
     let mut n: usize = 1;
     for (k, a) in keys.iter().zip(ax.iter()) {
         n = n.checked_mul(a.1.len()).ok_or_else(|| PyValueError::new_err(format!("{k}: the grid has too many points")))?;
@@ -154,9 +155,7 @@ pub fn sweep_grid_into<'py>(
         return Err(PyValueError::new_err(format!("{} keys, {} axes, {} outputs, {} arrays", keys.len(), axes.len(), outputs.len(), out.len())));
     }
     let base = base_values(design)?;
-    let indices = key_indices(&keys)?;
-    let ax: Vec<(usize, &[f64])> =
-        indices.iter().zip(keys.iter().zip(axes.iter())).map(|(&i, (k, a))| Ok((i, contiguous(k, a)?))).collect::<PyResult<_>>()?;
+    let ax = keyed(&keys, &axes)?;
     let mut slots = Outputs::none();
     for (name, array) in outputs.iter().zip(out.iter_mut()) {
         let o = sweep::output_index(name).map_err(value_error)?;
