@@ -109,9 +109,12 @@ def numpy_sweep(p: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
               & _positive(A) & _positive(nu))
         a_, b_ = np.maximum(v, w), np.minimum(v, w)
         q = np.exp(-np.pi * a_ / b_)
-        tail = np.zeros_like(q)
-        for i, n5 in enumerate((1.0, 243.0, 3125.0, 16807.0, 59049.0, 161051.0)):
-            qn = q ** (2 * i + 1)
+        tail = 2.0 * q / (1.0 + q)
+        # Past n = 1 the terms are negligible below q = 1e-6, where their powers of q would
+        # underflow to subnormal numbers (slow on every processor): dropped, as vbf does.
+        qt = np.where(q < 1e-6, 0.0, q)
+        for i, n5 in enumerate((243.0, 3125.0, 16807.0, 59049.0, 161051.0), start=1):
+            qn = qt ** (2 * i + 1)
             tail += 2.0 * qn / ((1.0 + qn) * n5)
         J = a_ * b_**3 / 3.0 * (1.0 - 192.0 / np.pi**5 * (b_ / a_) * ((31.0 / 32.0) * ZETA5 - tail))
         Jx, Jy, area = v**3 * w / 12.0, v * w**3 / 12.0, v * w
@@ -196,10 +199,11 @@ def build_numba():
             return False
         a_, b_ = (v, w) if v >= w else (w, v)
         q = math.exp(-math.pi * a_ / b_)
-        qn, tail = q, 0.0
-        for n5 in (1.0, 243.0, 3125.0, 16807.0, 59049.0, 161051.0):
-            tail += 2.0 * qn / ((1.0 + qn) * n5)
-            qn *= q * q
+        qn, tail = q, 2.0 * q / (1.0 + q)
+        if q >= 1e-6:  # below, negligible, and the powers of q would underflow to (slow) subnormals
+            for n5 in (243.0, 3125.0, 16807.0, 59049.0, 161051.0):
+                qn *= q * q
+                tail += 2.0 * qn / ((1.0 + qn) * n5)
         J = a_ * b_ ** 3 / 3.0 * (1.0 - 192.0 / math.pi ** 5 * (b_ / a_) * ((31.0 / 32.0) * ZETA5 - tail))
         Jx, Jy, area = v ** 3 * w / 12.0, v * w ** 3 / 12.0, v * w
         l3 = l * l * l
@@ -268,10 +272,11 @@ def build_numba():
             valid[i] = point(m[i], k[i], k1[i], cz[i], R[i], tdeg[i], n[i], r[i], bdeg[i], l[i], v[i], w[i], L[i],
                              h[i], E[i], Gm[i], f[i], A[i], pitch[i], nu[i], out, i)
 
-    def run(p: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    def run(p: dict[str, np.ndarray], out: np.ndarray | None = None, valid: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Into fresh arrays, or into ``out`` (14, n) and ``valid`` (n,) when given."""
         size = len(p["bowl.mass"])
-        out = np.empty((14, size))
-        valid = np.empty(size, dtype=np.bool_)
+        if out is None:
+            out, valid = np.empty((14, size)), np.empty(size, dtype=np.bool_)
         sweep(*(p[key] for key in KEYS), out, valid)
         result = {name: out[o] for o, name in enumerate(OUTPUTS)}
         result["valid"] = valid
@@ -400,7 +405,15 @@ def measure(sizes_points, grid_sizes, numpy_max, threads, check):
             if n <= numpy_max:
                 err = max(err, agree(r_vbf, r_np, f"vbf vs numpy ({n:.0e})"))
         rows.append(dict(case="random per-point", points=int(n), threads=threads, vbf=n / t_vbf, numba=n / t_nb, numpy=n / t_np, err=err))
-        del p, r_vbf, r_nb
+        # The same into arrays reused from call to call (vbf.sweep(..., out=…); numba's
+        # kernel given its output arrays): no allocation, no zeroing of fresh memory.
+        out_vbf, (out_nb, valid_nb) = r_vbf, (np.empty((14, int(n))), np.empty(int(n), dtype=np.bool_))
+        del r_nb
+        t_vbf, _ = best_time(lambda: vbf.sweep(BASE_DESIGN(), p, out=out_vbf), 3 if n < 1e7 else 2)
+        t_nb, _ = best_time(lambda: nb(p, out_nb, valid_nb), 3 if n < 1e7 else 2)
+        rows.append(dict(case="random per-point, reused arrays", points=int(n), threads=threads, vbf=n / t_vbf, numba=n / t_nb,
+                         numpy=n / t_np, err=err))
+        del p, r_vbf, out_vbf, out_nb, valid_nb
     # The grid: vbf's grid kernel against numba evaluating every point, both chunk by
     # chunk (vbf.grid's default chunks) into the same reused buffers.
     import vbf.sweep  # noqa: F401  (the module: vbf.sweep is also the function)
@@ -596,11 +609,13 @@ def main():
         print(f"\n1e8-point grid streamed to Zarr: peak RSS {rss / 2**20:.0f} MiB (target < 1024 MiB), {t:.0f} s")
     # Targets.
     rows2 = results[2]["rows"]
-    rnd = [r for r in rows2 if r["case"] == "random per-point"]
     grd = [r for r in rows2 if r["case"] == "structured grid" and math.isfinite(r["numba"])]
-    print("\ntargets (2 threads): random per-point ≥ 2× numba: " + ", ".join(f"{r['vbf'] / r['numba']:.1f}×" for r in rnd)
-          + "; ≥ 20× numpy: " + ", ".join(f"{r['vbf'] / r['numpy']:.0f}×" for r in rnd if math.isfinite(r["numpy"]))
-          + "; grid ≥ 10× numba point by point: " + ", ".join(f"{r['vbf'] / r['numba']:.1f}×" for r in grd))
+    print("\ntargets (2 threads, 1e4 … 1e7 points):")
+    for case in ("random per-point", "random per-point, reused arrays"):
+        rnd = [r for r in rows2 if r["case"] == case]
+        print(f"  {case}: ≥ 2× numba: " + ", ".join(f"{r['vbf'] / r['numba']:.1f}×" for r in rnd)
+              + "; ≥ 20× numpy: " + ", ".join(f"{r['vbf'] / r['numpy']:.0f}×" for r in rnd if math.isfinite(r["numpy"])))
+    print("  grid ≥ 10× numba point by point: " + ", ".join(f"{r['vbf'] / r['numba']:.1f}×" for r in grd))
 
 
 if __name__ == "__main__":

@@ -117,6 +117,48 @@ def test_default_design_and_broadcasting():
     assert set(only) == {"semi_major", "valid"}
 
 
+def test_sweep_into_given_arrays_equals_fresh_arrays():
+    params = {"springs.leaf.thickness": [0.003, -0.004, 0.005], "drive.frequency_hz": [[90.0], [100.0]]}
+    fresh = vbf.sweep(BASE, params)
+    out = {name: np.full(a.shape, 7, a.dtype) for name, a in fresh.items()}
+    got = vbf.sweep(BASE, params, out=out)
+    assert set(got) == set(fresh) and all(got[k] is out[k] for k in out)
+    for k in fresh:
+        assert np.array_equal(got[k], fresh[k], equal_nan=True), k
+    # The outputs default to those of `out`: a result can be passed straight back.
+    again = vbf.sweep(BASE, {"bowl.mass": [10.0, 12.0]}, outputs=["semi_major"])
+    before = again["semi_major"]
+    again = vbf.sweep(BASE, {"bowl.mass": [14.0, 16.0]}, out=again)
+    assert again["semi_major"] is before and set(again) == {"semi_major", "valid"}
+    assert np.array_equal(before, vbf.sweep(BASE, {"bowl.mass": [14.0, 16.0]}, outputs=["semi_major"])["semi_major"])
+
+
+@pytest.mark.parametrize(
+    "out, error, message",
+    [
+        ({"xi": np.zeros(3)}, ValueError, "out: no array for 'valid'"),
+        ({"xi": np.zeros(4), "valid": np.zeros(3, bool)}, ValueError, "out['xi']: has shape (4,), the sweep (3,)"),
+        ({"xi": np.zeros(3, np.float32), "valid": np.zeros(3, bool)}, TypeError, "out['xi']: expected a numpy array of dtype float64"),
+        ({"xi": [0.0, 0.0, 0.0], "valid": np.zeros(3, bool)}, TypeError, "got list"),
+        ({"xi": np.zeros(6)[::2], "valid": np.zeros(3, bool)}, ValueError, "must be C-contiguous"),
+        ({"xi": np.zeros(3), "valid": np.zeros(3)}, TypeError, "out['valid']: expected a numpy array of dtype bool"),
+        ({"xi": np.zeros(3), "u": np.zeros(3), "valid": np.zeros(3, bool)}, ValueError, "'u' not among the outputs computed (xi, valid)"),
+        ([np.zeros(3)], TypeError, "out: expected a mapping"),
+    ],
+)
+def test_sweep_into_bad_arrays_is_refused(out, error, message):
+    with pytest.raises(error) as e:
+        vbf.sweep(BASE, {"bowl.mass": [10.0, 11.0, 12.0]}, outputs=["xi"], out=out)
+    assert message in str(e.value)
+
+
+def test_sweep_into_an_array_that_is_also_an_input_is_refused():
+    mass = np.array([10.0, 11.0, 12.0])
+    with pytest.raises(ValueError, match="shares memory with a parameter array"):
+        vbf.sweep(BASE, {"bowl.mass": mass}, outputs=["xi"], out={"xi": mass, "valid": np.zeros(3, bool)})
+    assert mass.tolist() == [10.0, 11.0, 12.0]
+
+
 @pytest.mark.parametrize(
     "key, bad",
     [

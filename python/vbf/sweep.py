@@ -104,6 +104,14 @@ def _numeric(name: str, value: ArrayLike) -> NDArray[np.float64]:
 
 
 def _broadcast_shape(arrays: Mapping[str, NDArray[np.float64]]) -> tuple[int, ...]:
+    shapes = {a.shape for a in arrays.values()}
+    if len(shapes) <= 1:  # the common case, without numpy's (slow) general broadcast
+        return shapes.pop() if shapes else ()
+    try:
+        return np.broadcast_shapes(*shapes)
+    except ValueError:
+        pass
+    # Name the culprits: the first parameter that does not broadcast with those before it.
     shape: tuple[int, ...] = ()
     seen: list[str] = []
     for name, a in arrays.items():
@@ -124,20 +132,56 @@ def _broadcast_shape(arrays: Mapping[str, NDArray[np.float64]]) -> tuple[int, ..
     return shape
 
 
+def _check_out(out: Mapping[str, Any], names: list[str], shape: tuple[int, ...]) -> dict[str, NDArray[Any]]:
+    """Flat views of the ``out`` arrays for ``names`` and ``valid``, checked."""
+    wanted = [*names, "valid"]
+    extra = [k for k in out if k not in wanted]
+    if extra:
+        raise ValueError(f"out: {', '.join(map(repr, extra))} not among the outputs computed ({', '.join(wanted)})")
+    flat = {}
+    for name in wanted:
+        if name not in out:
+            raise ValueError(f"out: no array for {name!r}; it needs one for each of {', '.join(wanted)}")
+        a = out[name]
+        dtype = np.dtype(bool) if name == "valid" else np.dtype(np.float64)
+        if not isinstance(a, np.ndarray) or a.dtype != dtype:
+            got = f"dtype {a.dtype}" if isinstance(a, np.ndarray) else type(a).__name__
+            raise TypeError(f"out[{name!r}]: expected a numpy array of dtype {dtype}, got {got}")
+        if a.shape != shape:
+            raise ValueError(f"out[{name!r}]: has shape {a.shape}, the sweep {shape}")
+        if not (a.flags.c_contiguous and a.flags.aligned and a.flags.writeable):
+            raise ValueError(f"out[{name!r}]: must be C-contiguous, aligned and writeable")
+        flat[name] = a.reshape(-1)
+    return flat
+
+
 # ---------------------------------------------------------------------------- sweep
 
 
-def sweep(design: Design, params: Mapping[str, ArrayLike], outputs: Sequence[str] | None = None) -> dict[str, NDArray[Any]]:
+def sweep(
+    design: Design,
+    params: Mapping[str, ArrayLike],
+    outputs: Sequence[str] | None = None,
+    *,
+    out: Mapping[str, NDArray[Any]] | None = None,
+) -> dict[str, NDArray[Any]]:
     """The outputs of the designs ``design`` with the keys in ``params`` replaced, per point.
 
     :param design: the fixed values (a :class:`vbf.Design`)
     :param params: dotted design keys (any of :data:`PARAMETERS`) → arrays in the design
         file's units (degrees, Hz, …) that broadcast together by numpy's rules
-    :param outputs: names from :data:`OUTPUTS` (default: all)
+    :param outputs: names from :data:`OUTPUTS` (default: all, or the names in ``out``)
+    :param out: arrays to write into instead of fresh ones, as returned by an earlier
+        call: ``{output: float64 array, "valid": bool array}``, each C-contiguous and of
+        the broadcast shape. Sweeping again and again (an optimiser's loop) into the same
+        arrays saves allocating them and the operating system's zeroing of fresh memory,
+        which can take as long as the sweep itself.
     :return: ``{output: float64 array of the broadcast shape}`` and ``"valid"`` (bool):
-        False where the design is not physical (its outputs are NaN)
-    :raises ValueError: unknown names (listing the valid ones), shapes that do not broadcast
-    :raises TypeError: arrays that are not real numbers
+        False where the design is not physical (its outputs are NaN); the arrays of
+        ``out`` when it is given
+    :raises ValueError: unknown names (listing the valid ones), shapes that do not
+        broadcast, ``out`` arrays missing or of the wrong shape or layout
+    :raises TypeError: arrays that are not real numbers, ``out`` arrays of the wrong dtype
 
     Values equal :func:`vbf.analyze` of the same design to 1e-10 relative.
 
@@ -145,10 +189,17 @@ def sweep(design: Design, params: Mapping[str, ArrayLike], outputs: Sequence[str
     >>> r = sweep(Design.default(), {"springs.leaf.count": [3, 4, 5]}, outputs=["axial_low_hz"])
     >>> r["axial_low_hz"].round(1).tolist(), bool(r["valid"].all())
     ([94.8, 110.7, 125.5], True)
+    >>> r = sweep(Design.default(), {"springs.leaf.count": [6, 7, 8]}, out=r)  # the same arrays
+    >>> r["axial_low_hz"].round(1).tolist()
+    [139.9, 154.0, 168.1]
     """
     base = _design(design)
     if not isinstance(params, Mapping):
         raise TypeError(f"params: expected a mapping of design keys to arrays, got {type(params).__name__}")
+    if out is not None and not isinstance(out, Mapping):
+        raise TypeError(f"out: expected a mapping of output names to arrays, got {type(out).__name__}")
+    if outputs is None and out is not None:
+        outputs = [name for name in out if name != "valid"]
     names = _check_outputs(outputs)
     arrays = {_check_parameter(k): _numeric(k, v) for k, v in params.items()}
     shape = _broadcast_shape(arrays)
@@ -159,7 +210,18 @@ def sweep(design: Design, params: Mapping[str, ArrayLike], outputs: Sequence[str
             base[k] = float(a.reshape(-1)[0])  # a constant: no column; checked per point all the same
         else:
             keys.append(k)
-            columns.append(np.ascontiguousarray(np.broadcast_to(a, shape)).reshape(-1))
+            if a.shape != shape:
+                a = np.broadcast_to(a, shape)
+            columns.append(np.ascontiguousarray(a).reshape(-1))  # a view when it already is
+    if out is not None:
+        flat = _check_out(out, names, shape)
+        try:
+            _core.sweep_points_into(base, keys, columns, names, [flat[name] for name in names], flat["valid"])
+        except TypeError as e:
+            if "borrowed" not in str(e):
+                raise
+            raise ValueError("out: an output array shares memory with a parameter array or another output") from None
+        return {name: out[name] for name in [*names, "valid"]}
     values, valid = _core.sweep_points(base, keys, columns, n, names)
     result: dict[str, NDArray[Any]] = {name: values[name].reshape(shape) for name in names}
     result["valid"] = valid.reshape(shape)

@@ -998,12 +998,18 @@ pub mod fastmath {
     /// with q = e^{−πa/b} ≤ e^{−π}, the tail `Σ_{n odd} (1 − tanh(nπa/2b))/n⁵ =
     /// Σ 2qⁿ/((1 + qⁿ) n⁵)`, whose terms past n = 11 are below 1e-22. Past n = 1 the
     /// factor 1/(1 + qⁿ) is its series (qⁿ ≤ 8e-5: error below 1e-20 of the sum).
+    ///
+    /// Below q = 1e-6 (a/b > 4.4, most leaves) the terms past n = 1 add less than 1e-20
+    /// to a sum near 1 and are dropped: computed, their powers of q would underflow into
+    /// subnormal numbers, which the processor handles in microcode at a hundred times
+    /// the cost of a normal multiply (this alone made the per-point kernel 1.6× slower).
     #[inline(always)]
     pub fn saint_venant_torsion_constant(v: f64, w: f64) -> f64 {
         let (a, b) = if v >= w { (v, w) } else { (w, v) };
         let q = exp_nonpositive(-PI * (a / b));
-        let q2 = q * q;
         let mut tail = 2.0 * q / (1.0 + q);
+        let q = if q < 1e-6 { 0.0 } else { q };
+        let q2 = q * q;
         let mut qn = q * q2;
         for inv_n5 in [1.0 / 243.0, 1.0 / 3125.0, 1.0 / 16807.0, 1.0 / 59049.0, 1.0 / 161051.0] {
             tail += 2.0 * qn * (1.0 - qn + qn * qn) * inv_n5;
@@ -1393,6 +1399,12 @@ mod tests {
             let (v, w) = (rng.uniform(1e-4, 1.0), rng.uniform(1e-4, 1.0));
             let (j, jr) = (fastmath::saint_venant_torsion_constant(v, w), crate::spring::saint_venant_torsion_constant(v, w));
             assert!((j - jr).abs() <= 1e-14 * jr, "J({v}, {w}) = {j} vs {jr}");
+        }
+        // Either side of where the series' terms past n = 1 are dropped (q = 1e-6, a/b ≈ 4.3975).
+        for i in 0..=2000 {
+            let ratio = 4.2 + 4e-4 * i as f64;
+            let (j, jr) = (fastmath::saint_venant_torsion_constant(0.003, 0.003 * ratio), crate::spring::saint_venant_torsion_constant(0.003, 0.003 * ratio));
+            assert!((j - jr).abs() <= 1e-15 * jr, "J at a/b = {ratio}: {j} vs {jr}");
         }
         for (y, x) in [(0.0, 1.0), (0.0, -1.0), (-0.0, -1.0), (1.0, 0.0), (-1.0, 0.0), (0.0, 0.0), (-0.0, 0.0), (0.0, -0.0), (1.0, 1.0), (-2.0, -2.0)] {
             let (a, b): (f64, f64) = (fastmath::atan2(y, x), y.atan2(x));

@@ -5,7 +5,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 use vbf_core::design::{key_index, DesignValues, Value};
-use vbf_core::sweep::{self, Outputs, N_OUTPUTS, OUTPUTS};
+use vbf_core::sweep::{self, Outputs, OUTPUTS};
 
 use crate::{number, value_error};
 
@@ -44,6 +44,15 @@ fn contiguous<'a>(name: &str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a 
     a.as_slice().map_err(|_| PyValueError::new_err(format!("{name}: expected a contiguous array")))
 }
 
+/// A fresh float64 array of length n, not initialised (numpy's `empty`): every kernel
+/// writes every element of the arrays it is given, and on an error they are dropped
+/// unseen. Zeroing them first would be one more pass over memory (15 ns a point at
+/// 10⁶ points on one core, a third of the kernel's own time).
+fn uninitialised(py: Python<'_>, n: usize) -> Bound<'_, PyArray1<f64>> {
+    // SAFETY: every bit pattern is a valid f64, and the array is filled before Python sees it.
+    unsafe { PyArray1::<f64>::new(py, n, false) }
+}
+
 /// Runs a kernel into fresh arrays: `{output name: float64 array}` and the valid flags.
 fn run<'py>(
     py: Python<'py>,
@@ -51,30 +60,20 @@ fn run<'py>(
     outputs: &[String],
     kernel: impl FnOnce(Outputs<'_>) -> vbf_core::Result<()> + Send,
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyArray1<bool>>)> {
-    let mut wanted = [false; N_OUTPUTS];
     for name in outputs {
-        wanted[sweep::output_index(name).map_err(value_error)?] = true;
+        sweep::output_index(name).map_err(value_error)?; // before allocating anything
     }
-    let arrays: Vec<Option<Bound<'py, PyArray1<f64>>>> =
-        wanted.iter().map(|&w| w.then(|| PyArray1::<f64>::zeros(py, n, false))).collect();
-    let valid = PyArray1::<bool>::zeros(py, n, false);
+    let arrays: Vec<Bound<'py, PyArray1<f64>>> = outputs.iter().map(|_| uninitialised(py, n)).collect();
+    let valid = PyArray1::<bool>::zeros(py, n, false); // 1 byte a point: zeroed, as a bool must be valid
     {
-        let mut guards: Vec<Option<PyReadwriteArray1<'py, f64>>> = arrays.iter().map(|a| a.as_ref().map(|a| a.readwrite())).collect();
+        let mut guards: Vec<PyReadwriteArray1<'py, f64>> = arrays.iter().map(|a| a.readwrite()).collect();
         let mut valid_guard = valid.readwrite();
-        let mut out = Outputs::none();
-        for (slot, guard) in out.values.iter_mut().zip(guards.iter_mut()) {
-            if let Some(g) = guard {
-                *slot = Some(g.as_slice_mut().map_err(|e| PyValueError::new_err(e.to_string()))?);
-            }
-        }
-        out.valid = Some(valid_guard.as_slice_mut().map_err(|e| PyValueError::new_err(e.to_string()))?);
-        py.detach(|| kernel(out)).map_err(value_error)?;
+        let slots = given(outputs, &mut guards, &mut valid_guard)?;
+        py.detach(|| kernel(slots)).map_err(value_error)?;
     }
     let dict = PyDict::new(py);
-    for (o, a) in arrays.into_iter().enumerate() {
-        if let Some(a) = a {
-            dict.set_item(OUTPUTS[o].name, a)?;
-        }
+    for (name, a) in outputs.iter().zip(arrays) {
+        dict.set_item(name, a)?;
     }
     Ok((dict, valid))
 }
@@ -139,6 +138,27 @@ pub fn sweep_grid<'py>(
     run(py, n, &outputs, |out| sweep::evaluate_grid(&base, &ax, out))
 }
 
+/// [`sweep_points`] into given arrays: `out[i]` (contiguous float64, one per name in
+/// `outputs`) and `valid` (bool), each of length n.
+#[pyfunction]
+pub fn sweep_points_into<'py>(
+    py: Python<'py>,
+    design: &Bound<'py, PyDict>,
+    keys: Vec<String>,
+    columns: Vec<PyReadonlyArray1<'py, f64>>,
+    outputs: Vec<String>,
+    mut out: Vec<PyReadwriteArray1<'py, f64>>,
+    mut valid: PyReadwriteArray1<'py, bool>,
+) -> PyResult<()> {
+    if keys.len() != columns.len() {
+        return Err(PyValueError::new_err(format!("{} keys but {} columns", keys.len(), columns.len())));
+    }
+    let base = base_values(design)?;
+    let cols = keyed(&keys, &columns)?;
+    let slots = given(&outputs, &mut out, &mut valid)?;
+    py.detach(|| sweep::evaluate_points(&base, &cols, slots)).map_err(value_error)
+}
+
 /// [`sweep_grid`] into given arrays: `out[i]` (contiguous float64, one per name in
 /// `outputs`) and `valid` (bool), each of the grid's size.
 #[pyfunction]
@@ -151,11 +171,20 @@ pub fn sweep_grid_into<'py>(
     mut out: Vec<PyReadwriteArray1<'py, f64>>,
     mut valid: PyReadwriteArray1<'py, bool>,
 ) -> PyResult<()> {
-    if keys.len() != axes.len() || outputs.len() != out.len() {
-        return Err(PyValueError::new_err(format!("{} keys, {} axes, {} outputs, {} arrays", keys.len(), axes.len(), outputs.len(), out.len())));
+    if keys.len() != axes.len() {
+        return Err(PyValueError::new_err(format!("{} keys but {} axes", keys.len(), axes.len())));
     }
     let base = base_values(design)?;
     let ax = keyed(&keys, &axes)?;
+    let slots = given(&outputs, &mut out, &mut valid)?;
+    py.detach(|| sweep::evaluate_grid(&base, &ax, slots)).map_err(value_error)
+}
+
+/// The kernel's output slots from given arrays, one per name in `outputs`.
+fn given<'a>(outputs: &[String], out: &'a mut [PyReadwriteArray1<'_, f64>], valid: &'a mut PyReadwriteArray1<'_, bool>) -> PyResult<Outputs<'a>> {
+    if outputs.len() != out.len() {
+        return Err(PyValueError::new_err(format!("{} outputs but {} arrays", outputs.len(), out.len())));
+    }
     let mut slots = Outputs::none();
     for (name, array) in outputs.iter().zip(out.iter_mut()) {
         let o = sweep::output_index(name).map_err(value_error)?;
@@ -165,5 +194,5 @@ pub fn sweep_grid_into<'py>(
         slots.values[o] = Some(array.as_slice_mut().map_err(|_| PyValueError::new_err(format!("{name}: expected a contiguous array")))?);
     }
     slots.valid = Some(valid.as_slice_mut().map_err(|_| PyValueError::new_err("valid: expected a contiguous array"))?);
-    py.detach(|| sweep::evaluate_grid(&base, &ax, slots)).map_err(value_error)
+    Ok(slots)
 }
