@@ -318,13 +318,17 @@ def build_numba_grid(point):
 # ---------------------------------------------------------------------- helpers
 
 
-def best_time(f, repeat=3):
-    """The best of ``repeat`` runs after one warm-up, and the last result. The previous
-    result is freed before each run: on this VM memory touched for the first time costs
-    ~2 s/GB (the host backs it lazily), which would otherwise swamp large cases."""
+def best_time(f, repeat=3, budget=0.5):
+    """The best of ``repeat`` runs after one warm-up (more for short runs: as many as fit
+    in ``budget`` seconds, up to 200, since a run of a millisecond is at the mercy of
+    the machine's noise), and the last result. The previous result is freed before each
+    run: on this VM memory touched for the first time costs ~2 s/GB (the host backs it
+    lazily), which would otherwise swamp large cases."""
+    t = time.perf_counter()
     result = f()
+    first = time.perf_counter() - t
     best = math.inf
-    for _ in range(repeat):
+    for _ in range(max(repeat, min(200, int(budget / max(first, 1e-6))))):
         result = None
         t = time.perf_counter()
         result = f()

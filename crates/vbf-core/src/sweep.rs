@@ -288,6 +288,65 @@ fn write_block(r: &ResultBlock, out: &mut Outputs<'_>, at: usize, m: usize) {
     }
 }
 
+/// Points a grid job's results gather in before they are written out.
+const TILE: usize = 64;
+
+/// A grid job's results, gathered tile by tile in the cache and then written output by
+/// output: one store stream at a time instead of fifteen interleaved ones, which the
+/// memory system serves worse. Measured on the development VM (chunks of 2·10⁵ points,
+/// 14 outputs): 20–25 % more points per second than writing each block's results
+/// straight out; tiles of 32–64 points did best, 128 and 256 no better. The per-point
+/// kernel, whose 20 input streams weigh as much, was no faster with it and writes
+/// block by block ([`write_block`]).
+struct TileWriter {
+    values: [[f64; TILE]; N_OUTPUTS],
+    ok: [bool; TILE],
+    /// Where in the job's outputs the tile starts, and how many points it holds.
+    at: usize,
+    len: usize,
+}
+
+impl TileWriter {
+    #[inline(always)]
+    fn new() -> TileWriter {
+        TileWriter { values: [[0.0; TILE]; N_OUTPUTS], ok: [false; TILE], at: 0, len: 0 }
+    }
+
+    /// Appends the first `m` lanes of a block, writing the tile out first when full.
+    #[inline(always)]
+    fn push(&mut self, r: &ResultBlock, m: usize, out: &mut Outputs<'_>) {
+        if self.len + LANES > TILE {
+            self.flush(out);
+        }
+        let len = self.len;
+        for o in 0..N_OUTPUTS {
+            if m == LANES {
+                self.values[o][len..len + LANES].copy_from_slice(&r.values[o]);
+            } else {
+                self.values[o][len..len + m].copy_from_slice(&r.values[o][..m]);
+            }
+        }
+        self.ok[len..len + m].copy_from_slice(&r.ok[..m]);
+        self.len += m;
+    }
+
+    /// Writes the gathered points to the outputs given.
+    #[inline(always)]
+    fn flush(&mut self, out: &mut Outputs<'_>) {
+        let (at, len) = (self.at, self.len);
+        for (o, slot) in out.values.iter_mut().enumerate() {
+            if let Some(dst) = slot {
+                dst[at..at + len].copy_from_slice(&self.values[o][..len]);
+            }
+        }
+        if let Some(dst) = &mut out.valid {
+            dst[at..at + len].copy_from_slice(&self.ok[..len]);
+        }
+        self.at += len;
+        self.len = 0;
+    }
+}
+
 // ------------------------------------------------------------------ grid kernel
 
 /// Whether the axial system (ξ, γ, u, the inertia and the natural frequencies) depends
@@ -498,6 +557,7 @@ impl Job for GridJob<'_, '_> {
         // the trigonometry stay the same and the drive values are consecutive.
         let last = d.saturating_sub(1);
         let last_is_drive = d > 0 && plan.drive_axes.last() == Some(&last);
+        let mut tile = TileWriter::new();
         let mut done = 0;
         while done < len {
             let m = LANES.min(len - done);
@@ -530,7 +590,7 @@ impl Job for GridJob<'_, '_> {
                     idx[last] = 0;
                     row = odometer_step(&mut idx, row, axes, &plan.table_stride, last);
                 }
-                write_block(&response_block(&axial, &trig, &keys), out, done, m);
+                tile.push(&response_block(&axial, &trig, &keys), m, out);
                 done += m;
                 continue;
             }
@@ -558,9 +618,10 @@ impl Job for GridJob<'_, '_> {
                 }
                 row = odometer_step(&mut idx, row, axes, &plan.table_stride, d);
             }
-            write_block(&response_block(&axial, &trig, &keys), out, done, m);
+            tile.push(&response_block(&axial, &trig, &keys), m, out);
             done += m;
         }
+        tile.flush(out);
     }
 }
 
@@ -690,14 +751,16 @@ fn axial_block(keys: &[Lane; N_KEYS], torsion: Torsion, fixed_ok: bool) -> Axial
         let disc = (bq * bq - 4.0 * aq * c).max(0.0).sqrt();
         let high = (bq + disc) / (2.0 * aq);
         let low = c / (aq * high);
+        let (f_low, f_high) = (low.sqrt() * (0.5 / PI), high.sqrt() * (0.5 / PI));
         a.xi[j] = xi;
         a.gamma[j] = gamma;
         a.u[j] = u;
-        a.f_low[j] = low.sqrt() * (0.5 / PI);
-        a.f_high[j] = high.sqrt() * (0.5 / PI);
+        a.f_low[j] = f_low;
+        a.f_high[j] = f_high;
         a.n11[j] = n11;
         a.m[j] = m;
-        a.ok[j] = ok;
+        // These five are outputs: checked here, once per table row in a grid.
+        a.ok[j] = ok && xi.is_finite() && gamma.is_finite() && u.is_finite() && f_low.is_finite() && f_high.is_finite();
     }
     a
 }
@@ -804,8 +867,8 @@ fn response_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> Resul
             semi_major, semi_minor, tilt * (180.0 / PI), throw_number,
         ];
         let mut finite = true;
-        for v in values {
-            finite &= v.is_finite();
+        for v in &values[5..] {
+            finite &= v.is_finite(); // the first five: in `a.ok`
         }
         let ok = ok && finite;
         for (o, v) in values.into_iter().enumerate() {
