@@ -294,7 +294,7 @@ const TILE: usize = 64;
 /// A grid job's results, gathered tile by tile in the cache and then written output by
 /// output: one store stream at a time instead of fifteen interleaved ones, which the
 /// memory system serves worse. Measured on the development VM (chunks of 2·10⁵ points,
-/// 14 outputs): 20–25 % more points per second than writing each block's results
+/// 14 outputs): 10–28 % more points per second than writing each block's results
 /// straight out; tiles of 32–64 points did best, 128 and 256 no better. The per-point
 /// kernel, whose 20 input streams weigh as much, was no faster with it and writes
 /// block by block ([`write_block`]).

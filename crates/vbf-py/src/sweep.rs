@@ -35,8 +35,12 @@ fn key_indices(keys: &[String]) -> PyResult<Vec<usize>> {
     keys.iter().map(|k| key_index(k).map_err(value_error)).collect()
 }
 
-/// Each key's index with its array's values (contiguous), in order.
-fn keyed<'a>(keys: &[String], arrays: &'a [PyReadonlyArray1<'_, f64>]) -> PyResult<Vec<(usize, &'a [f64])>> {
+/// Each key's index with its array's values (contiguous), in order; `what` names the
+/// arrays (columns, axes) in the message when there are not as many as keys.
+fn keyed<'a>(keys: &[String], arrays: &'a [PyReadonlyArray1<'_, f64>], what: &str) -> PyResult<Vec<(usize, &'a [f64])>> {
+    if keys.len() != arrays.len() {
+        return Err(PyValueError::new_err(format!("{} keys but {} {what}", keys.len(), arrays.len())));
+    }
     key_indices(keys)?.into_iter().zip(keys.iter().zip(arrays.iter())).map(|(i, (k, a))| Ok((i, contiguous(k, a)?))).collect()
 }
 
@@ -109,11 +113,8 @@ pub fn sweep_points<'py>(
     n: usize,
     outputs: Vec<String>,
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyArray1<bool>>)> {
-    if keys.len() != columns.len() {
-        return Err(PyValueError::new_err(format!("{} keys but {} columns", keys.len(), columns.len())));
-    }
     let base = base_values(design)?;
-    let cols = keyed(&keys, &columns)?;
+    let cols = keyed(&keys, &columns, "columns")?;
     run(py, n, &outputs, |out| sweep::evaluate_points(&base, &cols, out))
 }
 
@@ -126,11 +127,8 @@ pub fn sweep_grid<'py>(
     axes: Vec<PyReadonlyArray1<'py, f64>>,
     outputs: Vec<String>,
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyArray1<bool>>)> {
-    if keys.len() != axes.len() {
-        return Err(PyValueError::new_err(format!("{} keys but {} axes", keys.len(), axes.len())));
-    }
     let base = base_values(design)?;
-    let ax = keyed(&keys, &axes)?;
+    let ax = keyed(&keys, &axes, "axes")?;
     let mut n: usize = 1;
     for (k, a) in keys.iter().zip(ax.iter()) {
         n = n.checked_mul(a.1.len()).ok_or_else(|| PyValueError::new_err(format!("{k}: the grid has too many points")))?;
@@ -150,11 +148,8 @@ pub fn sweep_points_into<'py>(
     mut out: Vec<PyReadwriteArray1<'py, f64>>,
     mut valid: PyReadwriteArray1<'py, bool>,
 ) -> PyResult<()> {
-    if keys.len() != columns.len() {
-        return Err(PyValueError::new_err(format!("{} keys but {} columns", keys.len(), columns.len())));
-    }
     let base = base_values(design)?;
-    let cols = keyed(&keys, &columns)?;
+    let cols = keyed(&keys, &columns, "columns")?;
     let slots = given(&outputs, &mut out, &mut valid)?;
     py.detach(|| sweep::evaluate_points(&base, &cols, slots)).map_err(value_error)
 }
@@ -171,11 +166,8 @@ pub fn sweep_grid_into<'py>(
     mut out: Vec<PyReadwriteArray1<'py, f64>>,
     mut valid: PyReadwriteArray1<'py, bool>,
 ) -> PyResult<()> {
-    if keys.len() != axes.len() {
-        return Err(PyValueError::new_err(format!("{} keys but {} axes", keys.len(), axes.len())));
-    }
     let base = base_values(design)?;
-    let ax = keyed(&keys, &axes)?;
+    let ax = keyed(&keys, &axes, "axes")?;
     let slots = given(&outputs, &mut out, &mut valid)?;
     py.detach(|| sweep::evaluate_grid(&base, &ax, slots)).map_err(value_error)
 }
