@@ -1,0 +1,83 @@
+//! The sweep kernels alone, without Python: points per second of the per-point kernel
+//! (all 20 sweepable keys varying per point) and of the grid kernel (the benchmark's
+//! 10⁷-point six-axis grid in chunks of 2·10⁵ points), all 14 outputs, into buffers
+//! written once before timing (so that no page is touched for the first time).
+//!
+//!     RAYON_NUM_THREADS=1 cargo run --release -p vbf-core --example sweep_kernel -- 1000000
+//!
+//! Used to compare kernel variants (benches/README.md, "tried this session"); the
+//! side-by-side comparison with numpy and numba is benches/bench_sweep.py.
+
+use std::time::Instant;
+use vbf_core::design::{index::*, DesignValues, DEFAULT_VALUES};
+use vbf_core::sweep::{evaluate_grid, evaluate_points, Outputs, N_OUTPUTS};
+
+/// Best wall time of `runs` calls of `f`, in seconds.
+fn best_of(runs: usize, mut f: impl FnMut()) -> f64 {
+    (0..runs)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn outputs<'a>(values: &'a mut [Vec<f64>], valid: &'a mut [bool]) -> Outputs<'a> {
+    let mut out = Outputs::none();
+    for (slot, v) in out.values.iter_mut().zip(values.iter_mut()) {
+        *slot = Some(v.as_mut_slice());
+    }
+    out.valid = Some(valid);
+    out
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let n: usize = std::env::args().nth(1).map(|s| s.parse()).transpose()?.unwrap_or(1_000_000);
+    // Per point: the ranges of benches/bench_sweep.py's random designs (a xorshift generator).
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut uniform = |lo: f64, hi: f64| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let ranges = [
+        (MASS, 5.0, 30.0), (RADIUS_OF_GYRATION, 0.1, 0.25), (RADIUS_OF_GYRATION_TILT, 0.1, 0.2), (COM_HEIGHT, -0.05, 0.05),
+        (TRACK_RADIUS, 0.08, 0.25), (TRACK_ANGLE_DEG, 0.0, 6.0), (SPRING_COUNT, 3.0, 3.0), (SPRING_RADIUS, 0.1, 0.25),
+        (INCLINE_DEG, 10.0, 30.0), (LEAF_LENGTH, 0.08, 0.2), (LEAF_THICKNESS, 0.002, 0.003), (LEAF_WIDTH, 0.03, 0.08),
+        (LEAF_COUNT, 3.0, 3.0), (LEAF_SPACING, 0.003, 0.0045), (YOUNGS_MODULUS, 190e9, 210e9), (SHEAR_MODULUS, 75e9, 82e9),
+        (FREQUENCY_HZ, 40.0, 120.0), (AMPLITUDE, 50.0, 400.0), (PITCH, 0.05, 0.05), (DAMPING, 2e-5, 2e-4),
+    ];
+    let columns: Vec<(usize, Vec<f64>)> = ranges.iter().map(|&(k, lo, hi)| (k, (0..n).map(|_| uniform(lo, hi)).collect())).collect();
+    let columns: Vec<(usize, &[f64])> = columns.iter().map(|(k, v)| (*k, v.as_slice())).collect();
+    let mut values: Vec<Vec<f64>> = (0..N_OUTPUTS).map(|_| vec![0.0; n]).collect();
+    let mut valid = vec![false; n];
+    let t = best_of(7, || evaluate_points(&DEFAULT_VALUES, &columns, outputs(&mut values, &mut valid)).expect("valid columns"));
+    println!("per point, {n} points: {:.3e} points/s", n as f64 / t);
+
+    // The grid: thickness × leaf count × length × incline × mass × frequency, one
+    // thickness and leaf count per chunk (vbf.grid's default chunking of this grid).
+    let axis = |k: usize, lo: f64, hi: f64, m: usize| (k, (0..m).map(|i| lo + (hi - lo) * i as f64 / (m - 1) as f64).collect::<Vec<f64>>());
+    let axes = [
+        axis(LEAF_THICKNESS, 0.003, 0.0045, 10), axis(LEAF_COUNT, 2.0, 6.0, 5), axis(LEAF_LENGTH, 0.1, 0.2, 10),
+        axis(INCLINE_DEG, 10.0, 30.0, 10), axis(MASS, 8.0, 16.0, 20), axis(FREQUENCY_HZ, 80.0, 120.0, 100),
+    ];
+    let mut base: DesignValues = DEFAULT_VALUES;
+    base.0[LEAF_SPACING] = 0.006;
+    let chunk: usize = axes[2..].iter().map(|a| a.1.len()).product();
+    let chunks = axes[0].1.len() * axes[1].1.len();
+    let mut values: Vec<Vec<f64>> = (0..N_OUTPUTS).map(|_| vec![0.0; chunk]).collect();
+    let mut valid = vec![false; chunk];
+    let t = best_of(3, || {
+        for c in 0..chunks {
+            let (i, j) = (c / axes[1].1.len(), c % axes[1].1.len());
+            let mut sub: Vec<(usize, &[f64])> = axes.iter().map(|(k, v)| (*k, v.as_slice())).collect();
+            sub[0].1 = &axes[0].1[i..=i];
+            sub[1].1 = &axes[1].1[j..=j];
+            evaluate_grid(&base, &sub, outputs(&mut values, &mut valid)).expect("valid axes");
+        }
+    });
+    println!("grid, {} points: {:.3e} points/s", chunk * chunks, (chunk * chunks) as f64 / t);
+    Ok(())
+}
