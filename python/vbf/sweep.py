@@ -48,6 +48,7 @@ _OUTPUT_INFO: dict[str, dict[str, str]] = {o["name"]: o for o in _core.sweep_out
 OUTPUTS: tuple[str, ...] = tuple(_OUTPUT_INFO)
 #: The design keys a sweep can vary: every numeric key of the design file.
 PARAMETERS: tuple[str, ...] = tuple(_core.sweep_keys())
+_PARAMETER_SET = frozenset(PARAMETERS)
 _KEY_INFO = {k["name"]: k for k in KEYS}
 
 #: Points per chunk of a grid when none is given: about 30 MB of outputs (2 MB Zarr
@@ -69,7 +70,7 @@ def _design(design: Design) -> dict[str, Any]:
 def _check_parameter(name: Any) -> str:
     if not isinstance(name, str):
         raise TypeError(f"parameter names must be dotted design keys (strings), got {name!r}")
-    if name not in PARAMETERS:
+    if name not in _PARAMETER_SET:
         why = ""
         if name == "springs.leaf.torsion":
             why = " (a choice, not a number: set it on the design)"
@@ -93,6 +94,8 @@ def _check_outputs(outputs: Sequence[str] | str | None) -> list[str]:
 
 def _numeric(name: str, value: ArrayLike) -> NDArray[np.float64]:
     """``value`` as a float64 array; TypeError unless it holds real numbers."""
+    if type(value) is np.ndarray and value.dtype == np.float64:
+        return value  # the common case, checked in a fraction of the general path's time
     try:
         a = np.asarray(value)
     except (ValueError, TypeError) as e:
@@ -149,7 +152,8 @@ def _check_out(out: Mapping[str, Any], names: list[str], shape: tuple[int, ...])
             raise TypeError(f"out[{name!r}]: expected a numpy array of dtype {dtype}, got {got}")
         if a.shape != shape:
             raise ValueError(f"out[{name!r}]: has shape {a.shape}, the sweep {shape}")
-        if not (a.flags.c_contiguous and a.flags.aligned and a.flags.writeable):
+        flags = a.flags
+        if not (flags.c_contiguous and flags.aligned and flags.writeable):
             raise ValueError(f"out[{name!r}]: must be C-contiguous, aligned and writeable")
         flat[name] = a.reshape(-1)
     return flat
@@ -212,7 +216,7 @@ def sweep(
             keys.append(k)
             if a.shape != shape:
                 a = np.broadcast_to(a, shape)
-            columns.append(np.ascontiguousarray(a).reshape(-1))  # a view when it already is
+            columns.append(a.reshape(-1) if a.flags.c_contiguous else np.ascontiguousarray(a).reshape(-1))
     if out is not None:
         flat = _check_out(out, names, shape)
         try:
