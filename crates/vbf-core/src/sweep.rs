@@ -976,7 +976,9 @@ pub mod fastmath {
         // Past tan(π/8), atan t = π/4 + atan((t − 1)/(t + 1)) with t = num/den: one division.
         let reduce = num > TAN_PI_8 * den;
         let (num, den) = if reduce { (num - den, num + den) } else { (num, den) };
-        let t = if den == 0.0 { 0.0 } else { num / den };
+        // 0/0 when both are zero: t = 0 then, and NaN when y is NaN (num · 0), so that a
+        // NaN argument propagates through every later step without a test of its own.
+        let t = if den == 0.0 { num * 0.0 } else { num / den };
         let z = t * t;
         let mut p = ATAN_P[0];
         for &c in &ATAN_P[1..] {
@@ -986,8 +988,7 @@ pub mod fastmath {
         r = if reduce { r + FRAC_PI_4 } else { r };
         r = if swap { FRAC_PI_2 - r } else { r };
         r = if x.is_sign_negative() { PI - r } else { r };
-        let r = r.copysign(y);
-        if x.is_nan() || y.is_nan() { f64::NAN } else { r }
+        r.copysign(y)
     }
 
     const PIO2_HI: f64 = FRAC_PI_2;
@@ -1474,7 +1475,9 @@ mod tests {
             assert!(a == b || (a - b).abs() <= 2.0 * f64::EPSILON * b.abs(), "atan2({y}, {x}) = {a} vs {b}");
             assert_eq!(a.is_sign_negative(), b.is_sign_negative(), "atan2({y}, {x})");
         }
-        assert!(fastmath::atan2(f64::NAN, 1.0).is_nan());
+        for (y, x) in [(f64::NAN, 1.0), (f64::NAN, 0.0), (0.0, f64::NAN), (1.0, f64::NAN), (f64::NAN, -0.0), (f64::NAN, f64::NAN)] {
+            assert!(fastmath::atan2(y, x).is_nan(), "atan2({y}, {x})");
+        }
         assert_eq!(fastmath::exp_nonpositive(-800.0), 0.0);
         assert_eq!(fastmath::exp_nonpositive(0.0), 1.0);
     }
