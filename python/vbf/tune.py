@@ -741,14 +741,23 @@ def _margin_count(evaluate: _Evaluator, scan: _Scan, start: float, target: float
     return best, (a.value, b.value), 0, exact, (_neighbour(a), _neighbour(b)), others, []
 
 
+def _largest_at_an_edge(scan: _Scan) -> _State:
+    """The state of largest area among the ends of the scan's runs."""
+    return max((end for run in scan.runs for end in (run[0], run[-1])), key=lambda s: s.area)
+
+
+def _no_interior_maximum(key: str, scan: _Scan, edge: _State) -> ValueError:
+    return ValueError(
+        f"{key}: the track area at {edge.drive_hz:g} Hz has no maximum inside {_range_text(key, scan)}: "
+        f"it is largest at the edge, {key} = {_fmt(edge.value, key)} (πab = {edge.area * 1e12:.4g} µm²)"
+    )
+
+
 def _area_real(evaluate: _Evaluator, scan: _Scan, start: float) -> _Outcome:
     key = evaluate.key
     candidates: list[tuple[_State, tuple[float, float], int]] = []
-    edge_best: Optional[_State] = None
+    edge_best = _largest_at_an_edge(scan)
     for run in scan.runs:
-        for end in (run[0], run[-1]):
-            if edge_best is None or end.area > edge_best.area:
-                edge_best = end
         for j in range(1, len(run) - 1):
             left, mid, right = run[j - 1], run[j], run[j + 1]
             if not (mid.area >= left.area and mid.area >= right.area and (mid.area > left.area or mid.area > right.area)):
@@ -768,15 +777,11 @@ def _area_real(evaluate: _Evaluator, scan: _Scan, start: float) -> _Outcome:
                 continue
             candidates.append((s, (left.value, right.value), iterations + polish))
     if not candidates:
-        assert edge_best is not None
-        raise ValueError(
-            f"{key}: the track area at {edge_best.drive_hz:g} Hz has no maximum inside {_range_text(key, scan)}: "
-            f"it is largest at the edge, {key} = {_fmt(edge_best.value, key)} (πab = {edge_best.area * 1e12:.4g} µm²)"
-        )
+        raise _no_interior_maximum(key, scan, edge_best)
     candidates.sort(key=lambda c: -c[0].area)
     best, bracket, iterations = candidates[0]
     notes = []
-    if edge_best is not None and edge_best.area > best.area:
+    if edge_best.area > best.area:
         notes.append(f"the area is larger still at the edge of the range, {key} = {_fmt(edge_best.value, key)} (πab = {edge_best.area * 1e12:.4g} µm²)")
     others = [c[0].value for c in candidates[1:]]
     return best, bracket, iterations, True, None, others, notes
@@ -812,25 +817,18 @@ def _polish_max(area: Callable[[float], float], x: float, lo: float, hi: float) 
 def _area_count(evaluate: _Evaluator, scan: _Scan, start: float) -> _Outcome:
     key = evaluate.key
     best_pair = None
-    edge_best: Optional[_State] = None
+    edge_best = _largest_at_an_edge(scan)
     for run in scan.runs:
-        for end in (run[0], run[-1]):
-            if edge_best is None or end.area > edge_best.area:
-                edge_best = end
         for j in range(1, len(run) - 1):
             left, mid, right = run[j - 1], run[j], run[j + 1]
             if mid.area >= left.area and mid.area >= right.area:
                 if best_pair is None or mid.area > best_pair[1].area:
                     best_pair = (left, mid, right)
     if best_pair is None:
-        assert edge_best is not None
-        raise ValueError(
-            f"{key}: the track area at {edge_best.drive_hz:g} Hz has no maximum inside {_range_text(key, scan)}: "
-            f"it is largest at the edge, {key} = {_fmt(edge_best.value, key)} (πab = {edge_best.area * 1e12:.4g} µm²)"
-        )
+        raise _no_interior_maximum(key, scan, edge_best)
     left, mid, right = best_pair
     notes = []
-    if edge_best is not None and edge_best.area > mid.area:
+    if edge_best.area > mid.area:
         notes.append(f"the area is larger still at the edge of the range, {key} = {_fmt(edge_best.value, key)}")
     return mid, (left.value, right.value), 0, False, (_neighbour(left), _neighbour(right)), [], notes
 
