@@ -190,6 +190,12 @@ def _cmd_feed(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_mains_arguments(p: argparse.ArgumentParser) -> None:
+    """The options :func:`_mains` reads."""
+    p.add_argument("--mains", type=int, choices=[50, 60], help="drive from the mains: drive.frequency_hz = 50 or 60 Hz")
+    p.add_argument("--rectified", action="store_true", help="with --mains: a rectified drive, at twice the mains frequency")
+
+
 def _mains(args: argparse.Namespace, design: Design) -> Design:
     """--mains 50|60 [--rectified]: the drive frequency from the mains."""
     if args.rectified and args.mains is None:
@@ -342,8 +348,7 @@ def build_parser() -> argparse.ArgumentParser:
     goal = p.add_mutually_exclusive_group()
     goal.add_argument("--margin", type=float, metavar="M", help="working mode at f_drive × (1 + M) (default 0.08)")
     goal.add_argument("--max-area", action="store_true", help="maximise the track ellipse's area at the drive frequency instead")
-    p.add_argument("--mains", type=int, choices=[50, 60], help="drive from the mains: drive.frequency_hz = 50 or 60 Hz")
-    p.add_argument("--rectified", action="store_true", help="with --mains: a rectified drive, at twice the mains frequency")
+    _add_mains_arguments(p)
     p.add_argument("--range", metavar="LOW:HIGH", help="search KEY over [LOW, HIGH] (default: 1/10 to 10 × its value)")
     p.add_argument("--keep-gap", action="store_true", help="tuning springs.leaf.thickness: move the spacing with it (same spacers)")
     p.add_argument("--leaves", nargs="?", const="", metavar="MIN:MAX", help="table of working mode, margin and stroke for each leaf count")
@@ -354,8 +359,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sensitivities", help="derivatives of the working mode and the stroke with respect to every numeric key")
     p.add_argument("design", nargs="?", metavar="DESIGN.toml", help="design file (default: the built-in design)")
     p.add_argument("--sort", choices=["frequency", "stroke"], default="frequency", help="order by the elasticity of the working mode (default) or of the stroke")
-    p.add_argument("--mains", type=int, choices=[50, 60], help="drive from the mains: drive.frequency_hz = 50 or 60 Hz")
-    p.add_argument("--rectified", action="store_true", help="with --mains: a rectified drive, at twice the mains frequency")
+    _add_mains_arguments(p)
     p.set_defaults(run=_cmd_sensitivities)
 
     p = sub.add_parser("fit", help="fit design keys (default: drive.damping, bowl.radius_of_gyration) to a measured frequency sweep")
