@@ -64,9 +64,7 @@ fn run<'py>(
     outputs: &[String],
     kernel: impl FnOnce(Outputs<'_>) -> vbf_core::Result<()> + Send,
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyArray1<bool>>)> {
-    for name in outputs {
-        sweep::output_index(name).map_err(value_error)?; // before allocating anything
-    }
+    // Unknown or repeated names are refused by `given`, before the kernel runs.
     let arrays: Vec<Bound<'py, PyArray1<f64>>> = outputs.iter().map(|_| uninitialised(py, n)).collect();
     let valid = PyArray1::<bool>::zeros(py, n, false); // 1 byte a point: zeroed, as a bool must be valid
     {
