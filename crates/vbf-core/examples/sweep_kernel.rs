@@ -3,7 +3,10 @@
 //! 10⁷-point six-axis grid in chunks of 2·10⁵ points), all 14 outputs, into buffers
 //! written once before timing (so that no page is touched for the first time).
 //!
-//!     RAYON_NUM_THREADS=1 cargo run --release -p vbf-core --example sweep_kernel -- 1000000
+//!     RAYON_NUM_THREADS=1 cargo run --release -p vbf-core --example sweep_kernel -- 1000000 [points|grid]
+//!
+//! `VARYING_KEYS=k` in the environment varies only the first k of the 20 keys per
+//! point: the same arithmetic with fewer input streams, which measures their cost.
 //!
 //! Used to compare kernel variants (benches/README.md, "tried this session"); the
 //! side-by-side comparison with numpy and numba is benches/bench_sweep.py.
@@ -34,27 +37,36 @@ fn outputs<'a>(values: &'a mut [Vec<f64>], valid: &'a mut [bool]) -> Outputs<'a>
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let n: usize = std::env::args().nth(1).map(|s| s.parse()).transpose()?.unwrap_or(1_000_000);
-    // Per point: the ranges of benches/bench_sweep.py's random designs (a xorshift generator).
-    let mut state = 0x9E37_79B9_7F4A_7C15u64;
-    let mut uniform = |lo: f64, hi: f64| {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
-    };
-    let ranges = [
-        (MASS, 5.0, 30.0), (RADIUS_OF_GYRATION, 0.1, 0.25), (RADIUS_OF_GYRATION_TILT, 0.1, 0.2), (COM_HEIGHT, -0.05, 0.05),
-        (TRACK_RADIUS, 0.08, 0.25), (TRACK_ANGLE_DEG, 0.0, 6.0), (SPRING_COUNT, 3.0, 3.0), (SPRING_RADIUS, 0.1, 0.25),
-        (INCLINE_DEG, 10.0, 30.0), (LEAF_LENGTH, 0.08, 0.2), (LEAF_THICKNESS, 0.002, 0.003), (LEAF_WIDTH, 0.03, 0.08),
-        (LEAF_COUNT, 3.0, 3.0), (LEAF_SPACING, 0.003, 0.0045), (YOUNGS_MODULUS, 190e9, 210e9), (SHEAR_MODULUS, 75e9, 82e9),
-        (FREQUENCY_HZ, 40.0, 120.0), (AMPLITUDE, 50.0, 400.0), (PITCH, 0.05, 0.05), (DAMPING, 2e-5, 2e-4),
-    ];
-    let columns: Vec<(usize, Vec<f64>)> = ranges.iter().map(|&(k, lo, hi)| (k, (0..n).map(|_| uniform(lo, hi)).collect())).collect();
-    let columns: Vec<(usize, &[f64])> = columns.iter().map(|(k, v)| (*k, v.as_slice())).collect();
-    let mut values: Vec<Vec<f64>> = (0..N_OUTPUTS).map(|_| vec![0.0; n]).collect();
-    let mut valid = vec![false; n];
-    let t = best_of(7, || evaluate_points(&DEFAULT_VALUES, &columns, outputs(&mut values, &mut valid)).expect("valid columns"));
-    println!("per point, {n} points: {:.3e} points/s", n as f64 / t);
+    // Optionally one kernel only, `points` or `grid` (to profile it alone).
+    let only = std::env::args().nth(2);
+    if only.as_deref() != Some("grid") {
+        // Per point: the ranges of benches/bench_sweep.py's random designs (a xorshift generator).
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let ranges = [
+            (MASS, 5.0, 30.0), (RADIUS_OF_GYRATION, 0.1, 0.25), (RADIUS_OF_GYRATION_TILT, 0.1, 0.2), (COM_HEIGHT, -0.05, 0.05),
+            (TRACK_RADIUS, 0.08, 0.25), (TRACK_ANGLE_DEG, 0.0, 6.0), (SPRING_COUNT, 3.0, 3.0), (SPRING_RADIUS, 0.1, 0.25),
+            (INCLINE_DEG, 10.0, 30.0), (LEAF_LENGTH, 0.08, 0.2), (LEAF_THICKNESS, 0.002, 0.003), (LEAF_WIDTH, 0.03, 0.08),
+            (LEAF_COUNT, 3.0, 3.0), (LEAF_SPACING, 0.003, 0.0045), (YOUNGS_MODULUS, 190e9, 210e9), (SHEAR_MODULUS, 75e9, 82e9),
+            (FREQUENCY_HZ, 40.0, 120.0), (AMPLITUDE, 50.0, 400.0), (PITCH, 0.05, 0.05), (DAMPING, 2e-5, 2e-4),
+        ];
+        let columns: Vec<(usize, Vec<f64>)> = ranges.iter().map(|&(k, lo, hi)| (k, (0..n).map(|_| uniform(lo, hi)).collect())).collect();
+        // VARYING_KEYS=k: only the first k keys vary per point (the same arithmetic, fewer input streams).
+        let varying: usize = std::env::var("VARYING_KEYS").ok().and_then(|s| s.parse().ok()).unwrap_or(ranges.len());
+        let columns: Vec<(usize, &[f64])> = columns.iter().take(varying).map(|(k, v)| (*k, v.as_slice())).collect();
+        let mut values: Vec<Vec<f64>> = (0..N_OUTPUTS).map(|_| vec![0.0; n]).collect();
+        let mut valid = vec![false; n];
+        let t = best_of(7, || evaluate_points(&DEFAULT_VALUES, &columns, outputs(&mut values, &mut valid)).expect("valid columns"));
+        println!("per point, {n} points: {:.3e} points/s", n as f64 / t);
+    }
+    if only.as_deref() == Some("points") {
+        return Ok(());
+    }
 
     // The grid: thickness × leaf count × length × incline × mass × frequency, one
     // thickness and leaf count per chunk (vbf.grid's default chunking of this grid).

@@ -270,21 +270,38 @@ fn copy_lanes(dst: &mut Lane, src: &[f64]) {
 /// Writes the first `m` lanes of a block's results at `at`.
 #[inline(always)]
 fn write_block(r: &ResultBlock, out: &mut Outputs<'_>, at: usize, m: usize) {
+    if m < LANES {
+        return write_partial_block(r, out, at, m);
+    }
+    // Whole lanes as fixed-size stores. Written as a copy of `m` values beside the
+    // partial block's, the two copies were merged into one call to memcpy per output
+    // and block: 15 % of the per-point kernel's time (one thread, 1.95e7 → 2.3e7
+    // points/s without it).
     for (o, slot) in out.values.iter_mut().enumerate() {
         if let Some(dst) = slot {
-            if m == LANES {
-                dst[at..at + LANES].copy_from_slice(&r.values[o]);
-            } else {
-                dst[at..at + m].copy_from_slice(&r.values[o][..m]);
+            if let Ok(dst) = <&mut Lane>::try_from(&mut dst[at..at + LANES]) {
+                *dst = r.values[o];
             }
         }
     }
     if let Some(dst) = &mut out.valid {
-        if m == LANES {
-            dst[at..at + LANES].copy_from_slice(&r.ok);
-        } else {
-            dst[at..at + m].copy_from_slice(&r.ok[..m]);
+        if let Ok(dst) = <&mut [bool; LANES]>::try_from(&mut dst[at..at + LANES]) {
+            *dst = r.ok;
         }
+    }
+}
+
+/// [`write_block`] of a job's last, partial block.
+#[cold]
+#[inline(never)]
+fn write_partial_block(r: &ResultBlock, out: &mut Outputs<'_>, at: usize, m: usize) {
+    for (o, slot) in out.values.iter_mut().enumerate() {
+        if let Some(dst) = slot {
+            dst[at..at + m].copy_from_slice(&r.values[o][..m]);
+        }
+    }
+    if let Some(dst) = &mut out.valid {
+        dst[at..at + m].copy_from_slice(&r.ok[..m]);
     }
 }
 
@@ -946,6 +963,14 @@ unsafe fn run_avx2<J: Job>(job: J) {
 /// Branch-free elementary functions on the ranges the sweep needs, accurate to a few
 /// units in the last place, written so that a loop over lanes vectorises (no calls,
 /// no data-dependent branches). Tested against the standard library.
+///
+/// The polynomials are evaluated with fused multiply-adds (`mul_add`): one rounding
+/// and one instruction per step instead of two. The grid kernel measured 22 % more
+/// points per second with them, the per-point kernel 8 %. A fused multiply-add is
+/// correctly rounded wherever it runs, so every instruction set still gives the same
+/// bits (`all_instruction_sets_agree_bitwise`); only an x86-64 processor without FMA
+/// (before 2013) pays for it, with a library call per step (its baseline path runs at
+/// about half the speed); aarch64 has the instruction in its base set.
 pub mod fastmath {
     use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
@@ -980,9 +1005,9 @@ pub mod fastmath {
         // NaN argument propagates through every later step without a test of its own.
         let t = if den == 0.0 { num * 0.0 } else { num / den };
         let z = t * t;
-        let mut p = ATAN_P[0];
+        let mut p: f64 = ATAN_P[0];
         for &c in &ATAN_P[1..] {
-            p = p * z + c;
+            p = p.mul_add(z, c);
         }
         let mut r = t + t * z * p;
         r = if reduce { r + FRAC_PI_4 } else { r };
@@ -1002,14 +1027,14 @@ pub mod fastmath {
         let r = (x - k * PIO2_HI) - k * PIO2_LO;
         let z = r * r;
         // sin r = r − r³/3! + …, to r¹⁷; cos r = 1 − r²/2! + …, to r¹⁸.
-        let mut s = 1.0 / 355_687_428_096_000.0; // 1/17!
+        let mut s: f64 = 1.0 / 355_687_428_096_000.0; // 1/17!
         for c in [-1.0 / 1_307_674_368_000.0, 1.0 / 6_227_020_800.0, -1.0 / 39_916_800.0, 1.0 / 362_880.0, -1.0 / 5040.0, 1.0 / 120.0, -1.0 / 6.0] {
-            s = s * z + c;
+            s = s.mul_add(z, c);
         }
         let sin_r = r + r * z * s;
-        let mut c = -1.0 / 6_402_373_705_728_000.0; // −1/18!
+        let mut c: f64 = -1.0 / 6_402_373_705_728_000.0; // −1/18!
         for q in [1.0 / 20_922_789_888_000.0, -1.0 / 87_178_291_200.0, 1.0 / 479_001_600.0, -1.0 / 3_628_800.0, 1.0 / 40_320.0, -1.0 / 720.0, 1.0 / 24.0] {
-            c = c * z + q;
+            c = c.mul_add(z, q);
         }
         let cos_r = 1.0 - 0.5 * z + z * z * c;
         // sin(r + kπ/2), cos(r + kπ/2) for k ∈ {−1, 0, 1}.
@@ -1030,7 +1055,7 @@ pub mod fastmath {
         let shifted = xc * std::f64::consts::LOG2_E + SHIFT;
         let k = shifted - SHIFT;
         let r = (xc - k * LN2_HI) - k * LN2_LO;
-        let mut p = 1.0 / 6_227_020_800.0; // 1/13!
+        let mut p: f64 = 1.0 / 6_227_020_800.0; // 1/13!
         for c in [
             1.0 / 479_001_600.0,
             1.0 / 39_916_800.0,
@@ -1046,7 +1071,7 @@ pub mod fastmath {
             1.0,
             1.0,
         ] {
-            p = p * r + c;
+            p = p.mul_add(r, c);
         }
         // 2ᵏ: the integer k sits in the low bits of `shifted`.
         let k_int = shifted.to_bits().wrapping_sub(SHIFT.to_bits()) as i64;
