@@ -270,38 +270,13 @@ fn copy_lanes(dst: &mut Lane, src: &[f64]) {
 /// Writes the first `m` lanes of a block's results at `at`.
 #[inline(always)]
 fn write_block(r: &ResultBlock, out: &mut Outputs<'_>, at: usize, m: usize) {
-    if m < LANES {
-        return write_partial_block(r, out, at, m);
-    }
-    // Whole lanes as fixed-size stores. Written as a copy of `m` values beside the
-    // partial block's, the two copies were merged into one call to memcpy per output
-    // and block: 15 % of the per-point kernel's time (one thread, 1.95e7 → 2.3e7
-    // points/s without it).
     for (o, slot) in out.values.iter_mut().enumerate() {
         if let Some(dst) = slot {
-            if let Ok(dst) = <&mut Lane>::try_from(&mut dst[at..at + LANES]) {
-                *dst = r.values[o];
-            }
+            store_lanes(&mut dst[at..at + m], &r.values[o]);
         }
     }
     if let Some(dst) = &mut out.valid {
-        if let Ok(dst) = <&mut [bool; LANES]>::try_from(&mut dst[at..at + LANES]) {
-            *dst = r.ok;
-        }
-    }
-}
-
-/// [`write_block`] of a job's last, partial block.
-#[cold]
-#[inline(never)]
-fn write_partial_block(r: &ResultBlock, out: &mut Outputs<'_>, at: usize, m: usize) {
-    for (o, slot) in out.values.iter_mut().enumerate() {
-        if let Some(dst) = slot {
-            dst[at..at + m].copy_from_slice(&r.values[o][..m]);
-        }
-    }
-    if let Some(dst) = &mut out.valid {
-        dst[at..at + m].copy_from_slice(&r.ok[..m]);
+        store_lanes(&mut dst[at..at + m], &r.ok);
     }
 }
 
@@ -312,56 +287,81 @@ const TILE: usize = 64;
 /// output: one store stream at a time instead of fifteen interleaved ones, which the
 /// memory system serves worse. Measured on the development VM (chunks of 2·10⁵ points,
 /// 14 outputs): 10–28 % more points per second than writing each block's results
-/// straight out; tiles of 32–64 points did best, 128 and 256 no better. The per-point
-/// kernel, whose 20 input streams weigh as much, was no faster with it and writes
-/// block by block ([`write_block`]).
+/// straight out; tiles of 32–64 points did best, 128 and 256 no better. The tile keeps
+/// the blocks as the kernel returns them and writes them out with fixed-size stores
+/// ([`store_lanes`]): 14 % faster again than regrouping them by output on the way in
+/// and copying each output's run with memcpy. The per-point kernel, whose 20 input
+/// streams weigh as much, is slower with tiles (−30 %) and writes block by block
+/// ([`write_block`]).
 struct TileWriter {
-    values: [[f64; TILE]; N_OUTPUTS],
-    ok: [bool; TILE],
-    /// Where in the job's outputs the tile starts, and how many points it holds.
+    /// The tile's blocks as the kernel computed them, and the points in each.
+    blocks: [ResultBlock; TILE / LANES],
+    sizes: [usize; TILE / LANES],
+    /// Where in the job's outputs the tile starts, and how many blocks it holds.
     at: usize,
-    len: usize,
+    count: usize,
 }
 
 impl TileWriter {
     #[inline(always)]
     fn new() -> TileWriter {
-        TileWriter { values: [[0.0; TILE]; N_OUTPUTS], ok: [false; TILE], at: 0, len: 0 }
+        const EMPTY: ResultBlock = ResultBlock { values: [[0.0; LANES]; N_OUTPUTS], ok: [false; LANES] };
+        TileWriter { blocks: [EMPTY; TILE / LANES], sizes: [0; TILE / LANES], at: 0, count: 0 }
     }
 
     /// Appends the first `m` lanes of a block, writing the tile out first when full.
     #[inline(always)]
-    fn push(&mut self, r: &ResultBlock, m: usize, out: &mut Outputs<'_>) {
-        if self.len + LANES > TILE {
+    fn push(&mut self, r: ResultBlock, m: usize, out: &mut Outputs<'_>) {
+        if self.count == TILE / LANES {
             self.flush(out);
         }
-        let len = self.len;
-        for o in 0..N_OUTPUTS {
-            if m == LANES {
-                self.values[o][len..len + LANES].copy_from_slice(&r.values[o]);
-            } else {
-                self.values[o][len..len + m].copy_from_slice(&r.values[o][..m]);
-            }
-        }
-        self.ok[len..len + m].copy_from_slice(&r.ok[..m]);
-        self.len += m;
+        self.blocks[self.count] = r;
+        self.sizes[self.count] = m;
+        self.count += 1;
     }
 
-    /// Writes the gathered points to the outputs given.
+    /// Writes the gathered points to the outputs given, output by output.
     #[inline(always)]
     fn flush(&mut self, out: &mut Outputs<'_>) {
-        let (at, len) = (self.at, self.len);
+        let (blocks, sizes) = (&self.blocks[..self.count], &self.sizes[..self.count]);
+        let at = self.at;
         for (o, slot) in out.values.iter_mut().enumerate() {
             if let Some(dst) = slot {
-                dst[at..at + len].copy_from_slice(&self.values[o][..len]);
+                let mut to = at;
+                for (r, &m) in blocks.iter().zip(sizes) {
+                    store_lanes(&mut dst[to..to + m], &r.values[o]);
+                    to += m;
+                }
             }
         }
         if let Some(dst) = &mut out.valid {
-            dst[at..at + len].copy_from_slice(&self.ok[..len]);
+            let mut to = at;
+            for (r, &m) in blocks.iter().zip(sizes) {
+                store_lanes(&mut dst[to..to + m], &r.ok);
+                to += m;
+            }
         }
-        self.at += len;
-        self.len = 0;
+        self.at = at + sizes.iter().sum::<usize>();
+        self.count = 0;
     }
+}
+
+/// The first `dst.len()` (≤ LANES) lanes of `src` into `dst`: a fixed-size store when
+/// the block is whole. Written as one copy of `dst.len()` values, the compiler made
+/// it a call to memcpy for whole blocks too: 15 calls of 64 bytes per block, 15 % of
+/// the per-point kernel's time (one thread: 1.95e7 → 2.3e7 points/s without them).
+#[inline(always)]
+fn store_lanes<T: Copy>(dst: &mut [T], src: &[T; LANES]) {
+    match <&mut [T; LANES]>::try_from(&mut *dst) {
+        Ok(whole) => *whole = *src,
+        Err(_) => store_partial_lanes(dst, src),
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn store_partial_lanes<T: Copy>(dst: &mut [T], src: &[T; LANES]) {
+    dst.copy_from_slice(&src[..dst.len()]);
 }
 
 // ------------------------------------------------------------------ grid kernel
@@ -578,7 +578,9 @@ impl Job for GridJob<'_, '_> {
         let mut done = 0;
         while done < len {
             let m = LANES.min(len - done);
-            if last_is_drive && idx[last] + m <= axes[last].1.len() {
+            if last_is_drive && m == LANES && idx[last] + LANES <= axes[last].1.len() {
+                // A run of whole blocks along the last axis: the table row, the
+                // trigonometry and the other drive keys are those of the run's start.
                 let r = table.rows[row];
                 let t = match plan.angle_axis {
                     Some(p) => plan.angle[idx[p]],
@@ -600,15 +602,17 @@ impl Job for GridJob<'_, '_> {
                     keys[k] = [a[idx[p]]; LANES];
                 }
                 let (k, a) = axes[last];
-                copy_lanes(&mut keys[k], &a[idx[last]..idx[last] + m]);
-                idx[last] += m;
+                while done + LANES <= len && idx[last] + LANES <= a.len() {
+                    copy_lanes(&mut keys[k], &a[idx[last]..idx[last] + LANES]);
+                    tile.push(response_block(&axial, &trig, &keys), LANES, out);
+                    idx[last] += LANES;
+                    done += LANES;
+                }
                 if idx[last] == a.len() {
                     // Carry into the axes before the last (its table stride is 0).
                     idx[last] = 0;
                     row = odometer_step(&mut idx, row, axes, &plan.table_stride, last);
                 }
-                tile.push(&response_block(&axial, &trig, &keys), m, out);
-                done += m;
                 continue;
             }
             for lane in 0..m {
@@ -635,7 +639,7 @@ impl Job for GridJob<'_, '_> {
                 }
                 row = odometer_step(&mut idx, row, axes, &plan.table_stride, d);
             }
-            tile.push(&response_block(&axial, &trig, &keys), m, out);
+            tile.push(response_block(&axial, &trig, &keys), m, out);
             done += m;
         }
         tile.flush(out);
