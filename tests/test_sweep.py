@@ -117,6 +117,20 @@ def test_default_design_and_broadcasting():
     assert set(only) == {"semi_major", "valid"}
 
 
+def test_fresh_outputs_are_separate_writeable_contiguous_arrays():
+    # They are rows of one allocation: each must still behave as an array of its own.
+    r = vbf.sweep(BASE, {"bowl.mass": [[10.0, 11.0, 12.0], [13.0, 14.0, 15.0]]})
+    xi, gamma = r["xi"].copy(), r["gamma"].copy()
+    for name, a in r.items():
+        assert a.shape == (2, 3) and a.flags.c_contiguous and a.flags.writeable, name
+    r["xi"][...] = -1.0
+    assert np.array_equal(r["gamma"], gamma) and not np.array_equal(r["xi"], xi)
+    assert not any(np.shares_memory(r[a], r[b]) for a in r for b in r if a != b)
+    # And they can be swept into again, as a whole.
+    again = vbf.sweep(BASE, {"bowl.mass": [[10.0, 11.0, 12.0], [13.0, 14.0, 15.0]]}, out=r)
+    assert np.array_equal(again["xi"], xi)
+
+
 def test_sweep_into_given_arrays_equals_fresh_arrays():
     params = {"springs.leaf.thickness": [0.003, -0.004, 0.005], "drive.frequency_hz": [[90.0], [100.0]]}
     fresh = vbf.sweep(BASE, params)

@@ -450,8 +450,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     offaxis::register(m)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_outputs, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_keys, m)?)?;
-    m.add_function(wrap_pyfunction!(sweep::sweep_points, m)?)?;
-    m.add_function(wrap_pyfunction!(sweep::sweep_grid, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_grid_into, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_points_into, m)?)?;
     m.add_function(wrap_pyfunction!(convey::convey_batch, m)?)?;

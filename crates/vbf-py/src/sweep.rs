@@ -1,6 +1,6 @@
 //! Bindings of `vbf_core::sweep`: array and error conversion only.
 
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadwriteArray1};
+use numpy::{PyReadonlyArray1, PyReadwriteArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
@@ -48,38 +48,6 @@ fn contiguous<'a>(name: &str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a 
     a.as_slice().map_err(|_| PyValueError::new_err(format!("{name}: expected a contiguous array")))
 }
 
-/// A fresh float64 array of length n, not initialised (numpy's `empty`): every kernel
-/// writes every element of the arrays it is given, and on an error they are dropped
-/// unseen. Zeroing them first would be one more pass over memory (15 ns a point at
-/// 10⁶ points on one core, a third of the kernel's own time).
-fn uninitialised(py: Python<'_>, n: usize) -> Bound<'_, PyArray1<f64>> {
-    // SAFETY: every bit pattern is a valid f64, and the array is filled before Python sees it.
-    unsafe { PyArray1::<f64>::new(py, n, false) }
-}
-
-/// Runs a kernel into fresh arrays: `{output name: float64 array}` and the valid flags.
-fn run<'py>(
-    py: Python<'py>,
-    n: usize,
-    outputs: &[String],
-    kernel: impl FnOnce(Outputs<'_>) -> vbf_core::Result<()> + Send,
-) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyArray1<bool>>)> {
-    // Unknown or repeated names are refused by `given`, before the kernel runs.
-    let arrays: Vec<Bound<'py, PyArray1<f64>>> = outputs.iter().map(|_| uninitialised(py, n)).collect();
-    let valid = PyArray1::<bool>::zeros(py, n, false); // 1 byte a point: zeroed, as a bool must be valid
-    {
-        let mut guards: Vec<PyReadwriteArray1<'py, f64>> = arrays.iter().map(|a| a.readwrite()).collect();
-        let mut valid_guard = valid.readwrite();
-        let slots = given(outputs, &mut guards, &mut valid_guard)?;
-        py.detach(|| kernel(slots)).map_err(value_error)?;
-    }
-    let dict = PyDict::new(py);
-    for (name, a) in outputs.iter().zip(arrays) {
-        dict.set_item(name, a)?;
-    }
-    Ok((dict, valid))
-}
-
 /// The outputs a sweep computes: a list of dicts (name, unit, description).
 #[pyfunction]
 pub fn sweep_outputs<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
@@ -100,42 +68,11 @@ pub fn sweep_keys() -> Vec<&'static str> {
     sweep::sweepable_keys()
 }
 
-/// The outputs of `n` designs: `columns[i]` holds the values of `keys[i]` (file units,
-/// contiguous float64 of length n), the other keys are those of `design`.
-#[pyfunction]
-pub fn sweep_points<'py>(
-    py: Python<'py>,
-    design: &Bound<'py, PyDict>,
-    keys: Vec<String>,
-    columns: Vec<PyReadonlyArray1<'py, f64>>,
-    n: usize,
-    outputs: Vec<String>,
-) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyArray1<bool>>)> {
-    let base = base_values(design)?;
-    let cols = keyed(&keys, &columns, "columns")?;
-    run(py, n, &outputs, |out| sweep::evaluate_points(&base, &cols, out))
-}
-
-/// The outputs over the outer product of `axes` (C order), flat.
-#[pyfunction]
-pub fn sweep_grid<'py>(
-    py: Python<'py>,
-    design: &Bound<'py, PyDict>,
-    keys: Vec<String>,
-    axes: Vec<PyReadonlyArray1<'py, f64>>,
-    outputs: Vec<String>,
-) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyArray1<bool>>)> {
-    let base = base_values(design)?;
-    let ax = keyed(&keys, &axes, "axes")?;
-    let mut n: usize = 1;
-    for (k, a) in keys.iter().zip(ax.iter()) {
-        n = n.checked_mul(a.1.len()).ok_or_else(|| PyValueError::new_err(format!("{k}: the grid has too many points")))?;
-    }
-    run(py, n, &outputs, |out| sweep::evaluate_grid(&base, &ax, out))
-}
-
-/// [`sweep_points`] into given arrays: `out[i]` (contiguous float64, one per name in
-/// `outputs`) and `valid` (bool), each of length n.
+/// The outputs of n designs into given arrays: `columns[i]` holds the values of
+/// `keys[i]` (file units, contiguous float64 of length n), the other keys are those of
+/// `design`; `out[i]` (contiguous float64, one per name in `outputs`) and `valid`
+/// (bool), each of length n. Arrays that overlap are refused (TypeError "already
+/// borrowed", turned into a ValueError by `vbf.sweep`).
 #[pyfunction]
 pub fn sweep_points_into<'py>(
     py: Python<'py>,
@@ -152,8 +89,9 @@ pub fn sweep_points_into<'py>(
     py.detach(|| sweep::evaluate_points(&base, &cols, slots)).map_err(value_error)
 }
 
-/// [`sweep_grid`] into given arrays: `out[i]` (contiguous float64, one per name in
-/// `outputs`) and `valid` (bool), each of the grid's size.
+/// The outputs over the outer product of `axes` (C order), flat, into given arrays:
+/// `out[i]` (contiguous float64, one per name in `outputs`) and `valid` (bool), each of
+/// the grid's size.
 #[pyfunction]
 pub fn sweep_grid_into<'py>(
     py: Python<'py>,
