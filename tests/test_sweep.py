@@ -126,6 +126,9 @@ def test_fresh_outputs_are_separate_writeable_contiguous_arrays():
     r["xi"][...] = -1.0
     assert np.array_equal(r["gamma"], gamma) and not np.array_equal(r["xi"], xi)
     assert not any(np.shares_memory(r[a], r[b]) for a in r for b in r if a != b)
+    # No points: empty arrays of the broadcast shape.
+    empty = vbf.sweep(BASE, {"bowl.mass": np.zeros((0, 3))})
+    assert all(a.shape == (0, 3) for a in empty.values()) and set(empty) == {*OUTPUTS, "valid"}
     # And they can be swept into again, as a whole.
     again = vbf.sweep(BASE, {"bowl.mass": [[10.0, 11.0, 12.0], [13.0, 14.0, 15.0]]}, out=r)
     assert np.array_equal(again["xi"], xi)

@@ -232,9 +232,10 @@ def sweep(
     # at 10⁵ points, 0.4 ms instead of 2.3 ms for new output memory on the development VM.
     # Not initialised: the kernel writes every element (``valid`` must be valid bools).
     block = np.empty((len(names), n))
+    rows = list(block) if n else [np.empty(0) for _ in names]  # empty rows would alias
     valid = np.zeros(n, dtype=bool)
-    _core.sweep_points_into(base, keys, columns, names, list(block), valid)
-    result: dict[str, NDArray[Any]] = {name: row.reshape(shape) for name, row in zip(names, block)}
+    _core.sweep_points_into(base, keys, columns, names, rows, valid)
+    result: dict[str, NDArray[Any]] = {name: row.reshape(shape) for name, row in zip(names, rows)}
     result["valid"] = valid.reshape(shape)
     return result
 
