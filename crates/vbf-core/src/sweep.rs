@@ -294,55 +294,52 @@ const TILE: usize = 64;
 /// streams weigh as much, is slower with tiles (−30 %) and writes block by block
 /// ([`write_block`]).
 struct TileWriter {
-    /// The tile's blocks as the kernel computed them, and the points in each.
+    /// The tile's blocks as the kernel computed them: all whole but the job's last.
     blocks: [ResultBlock; TILE / LANES],
-    sizes: [usize; TILE / LANES],
-    /// Where in the job's outputs the tile starts, and how many blocks it holds.
+    /// Where in the job's outputs the tile starts, and how many points it holds.
     at: usize,
-    count: usize,
+    len: usize,
 }
 
 impl TileWriter {
     #[inline(always)]
     fn new() -> TileWriter {
         const EMPTY: ResultBlock = ResultBlock { values: [[0.0; LANES]; N_OUTPUTS], ok: [false; LANES] };
-        TileWriter { blocks: [EMPTY; TILE / LANES], sizes: [0; TILE / LANES], at: 0, count: 0 }
+        TileWriter { blocks: [EMPTY; TILE / LANES], at: 0, len: 0 }
     }
 
-    /// Appends the first `m` lanes of a block, writing the tile out first when full.
+    /// Appends the first `m` lanes of a block (fewer than all only for the job's last),
+    /// writing the tile out first when full.
     #[inline(always)]
     fn push(&mut self, r: ResultBlock, m: usize, out: &mut Outputs<'_>) {
-        if self.count == TILE / LANES {
+        if self.len == TILE {
             self.flush(out);
         }
-        self.blocks[self.count] = r;
-        self.sizes[self.count] = m;
-        self.count += 1;
+        self.blocks[self.len / LANES] = r;
+        self.len += m;
     }
 
     /// Writes the gathered points to the outputs given, output by output.
     #[inline(always)]
     fn flush(&mut self, out: &mut Outputs<'_>) {
-        let (blocks, sizes) = (&self.blocks[..self.count], &self.sizes[..self.count]);
-        let at = self.at;
+        let (at, len) = (self.at, self.len);
+        let blocks = &self.blocks[..len.div_ceil(LANES)];
+        // Block b's points in the outputs.
+        let span = |b: usize| at + b * LANES..at + len.min((b + 1) * LANES);
         for (o, slot) in out.values.iter_mut().enumerate() {
             if let Some(dst) = slot {
-                let mut to = at;
-                for (r, &m) in blocks.iter().zip(sizes) {
-                    store_lanes(&mut dst[to..to + m], &r.values[o]);
-                    to += m;
+                for (b, r) in blocks.iter().enumerate() {
+                    store_lanes(&mut dst[span(b)], &r.values[o]);
                 }
             }
         }
         if let Some(dst) = &mut out.valid {
-            let mut to = at;
-            for (r, &m) in blocks.iter().zip(sizes) {
-                store_lanes(&mut dst[to..to + m], &r.ok);
-                to += m;
+            for (b, r) in blocks.iter().enumerate() {
+                store_lanes(&mut dst[span(b)], &r.ok);
             }
         }
-        self.at = at + sizes.iter().sum::<usize>();
-        self.count = 0;
+        self.at += len;
+        self.len = 0;
     }
 }
 
