@@ -277,6 +277,8 @@ def test_bad_input_is_refused_before_any_work(tmp_path):
         vbf.grid(BASE, {"bowl.mass": [[1.0, 2.0]]})
     with pytest.raises(ValueError, match="unknown output 'stroke'; valid outputs: xi, gamma"):
         vbf.sweep(BASE, {}, outputs=["stroke"])
+    with pytest.raises(ValueError, match=r"unknown output \['xi'\]; valid outputs"):  # not a name, nor hashable
+        vbf.sweep(BASE, {}, outputs=[["xi"]])
     with pytest.raises(TypeError, match="expected a vbf.Design"):
         vbf.sweep({"bowl.mass": 1.0}, {})
     with pytest.raises(ValueError, match="chunk"):

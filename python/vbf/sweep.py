@@ -50,6 +50,7 @@ OUTPUTS: tuple[str, ...] = tuple(_OUTPUT_INFO)
 PARAMETERS: tuple[str, ...] = tuple(_core.sweep_keys())
 _PARAMETER_SET = frozenset(PARAMETERS)
 _KEY_INFO = {k["name"]: k for k in KEYS}
+_FLOAT64, _BOOL = np.dtype(np.float64), np.dtype(bool)
 
 #: Points per chunk of a grid when none is given: about 30 MB of outputs (2 MB Zarr
 #: chunks per variable), small enough that reused buffers stay in cache.
@@ -87,9 +88,10 @@ def _check_outputs(outputs: Sequence[str] | str | None) -> list[str]:
         outputs = [outputs]
     names = list(outputs)
     for o in names:
-        if o not in OUTPUTS:
+        if not isinstance(o, str) or o not in _OUTPUT_INFO:
             raise ValueError(f"unknown output {o!r}; valid outputs: {', '.join(OUTPUTS)}")
-    return [o for o in OUTPUTS if o in names]  # core order, no duplicates
+    wanted = set(names)
+    return [o for o in OUTPUTS if o in wanted]  # core order, no duplicates
 
 
 def _numeric(name: str, value: ArrayLike) -> NDArray[np.float64]:
@@ -138,7 +140,8 @@ def _broadcast_shape(arrays: Mapping[str, NDArray[np.float64]]) -> tuple[int, ..
 def _check_out(out: Mapping[str, Any], names: list[str], shape: tuple[int, ...]) -> dict[str, NDArray[Any]]:
     """Flat views of the ``out`` arrays for ``names`` and ``valid``, checked."""
     wanted = [*names, "valid"]
-    extra = [k for k in out if k not in wanted]
+    wanted_set = set(wanted)
+    extra = [k for k in out if k not in wanted_set]
     if extra:
         raise ValueError(f"out: {', '.join(map(repr, extra))} not among the outputs computed ({', '.join(wanted)})")
     flat = {}
@@ -146,7 +149,7 @@ def _check_out(out: Mapping[str, Any], names: list[str], shape: tuple[int, ...])
         if name not in out:
             raise ValueError(f"out: no array for {name!r}; it needs one for each of {', '.join(wanted)}")
         a = out[name]
-        dtype = np.dtype(bool) if name == "valid" else np.dtype(np.float64)
+        dtype = _BOOL if name == "valid" else _FLOAT64
         if not isinstance(a, np.ndarray) or a.dtype != dtype:
             got = f"dtype {a.dtype}" if isinstance(a, np.ndarray) else type(a).__name__
             raise TypeError(f"out[{name!r}]: expected a numpy array of dtype {dtype}, got {got}")
@@ -155,7 +158,7 @@ def _check_out(out: Mapping[str, Any], names: list[str], shape: tuple[int, ...])
         flags = a.flags
         if not (flags.c_contiguous and flags.aligned and flags.writeable):
             raise ValueError(f"out[{name!r}]: must be C-contiguous, aligned and writeable")
-        flat[name] = a.reshape(-1)
+        flat[name] = a if a.ndim == 1 else a.reshape(-1)
     return flat
 
 
@@ -216,7 +219,9 @@ def sweep(
             keys.append(k)
             if a.shape != shape:
                 a = np.broadcast_to(a, shape)
-            columns.append(a.reshape(-1) if a.flags.c_contiguous else np.ascontiguousarray(a).reshape(-1))
+            if a.ndim != 1 or not a.flags.c_contiguous:  # the kernel reads flat, contiguous columns
+                a = np.ascontiguousarray(a).reshape(-1)
+            columns.append(a)
     if out is not None:
         flat = _check_out(out, names, shape)
         try:
@@ -235,8 +240,10 @@ def sweep(
     rows = list(block) if n else [np.empty(0) for _ in names]  # empty rows would alias
     valid = np.zeros(n, dtype=bool)
     _core.sweep_points_into(base, keys, columns, names, rows, valid)
-    result: dict[str, NDArray[Any]] = {name: row.reshape(shape) for name, row in zip(names, rows)}
-    result["valid"] = valid.reshape(shape)
+    if len(shape) != 1:
+        rows, valid = [row.reshape(shape) for row in rows], valid.reshape(shape)
+    result: dict[str, NDArray[Any]] = dict(zip(names, rows))
+    result["valid"] = valid
     return result
 
 

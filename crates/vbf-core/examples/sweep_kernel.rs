@@ -61,7 +61,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let columns: Vec<(usize, &[f64])> = columns.iter().take(varying).map(|(k, v)| (*k, v.as_slice())).collect();
         let mut values: Vec<Vec<f64>> = (0..N_OUTPUTS).map(|_| vec![0.0; n]).collect();
         let mut valid = vec![false; n];
-        let t = best_of(7, || evaluate_points(&DEFAULT_VALUES, &columns, outputs(&mut values, &mut valid)).expect("valid columns"));
+        // Small calls need many runs for a best time that is not the machine's noise
+        // (at 10⁴ points, 7 runs gave 1.8e7 points/s where 1000 give 2.7e7).
+        let t = best_of((10_000_000 / n.max(1)).clamp(7, 2000), || evaluate_points(&DEFAULT_VALUES, &columns, outputs(&mut values, &mut valid)).expect("valid columns"));
         println!("per point, {n} points: {:.3e} points/s", n as f64 / t);
     }
     if only.as_deref() == Some("points") {
