@@ -365,6 +365,44 @@ def test_dask_engine_equals_local(tmp_path, in_memory, cluster):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d.zarr"]
 
 
+def test_why_invalid_gives_the_design_checks_reason_or_says_the_outputs_are_not_finite():
+    assert vbf.why_invalid(BASE, {"drive.damping": 0.0}) == "drive.damping = 0: must be > 0"
+    assert vbf.why_invalid(BASE, {"springs.leaf.count": 2.5}) == "springs.leaf.count = 2.5: must be an integer ≥ 1"
+    # Every value in range, but an amplitude whose throw number overflows: the sweep marks it invalid too.
+    assert vbf.why_invalid(BASE, {"drive.amplitude": 1e308}) == "every value is in range, but its outputs are not all finite numbers"
+    assert vbf.sweep(BASE, {"drive.amplitude": [1e308, 200.0]})["valid"].tolist() == [False, True]
+
+
+def test_summary_keeps_the_grids_first_invalid_point_in_any_chunk_order():
+    axes = {"springs.leaf.thickness": [0.003, 0.007, 0.004], "drive.frequency_hz": [-1.0, 50.0, 60.0, 0.0]}
+    plan = S._plan(BASE, axes, None, 2)
+    objective = S.parse_objective()
+    parts = []
+    for _, slices in plan.chunk_list():
+        sub = plan.sub_axes(slices)
+        parts.append(objective.partial(S._evaluate(plan.base, plan.keys, sub, plan.outputs), dict(zip(plan.keys, sub)), plan.base, slices))
+    assert len(parts) == 6 and sum(p.invalid for p in parts) == 2 + 4 + 2  # 2 points a chunk
+    for order in (parts, parts[::-1], parts[1:] + parts[:1]):
+        summary = objective.summary()
+        for part in order:
+            summary.merge(part)
+        assert summary.first_invalid == ((0, 0), {"springs.leaf.thickness": 0.003, "drive.frequency_hz": -1.0})
+    # Without invalid points there is none to show.
+    valid_only = S._plan(BASE, {"drive.frequency_hz": [50.0]}, None, None)
+    block = S._evaluate(valid_only.base, valid_only.keys, valid_only.sub_axes((slice(0, 1),)), valid_only.outputs)
+    assert objective.partial(block, {"drive.frequency_hz": np.array([50.0])}, valid_only.base, (slice(0, 1),)).first_invalid is None
+
+
+def test_spec_axes_are_the_numbers_as_typed(tmp_path):
+    spec = tmp_path / "spec.toml"
+    spec.write_text('[axes]\n"springs.leaf.thickness" = { start = 0.003, stop = 0.005, num = 5 }\n'
+                    '"bowl.mass" = { start = 1.0, stop = 1000.0, num = 4, log = true }\n')
+    axes = S.load_spec(spec)["axes"]
+    assert axes["springs.leaf.thickness"].tolist() == [0.003, 0.0035, 0.004, 0.0045, 0.005]
+    assert np.linspace(0.003, 0.005, 5)[3] != 0.0045  # what numpy alone gives
+    assert axes["bowl.mass"].tolist() == [1.0, 10.0, 100.0, 1000.0]
+
+
 # ---------------------------------------------------------------------------- command line
 
 
@@ -402,6 +440,8 @@ def test_cli_round_trip(spec, tmp_path, capsys):
         assert main(["sweep", str(spec), "-o", str(out)]) == 0
         text = capsys.readouterr().out
         assert "165 points (33 invalid)" in text and "best by margin closest to +0.1, tilt_deg in [10, 40]" in text
+        assert ("the first invalid point (springs.leaf.thickness = 0.0065, springs.leaf.count = 2, drive.frequency_hz = 90): "
+                "springs.leaf.spacing = 0.006: must be ≥ springs.leaf.thickness = 0.0065 (leaves cannot overlap)") in text
         rows = [line.split() for line in text.splitlines() if line.strip()[:1].isdigit()]
         assert len(rows) == 3
         best_margin = float(rows[0][4])

@@ -27,7 +27,7 @@ from .model import (
 )
 from .screw import adjoint, adjoint_inverse, coadjoint, rotation_x, rotation_z, skew, transform_stiffness
 from .tune import LeafTable, Sensitivities, TuneResult, leaf_table, sensitivities, tune
-from .sweep import grid, sweep
+from .sweep import grid, sweep, why_invalid
 
 __version__: str = _core.__version__
 
@@ -68,4 +68,5 @@ __all__ = [
     "torsion_constant",
     "transform_stiffness",
     "tune",
+    "why_invalid",
 ]

@@ -54,7 +54,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         import zarr  # noqa: F401
     except ImportError as e:
         raise UsageError(f"{e.name} is needed for vbf sweep: pip install 'vbf[sweep]'") from None
-    from .sweep import _partial, _run_spec, load_spec, parse_objective
+    from .sweep import _partial, _run_spec, load_spec, parse_objective, why_invalid
 
     spec = load_spec(args.spec)
     objective = parse_objective(args.objective, args.where, args.top, spec["objective"])
@@ -82,6 +82,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             client.close()
     elapsed = time.perf_counter() - start
     print(f"vbf sweep: {summary.total} points ({summary.invalid} invalid) over {' × '.join(f'{k} ({n})' for k, n in zip(plan.keys, plan.shape))}")
+    if summary.first_invalid is not None:
+        point = summary.first_invalid[1]
+        at = ", ".join(f"{k} = {v:g}" for k, v in point.items())
+        print(f"  the first invalid point ({at}): {why_invalid(Design(plan.base), point)}")
     print(f"  written to {out} in {elapsed:.1f} s")
     print(f"best by {objective.describe()}:")
     if not summary.best:

@@ -41,7 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core
 from .design import KEYS, Design
 
-__all__ = ["OUTPUTS", "PARAMETERS", "grid", "sweep"]
+__all__ = ["OUTPUTS", "PARAMETERS", "grid", "sweep", "why_invalid"]
 
 _OUTPUT_INFO: dict[str, dict[str, str]] = {o["name"]: o for o in _core.sweep_outputs()}
 #: The outputs of a sweep, in order (every sweep also returns ``valid``).
@@ -862,6 +862,12 @@ class Objective:
                 score = -value if self.kind == "max" else value
         score = np.where(keep, score, np.inf)
         part = Summary(self.top, total=valid.size, invalid=int(valid.size - np.count_nonzero(valid)))
+        if part.invalid:
+            # The chunk's first invalid point (C order), placed in the whole grid, so that
+            # merging keeps the grid's first whatever order the chunks finish in.
+            idx = np.unravel_index(int(np.argmin(valid.reshape(-1))), shape)
+            at = tuple(s.start + int(j) for s, j in zip(slices, idx))
+            part.first_invalid = (at, {key: float(sub_axes[key][j]) for key, j in zip(sub_axes, idx)})
         flat = score.reshape(-1)
         k = min(self.top, flat.size)
         best = np.argpartition(flat, k - 1)[:k] if k < flat.size else np.arange(flat.size)
@@ -886,14 +892,41 @@ class Summary:
     total: int = 0
     invalid: int = 0
     best: list[tuple[float, dict[str, float], dict[str, float]]] = field(default_factory=list)
+    #: The grid's first invalid point: its index and its axis values.
+    first_invalid: tuple[tuple[int, ...], dict[str, float]] | None = None
 
     def merge(self, other: "Summary") -> None:
         self.total += other.total
         self.invalid += other.invalid
         self.best = sorted(self.best + other.best, key=lambda b: b[0])[: self.top]
+        if other.first_invalid is not None and (self.first_invalid is None or other.first_invalid[0] < self.first_invalid[0]):
+            self.first_invalid = other.first_invalid
+
+
+def why_invalid(design: Design, point: Mapping[str, float]) -> str:
+    """Why a sweep marks the design ``design`` with the keys of ``point`` replaced as
+    invalid: the design check's message (the first value out of range), or, when every
+    value is in range, that its outputs are not finite numbers.
+
+    >>> why_invalid(Design.default(), {"springs.leaf.thickness": 0.005})
+    'springs.leaf.spacing = 0.0045: must be ≥ springs.leaf.thickness = 0.005 (leaves cannot overlap)'
+    """
+    try:
+        Design({**design.to_flat(), **point})
+    except (ValueError, TypeError) as e:
+        return str(e)
+    return "every value is in range, but its outputs are not all finite numbers"
 
 
 # ---------------------------------------------------------------------------- spec files
+
+
+def _as_typed(values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Each value rounded to 15 significant digits: the numbers a person means by
+    ``{start = 0.003, stop = 0.005, num = 5}``. numpy's steps are a unit in the last
+    place off them (0.0045000000000000005), and at a bound (a spacing of 0.0045 must be
+    ≥ the thickness) that rounding alone would make a point invalid."""
+    return np.array([float(f"{x:.15g}") for x in values], dtype=np.float64)
 
 
 def _axis_from_spec(key: str, value: Any) -> NDArray[np.float64]:
@@ -912,8 +945,8 @@ def _axis_from_spec(key: str, value: Any) -> NDArray[np.float64]:
         if value.get("log", False):
             if not (start > 0 and stop > 0):
                 raise ValueError(f"axes.{key}: a log axis needs start and stop > 0")
-            return np.geomspace(start, stop, num)
-        return np.linspace(start, stop, num)
+            return _as_typed(np.geomspace(start, stop, num))
+        return _as_typed(np.linspace(start, stop, num))
     if isinstance(value, (list, tuple)):
         for x in value:
             if isinstance(x, bool) or not isinstance(x, (int, float)):
