@@ -460,9 +460,8 @@ def measure(sizes_points, grid_sizes, numpy_max, threads, check):
     return rows
 
 
-def roofline(threads):
-    """Measured ceilings, with numba: memory bandwidth (a parallel triad), the rate of
-    vectorised multiply-adds, and of vectorised divisions and square roots."""
+def bandwidth(threads):
+    """Memory bandwidth (bytes/s) of a parallel triad, with numba."""
     import numba
     from numba import njit, prange
 
@@ -473,47 +472,35 @@ def roofline(threads):
         for i in prange(a.shape[0]):
             a[i] = b[i] + s * c[i]
 
-    # One parallel region each; inside it, blocks of 1024 values (in L1) swept ``reps``
-    # times by a loop that vectorises.
-    # No fastmath: it would fold the 16 affine steps into one (and vbf's kernel is not
-    # contracted into fused multiply-adds either): a multiply and an add per step.
-    @njit(parallel=True)
-    def fma(x, reps):
-        for c in prange(x.shape[0] // 1024):
-            block = x[c * 1024 : (c + 1) * 1024]
-            for _ in range(reps):
-                for i in range(1024):
-                    y = block[i]
-                    for _ in range(16):
-                        y = y * 0.999 + 0.001
-                    block[i] = y
-
-    @njit(parallel=True)
-    def divsqrt(x, reps):
-        for c in prange(x.shape[0] // 1024):
-            block = x[c * 1024 : (c + 1) * 1024]
-            for _ in range(reps):
-                for i in range(1024):
-                    block[i] = math.sqrt(1.0 / block[i])
-
     n = 20_000_000
     a, b, c = np.empty(n), np.ones(n), np.ones(n)
     triad(a, b, c, 3.0)
     t, _ = best_time(lambda: triad(a, b, c, 3.0), 5)
-    bandwidth = 4 * 8 * n / t  # read b, c; write a (+ write-allocate read of a)
-    x = np.random.default_rng(0).uniform(0.5, 2.0, 1 << 14)  # in L1/L2
-    fma(x, 1)
-    t, _ = best_time(lambda: fma(x, 200), 3)
-    flops = 200 * 16 * 2 * x.size / t
-    divsqrt(x, 1)
-    t, _ = best_time(lambda: divsqrt(x, 200), 3)
-    dsq = 200 * 2 * x.size / t
-    return bandwidth, flops, dsq
+    return 4 * 8 * n / t  # read b, c; write a (+ write-allocate read of a)
+
+
+def machine_peak(threads: int) -> dict[int, dict] | None:
+    """The processor's compute ceilings on 1 … ``threads`` threads, measured with the
+    instructions vbf's kernels use by ``crates/vbf-core/examples/machine_peak.rs``
+    (independent chains of vector fused multiply-adds; of divisions and square roots).
+    numba cannot measure them: its loops are 256-bit and, written plainly, reach a
+    fifth of the multiply-add peak. None when cargo is not there."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    cmd = ["cargo", "run", "--release", "-q", "-p", "vbf-core", "--example", "machine_peak", "--", str(threads)]
+    try:
+        out = subprocess.run(cmd, cwd=root, check=True, capture_output=True, text=True, timeout=1800).stdout
+    except (OSError, subprocess.SubprocessError) as e:
+        print(f"machine_peak: {e}", file=sys.stderr)
+        return None
+    rows = [json.loads(line) for line in out.splitlines() if line.startswith("{")]
+    return {r["threads"]: r for r in rows}
 
 
 #: Per point, counted in the kernel (crates/vbf-core/src/sweep.rs): additions,
-#: multiplications and comparisons ("flops"), and divisions and square roots, which
-#: the vector unit runs far slower. Axial part (spring pack, torsion series, sine and
+#: multiplications and comparisons ("flops"; a fused multiply-add counts 2, and the
+#: ceiling is the processor's rate of those, so an upper bound for code that mostly
+#: multiplies and adds separately), and divisions and square roots, which the vector
+#: unit runs far slower. Axial part (spring pack, torsion series, sine and
 #: cosine of the incline, inertia, natural frequencies): ≈ 200 flops, 7 div/sqrt; track
 #: angle's trigonometry ≈ 40 flops, 1 division; response (2×2 solve, 3 atan2,
 #: ellipse, throw number, checks): ≈ 280 flops, 10 div/sqrt.
@@ -522,10 +509,9 @@ FLOPS_RESPONSE, DIVSQRT_RESPONSE = 280, 10
 
 
 def child(args):
-    """Runs ``measure`` (and the roofline) in this process and prints JSON."""
+    """Runs ``measure`` (and the bandwidth measurement) in this process and prints JSON."""
     rows = measure(args.sizes, args.grid, args.numpy_max, args.threads, check=args.check)
-    bw, fl, dsq = roofline(args.threads)
-    print(json.dumps({"rows": rows, "bandwidth": bw, "flops": fl, "divsqrt": dsq}))
+    print(json.dumps({"rows": rows, "bandwidth": bandwidth(args.threads)}))
 
 
 def peak_memory_zarr(points: float) -> tuple[float, float]:
@@ -583,25 +569,32 @@ def main():
     worst = max((r["err"] for r in results[2]["rows"] if math.isfinite(r["err"])), default=math.nan)
     print(f"\nagreement (2 threads, all outputs, relative to each output's scale): worst {worst:.2g}")
     # Roofline.
+    print("\nmeasuring the processor's compute ceilings (cargo run --example machine_peak) …", file=sys.stderr, flush=True)
+    peak = machine_peak(2)
     print("\nRoofline: per point, bytes to and from memory, flops, divisions and square roots;")
-    print("the ceiling is the slowest of the three at the measured rates.")
+    print("the ceiling is the lowest of the three at the measured rates (memory: a numba triad;")
+    print("compute: crates/vbf-core/examples/machine_peak.rs, in the kernels' instruction set).")
     for threads in (1, 2):
-        bw, fl, dsq = results[threads]["bandwidth"], results[threads]["flops"], results[threads]["divsqrt"]
-        print(f"  {threads} thread(s): measured {bw / 1e9:.1f} GB/s, {fl / 1e9:.1f} Gflop/s (vector multiply and add), {dsq / 1e9:.2f} G div+sqrt/s")
-        rand = next(r for r in results[threads]["rows"] if r["case"] == "random per-point" and r["points"] == max(sizes))
+        bw = results[threads]["bandwidth"]
+        fl, dsq = (peak[threads]["flops"], peak[threads]["divsqrt"]) if peak else (math.inf, math.inf)
+        isa = f" ({peak[threads]['isa']})" if peak else " (compute not measured: no cargo)"
+        print(f"  {threads} thread(s): measured {bw / 1e9:.1f} GB/s, {fl / 1e9:.0f} Gflop/s (fused multiply-adds; separate multiplies and adds half that), "
+              f"{dsq / 1e9:.2f} G div+sqrt/s{isa}")
+        rand = next(r for r in results[threads]["rows"] if r["case"] == "random per-point, reused arrays" and r["points"] == max(sizes))
         grd = [r for r in results[threads]["rows"] if r["case"] == "structured grid"][-1]
         # random: 20 inputs read, 14 outputs + valid written (and write-allocated);
         # grid (chunks of 2^18 points, reused buffers): the outputs only.
         cases = (
-            ("random per-point", rand, 20 * 8 + 2 * (14 * 8 + 1), FLOPS_AXIAL + FLOPS_RESPONSE, DIVSQRT_AXIAL + DIVSQRT_RESPONSE),
+            ("random per-point (reused arrays)", rand, 20 * 8 + 2 * (14 * 8 + 1), FLOPS_AXIAL + FLOPS_RESPONSE, DIVSQRT_AXIAL + DIVSQRT_RESPONSE),
             ("structured grid", grd, 2 * (14 * 8 + 1), FLOPS_RESPONSE, DIVSQRT_RESPONSE),
         )
         for name, row, b, f, q in cases:
             ceilings = {"memory": bw / b, "flops": fl / f, "div/sqrt": dsq / q}
             limit = min(ceilings, key=ceilings.get)
             bound = ceilings[limit]
-            print(f"    {name}: {b} B, ≈{f} flop, {q} div/sqrt per point → ceiling {bound:.3g} pts/s ({limit}); "
-                  f"vbf {row['vbf']:.3g} pts/s = {100 * row['vbf'] / bound:.0f} % of it")
+            others = ", ".join(f"{k} {v:.3g}" for k, v in ceilings.items() if k != limit)
+            print(f"    {name}: {b} B, ≈{f} flop, {q} div/sqrt per point → ceiling {bound:.3g} pts/s ({limit}; {others}); "
+                  f"vbf {row['vbf']:.3g} pts/s at {row['points']:.0e} = {100 * row['vbf'] / bound:.0f} % of it")
     # Linearity.
     r2 = [r for r in results[2]["rows"] if r["case"] == "random per-point" and r["points"] >= 1e5]
     g2 = [r for r in results[2]["rows"] if r["case"] == "structured grid"]

@@ -1,0 +1,178 @@
+//! The processor's compute ceilings for the roofline of benches/bench_sweep.py: how
+//! many vector fused multiply-adds, and how many vector divisions and square roots,
+//! it completes per second, with the instructions the sweep kernels use (AVX-512
+//! where the CPU has it, as `vbf_core::sweep` picks them), on 1 … THREADS threads.
+//!
+//!     cargo run --release -p vbf-core --example machine_peak -- [THREADS]
+//!
+//! prints one JSON object per thread count:
+//! `{"threads": 1, "isa": "avx512", "flops": …, "divsqrt": …}`, with `flops` in
+//! floating-point operations per second (a fused multiply-add counts 2) and `divsqrt`
+//! in divisions and square roots per second (per lane).
+//!
+//! Why not numba: its loops are compiled for 256-bit vectors and, written as a user
+//! writes them, reach a fraction of the multiply-add peak (16 dependent steps per
+//! element: 25 Gflop/s on one core of the development VM, 52 with contraction into
+//! fused multiply-adds, where this measures 104), so a roofline built on them put the
+//! ceiling below what the processor does. The chains here are independent (12
+//! accumulators of 8 lanes: more than the latency, 4 cycles, times the 2 units) and
+//! stay near 1, so that no subnormal number slows them down.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+const LANES: usize = 8;
+/// Independent multiply-add chains: the latency (4 cycles) times the units (2), and some.
+const FMA_CHAINS: usize = 12;
+/// Independent division and square-root chains.
+const DIV_CHAINS: usize = 8;
+
+/// `reps` steps x ← x·m + a on every lane of every chain; returns a sum so that the
+/// work is not optimised away.
+#[inline(always)]
+fn fma_steps(reps: usize) -> f64 {
+    let m = black_box(0.999_999_f64);
+    let a = black_box(1.0e-6_f64);
+    let mut acc = [[0.0f64; LANES]; FMA_CHAINS];
+    for (c, chain) in acc.iter_mut().enumerate() {
+        for (l, x) in chain.iter_mut().enumerate() {
+            *x = 1.0 + (c * LANES + l) as f64 * 1.0e-3;
+        }
+    }
+    for _ in 0..reps {
+        for chain in acc.iter_mut() {
+            for x in chain.iter_mut() {
+                *x = x.mul_add(m, a); // fixed point 1: the values stay normal
+            }
+        }
+    }
+    acc.iter().flatten().sum()
+}
+
+/// `reps` steps x ← √(q / x) (one division and one square root) on every lane of every chain.
+#[inline(always)]
+fn divsqrt_steps(reps: usize) -> f64 {
+    let q = black_box(1.000_000_1_f64);
+    let mut acc = [[0.0f64; LANES]; DIV_CHAINS];
+    for (c, chain) in acc.iter_mut().enumerate() {
+        for (l, x) in chain.iter_mut().enumerate() {
+            *x = 1.0 + (c * LANES + l) as f64 * 1.0e-3;
+        }
+    }
+    for _ in 0..reps {
+        for chain in acc.iter_mut() {
+            for x in chain.iter_mut() {
+                *x = (q / *x).sqrt(); // fixed point near 1
+            }
+        }
+    }
+    acc.iter().flatten().sum()
+}
+
+#[derive(Clone, Copy)]
+enum Isa {
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+    Baseline,
+}
+
+impl Isa {
+    /// The same choice as `vbf_core::sweep`'s kernels make.
+    fn detect() -> Isa {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if is_x86_feature_detected!("avx512f") && is_x86_feature_detected!("avx512dq") && is_x86_feature_detected!("avx512vl") {
+                return Isa::Avx512;
+            }
+            if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
+                return Isa::Avx2;
+            }
+        }
+        Isa::Baseline
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => "avx512",
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => "avx2",
+            Isa::Baseline => "baseline",
+        }
+    }
+
+    fn fma(self, reps: usize) -> f64 {
+        match self {
+            // SAFETY: `detect` returns these variants only when the CPU has the features.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => unsafe { fma_avx512(reps) },
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => unsafe { fma_avx2(reps) },
+            Isa::Baseline => fma_steps(reps),
+        }
+    }
+
+    fn divsqrt(self, reps: usize) -> f64 {
+        match self {
+            // SAFETY: as above.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => unsafe { divsqrt_avx512(reps) },
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => unsafe { divsqrt_avx2(reps) },
+            Isa::Baseline => divsqrt_steps(reps),
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+unsafe fn fma_avx512(reps: usize) -> f64 {
+    fma_steps(reps)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn fma_avx2(reps: usize) -> f64 {
+    fma_steps(reps)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+unsafe fn divsqrt_avx512(reps: usize) -> f64 {
+    divsqrt_steps(reps)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn divsqrt_avx2(reps: usize) -> f64 {
+    divsqrt_steps(reps)
+}
+
+/// Operations per second of `run(reps)` on `threads` threads at once (each `reps`
+/// steps of `ops_per_step` operations): the best of 5 runs.
+fn rate(threads: usize, reps: usize, ops_per_step: f64, run: impl Fn(usize) -> f64 + Sync) -> f64 {
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let t = Instant::now();
+        std::thread::scope(|s| {
+            for _ in 0..threads {
+                s.spawn(|| black_box(run(reps)));
+            }
+        });
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    threads as f64 * reps as f64 * ops_per_step / best
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let max_threads: usize = std::env::args().nth(1).map(|s| s.parse()).transpose()?.unwrap_or(1);
+    let isa = Isa::detect();
+    for threads in 1..=max_threads {
+        let flops = rate(threads, 100_000_000, (FMA_CHAINS * LANES * 2) as f64, |r| isa.fma(r));
+        let divsqrt = rate(threads, 1_000_000, (DIV_CHAINS * LANES * 2) as f64, |r| isa.divsqrt(r));
+        println!("{{\"threads\": {threads}, \"isa\": \"{}\", \"flops\": {flops:.4e}, \"divsqrt\": {divsqrt:.4e}}}", isa.name());
+    }
+    Ok(())
+}
