@@ -39,8 +39,8 @@ pub fn ellipse_axes_3d(d: &Vector3<C64>) -> (f64, f64) {
     let im = d.map(|c| c.im);
     let (srr, sii, sri) = (re.norm_squared(), im.norm_squared(), re.dot(&im));
     let a = (0.5 * (srr + sii) + (0.5 * (srr - sii)).hypot(sri)).sqrt();
-    if !(a > 0.0) {
-        return (0.0, 0.0);
+    if a == 0.0 {
+        return (0.0, 0.0); // no motion (a NaN displacement gives NaN axes)
     }
     (a, (re.cross(&im).norm() / a).min(a))
 }
@@ -112,6 +112,14 @@ pub fn around(twist: &Vector6<C64>, radius: f64, track_angle: f64, omega: f64, p
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn no_motion_is_a_point_and_nan_stays_nan() {
+        let zero = C64::new(0.0, 0.0);
+        assert_eq!(ellipse_axes_3d(&Vector3::new(zero, zero, zero)), (0.0, 0.0));
+        let (a, b) = ellipse_axes_3d(&Vector3::new(C64::new(f64::NAN, 0.0), zero, C64::new(1e-4, 0.0)));
+        assert!(a.is_nan() && b.is_nan(), "{a} {b}");
+    }
 
     #[test]
     fn a_pure_axial_twist_moves_every_azimuth_alike() {

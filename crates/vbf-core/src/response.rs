@@ -43,7 +43,8 @@ pub fn modes(inertia: &DMatrix<f64>, stiffness: &DMatrix<f64>) -> Result<Modes> 
     // N = L Lᵀ: the spread of L's diagonal bounds N's conditioning. Beyond ~1e13 the
     // reduced matrix L⁻¹KL⁻ᵀ is round-off, and its eigenvalues would be blamed on K.
     let (dmin, dmax) = l.diagonal().iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), d| (lo.min(d.abs()), hi.max(d.abs())));
-    if !(dmin * dmin > 1e-13 * dmax * dmax) {
+    let well_conditioned = dmin * dmin > 1e-13 * dmax * dmax; // false for NaN too
+    if !well_conditioned {
         return Err(VbfError::model(format!(
             "the inertia matrix is nearly singular (condition ≈ {:.1e}): is the radius of gyration about the tilt axes barely above the centre-of-mass height?",
             (dmax / dmin).powi(2)
@@ -56,7 +57,8 @@ pub fn modes(inertia: &DMatrix<f64>, stiffness: &DMatrix<f64>) -> Result<Modes> 
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&a, &b| eigen.eigenvalues[a].total_cmp(&eigen.eigenvalues[b]));
     let smallest = eigen.eigenvalues[order[0]];
-    if !(smallest > 1e-13 * largest) {
+    let positive_definite = smallest > 1e-13 * largest; // false for NaN too
+    if !positive_definite {
         let what = if smallest < -1e-13 * largest { "indefinite (an unstable mode)" } else { "singular (a rigid-body mode is free)" };
         return Err(VbfError::model(format!("the stiffness matrix is {what}: smallest eigenvalue {smallest:e} of {largest:e}")));
     }

@@ -1441,7 +1441,7 @@ mod tests {
     fn bad_calls_are_errors() {
         let a = [1.0, 2.0];
         let b = [1.0, 2.0, 3.0];
-        let mut x = vec![0.0; 2];
+        let mut x = [0.0; 2];
         let mut out = Outputs::none();
         out.values[0] = Some(&mut x[..]);
         let e = evaluate_points(&DEFAULT_VALUES, &[(index::MASS, &b)], out).unwrap_err().to_string();

@@ -56,7 +56,8 @@ impl Ellipse {
         let mean = 0.5 * (syy + szz);
         let half_difference = 0.5 * (syy - szz);
         let a = (mean + half_difference.hypot(syz)).sqrt();
-        if !(a > 0.0) {
+        if a == 0.0 {
+            // No motion. (A NaN displacement runs on and gives NaN axes.)
             return Ellipse { semi_major: 0.0, semi_minor: 0.0, tilt: 0.0, area: 0.0, eccentricity: 0.0, axis_ratio: 0.0 };
         }
         let b = (axes_product(dy, dz) / a).min(a);
@@ -100,6 +101,14 @@ pub fn hop(dy: C64, dz: C64, track_angle: f64, omega: f64) -> Hop {
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+
+    #[test]
+    fn no_motion_is_a_point_and_nan_stays_nan() {
+        let still = Ellipse::from_displacement(C64::new(0.0, 0.0), C64::new(0.0, 0.0));
+        assert_eq!((still.semi_major, still.semi_minor, still.tilt), (0.0, 0.0, 0.0));
+        let nan = Ellipse::from_displacement(C64::new(f64::NAN, 0.0), C64::new(1e-4, 0.0));
+        assert!(nan.semi_major.is_nan() && nan.semi_minor.is_nan(), "{nan:?}");
+    }
 
     fn brute_force(dy: C64, dz: C64) -> (f64, f64, f64) {
         let (mut rmax, mut rmin, mut tilt) = (0.0_f64, f64::INFINITY, 0.0);
