@@ -457,6 +457,15 @@ def measure(sizes_points, grid_sizes, numpy_max, threads, check):
             b = {name: out[o] for o, name in enumerate(OUTPUTS)} | {"valid": valid}
             err = agree({k: v.reshape(-1) for k, v in a.items()}, b, f"grid vbf vs numba ({n:.0e})")
         rows.append(dict(case="structured grid", points=n, threads=threads, vbf=n / t_vbf, numba=n / t_nb, numpy=math.nan, err=err))
+    # The same grids as a user gets them whole: vbf.grid returning an in-memory Dataset,
+    # and numba's kernel over the whole grid into fresh arrays. Both pay for new memory
+    # (113 B a point, zeroed by the operating system on first touch) as well.
+    for gn in [g for g in grid_sizes if g <= 1e7]:
+        axes = grid_axes(gn)
+        n = math.prod(len(a) for a in axes.values())
+        t_vbf, _ = best_time(lambda: vbf.grid(base, axes), 3)
+        t_nb, _ = best_time(lambda: g6(bvec, *axes.values(), np.empty((14, n)), np.empty(n, dtype=np.bool_)), 3 if n < 1e7 else 1)
+        rows.append(dict(case="structured grid, in memory", points=n, threads=threads, vbf=n / t_vbf, numba=n / t_nb, numpy=math.nan, err=math.nan))
     return rows
 
 
