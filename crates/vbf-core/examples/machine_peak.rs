@@ -27,13 +27,11 @@ const FMA_CHAINS: usize = 12;
 /// Independent division and square-root chains.
 const DIV_CHAINS: usize = 8;
 
-/// `reps` steps x ← x·m + a on every lane of every chain; returns a sum so that the
-/// work is not optimised away.
+/// `reps` steps of `step` on every lane of `C` independent chains started near 1;
+/// returns their sum, so that the work is not optimised away.
 #[inline(always)]
-fn fma_steps(reps: usize) -> f64 {
-    let m = black_box(0.999_999_f64);
-    let a = black_box(1.0e-6_f64);
-    let mut acc = [[0.0f64; LANES]; FMA_CHAINS];
+fn chains<const C: usize>(reps: usize, step: impl Fn(f64) -> f64) -> f64 {
+    let mut acc = [[0.0f64; LANES]; C];
     for (c, chain) in acc.iter_mut().enumerate() {
         for (l, x) in chain.iter_mut().enumerate() {
             *x = 1.0 + (c * LANES + l) as f64 * 1.0e-3;
@@ -42,31 +40,25 @@ fn fma_steps(reps: usize) -> f64 {
     for _ in 0..reps {
         for chain in acc.iter_mut() {
             for x in chain.iter_mut() {
-                *x = x.mul_add(m, a); // fixed point 1: the values stay normal
+                *x = step(*x);
             }
         }
     }
     acc.iter().flatten().sum()
 }
 
-/// `reps` steps x ← √(q / x) (one division and one square root) on every lane of every chain.
+/// x ← x·m + a: a fused multiply-add, fixed point 1 (the values stay normal).
+#[inline(always)]
+fn fma_steps(reps: usize) -> f64 {
+    let (m, a) = (black_box(0.999_999_f64), black_box(1.0e-6_f64));
+    chains::<FMA_CHAINS>(reps, |x| x.mul_add(m, a))
+}
+
+/// x ← √(q / x): a division and a square root, fixed point near 1.
 #[inline(always)]
 fn divsqrt_steps(reps: usize) -> f64 {
     let q = black_box(1.000_000_1_f64);
-    let mut acc = [[0.0f64; LANES]; DIV_CHAINS];
-    for (c, chain) in acc.iter_mut().enumerate() {
-        for (l, x) in chain.iter_mut().enumerate() {
-            *x = 1.0 + (c * LANES + l) as f64 * 1.0e-3;
-        }
-    }
-    for _ in 0..reps {
-        for chain in acc.iter_mut() {
-            for x in chain.iter_mut() {
-                *x = (q / *x).sqrt(); // fixed point near 1
-            }
-        }
-    }
-    acc.iter().flatten().sum()
+    chains::<DIV_CHAINS>(reps, |x| (q / x).sqrt())
 }
 
 #[derive(Clone, Copy)]
@@ -125,6 +117,10 @@ impl Isa {
         }
     }
 }
+
+// Each kernel compiled for each instruction set: the steps are `#[inline(always)]`, so
+// they are compiled into these functions with their features (a closure handed to one
+// generic `with_features(f)` is compiled on its own, without them, and runs scalar).
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
