@@ -310,14 +310,6 @@ def assert_same(ds, ref):
         np.testing.assert_array_equal(ds[k].values, ref[k].values)
 
 
-def test_in_memory_grid_variables_do_not_share_memory_however_allocated(monkeypatch, in_memory):
-    values = [in_memory[name].values for name in [*OUTPUTS, "valid"]]  # a small grid: rows of one block
-    assert all(v.flags.c_contiguous and v.flags.writeable for v in values)
-    assert not any(np.shares_memory(a, b) for i, a in enumerate(values) for b in values[i + 1 :])
-    monkeypatch.setattr(S, "_ONE_BLOCK_BYTES", 0)  # as a large grid: one array per output
-    assert_same(vbf.grid(BASE, AXES), in_memory)
-
-
 @pytest.mark.parametrize("suffix", [".zarr", ".nc"])
 def test_stores_equal_memory(tmp_path, in_memory, suffix):
     seen = []

@@ -403,22 +403,10 @@ def _coords(plan: _Plan) -> dict[str, Any]:
 # ---------------------------------------------------------------------------- writers
 
 
-#: Up to this size a grid's in-memory outputs are the rows of one block (below).
-_ONE_BLOCK_BYTES = 32 << 20
-
-
 class _MemoryWriter:
     def __init__(self, plan: _Plan) -> None:
         self.plan = plan
-        if len(plan.outputs) * plan.size * 8 <= _ONE_BLOCK_BYTES:
-            # As in `sweep`: glibc keeps a freed block of up to 32 MB for the next call,
-            # where it hands fourteen smaller arrays back to the operating system, which
-            # zeroes them again on first touch (10⁵ points: 3 ms a grid instead of 4–7).
-            # Above that it makes no difference, and separate arrays let a variable kept
-            # alone free the others.
-            self.data = dict(zip(plan.outputs, np.empty((len(plan.outputs), *plan.shape))))
-        else:
-            self.data = {name: np.empty(plan.shape) for name in plan.outputs}
+        self.data = {name: np.empty(plan.shape) for name in plan.outputs}
         self.data["valid"] = np.zeros(plan.shape, dtype=bool)
         self.done: set[tuple[int, ...]] = set()
 
