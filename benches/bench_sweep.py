@@ -493,7 +493,8 @@ def machine_peak(threads: int) -> dict[int, dict] | None:
     instructions vbf's kernels use by ``crates/vbf-core/examples/machine_peak.rs``
     (independent chains of vector fused multiply-adds; of divisions and square roots).
     numba cannot measure them: its loops are 256-bit and, written plainly, reach a
-    fifth of the multiply-add peak. None when cargo is not there."""
+    quarter of the multiply-add peak (25 of 104 Gflop/s on one core of the development
+    VM). None when cargo is not there."""
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     cmd = ["cargo", "run", "--release", "-q", "-p", "vbf-core", "--example", "machine_peak", "--", str(threads)]
     try:
