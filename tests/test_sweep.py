@@ -449,6 +449,10 @@ def test_cli_round_trip(spec, tmp_path, capsys):
         if suffix == ".csv":
             data = np.genfromtxt(out, delimiter=",", names=True)
             assert len(data) == 165
+            # Numbers as typed (the shortest text that reads back), not %.17g's 0.0030000000000000001.
+            lines = out.read_text().splitlines()
+            assert lines[1].startswith("0.003,2,90,") and lines[1].endswith(",1")
+            assert lines[-1].startswith("0.0065,4,110,nan,") and lines[-1].endswith(",0")
             np.testing.assert_array_equal(data["semi_major"].reshape(5, 3, 11), ref["semi_major"].values)
             np.testing.assert_array_equal(data["valid"].reshape(5, 3, 11).astype(bool), ref["valid"].values)
         else:

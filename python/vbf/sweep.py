@@ -568,19 +568,31 @@ class _NetcdfWriter:
 
 class _CsvWriter:
     """One row per point (the axes, then the outputs, then ``valid`` as 0/1), chunk by
-    chunk, into ``PATH.partial``, renamed at the end."""
+    chunk, into ``PATH.partial``, renamed at the end. Numbers are written as Python's
+    ``repr`` writes them, the shortest text that reads back to the same float: an axis
+    value typed as 0.0031 is written 0.0031, not ``%.17g``'s 0.0030999999999999999."""
+
+    #: Rows formatted at a time: bounds the Python strings alive at once (~60 B each).
+    ROWS = 16384
 
     def __init__(self, plan: _Plan, path: Path) -> None:
         self.plan, self.path, self.tmp = plan, path, _partial(path)
         self.done: set[tuple[int, ...]] = set()
+        # Each axis value formatted once; a row takes its axes' texts by index.
+        self.labels = [np.array([_csv_number(x) for x in a.tolist()], dtype=object) for a in plan.axes.values()]
         self.file = open(self.tmp, "w", encoding="utf-8", newline="")
         self.file.write(",".join([*plan.keys, *plan.outputs, "valid"]) + "\n")
 
     def write(self, cid: tuple[int, ...], slices: tuple[slice, ...], block: Mapping[str, NDArray[Any]]) -> None:
-        coords = np.meshgrid(*self.plan.sub_axes(slices), indexing="ij")
-        columns = [c.reshape(-1) for c in coords] + [block[n].reshape(-1) for n in self.plan.outputs]
-        columns.append(block["valid"].reshape(-1).astype(np.float64))
-        np.savetxt(self.file, np.column_stack(columns), delimiter=",", fmt="%.17g")
+        index = [i.reshape(-1) for i in np.meshgrid(*[np.arange(s.start, s.stop) for s in slices], indexing="ij")]
+        outputs = [block[n].reshape(-1) for n in self.plan.outputs]
+        valid = block["valid"].reshape(-1)
+        for r in range(0, valid.size, self.ROWS):
+            rows = slice(r, r + self.ROWS)
+            columns = [labels[i[rows]].tolist() for labels, i in zip(self.labels, index)]
+            columns += [list(map(repr, o[rows].tolist())) for o in outputs]
+            columns.append(np.where(valid[rows], "1", "0").tolist())
+            self.file.write("".join(",".join(row) + "\n" for row in zip(*columns)))
         self.done.add(cid)
 
     def finish(self) -> None:
@@ -589,6 +601,13 @@ class _CsvWriter:
 
     def abort(self) -> None:
         self.file.close()
+
+
+def _csv_number(x: float) -> str:
+    """``x`` as CSV text: the shortest that reads back to ``x``; whole numbers without
+    ".0" (a leaf count of 3 as ``3``)."""
+    text = repr(float(x))
+    return text[:-2] if text.endswith(".0") else text
 
 
 def _writer(plan: _Plan, store: Union[str, os.PathLike[str], None], resume: bool, csv: bool = False) -> Any:
@@ -1079,7 +1098,8 @@ def _run_spec(spec: Mapping[str, Any], out: Union[str, os.PathLike[str]], resume
     plan = _plan(spec["design"], spec["axes"], spec["outputs"], chunk if chunk is not None else spec["chunk"])
     missing = objective.needs() - set(plan.outputs)
     if missing:
-        raise ValueError(f"the objective needs the outputs {sorted(missing)}, which the spec leaves out")
+        raise ValueError(f"the objective needs the outputs {sorted(missing)}, which the spec leaves out: "
+                         "add them to its outputs (or leave outputs out for all)")
     _check_engine(engine, out)
     writer = _writer(plan, out, resume, csv=True)
     _, summary = _run(plan, writer, engine=engine, client=client, progress=progress, objective=objective)
