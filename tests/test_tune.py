@@ -196,7 +196,9 @@ def test_unreachable_targets_give_the_reachable_range() -> None:
         vbf.tune(DEFAULT, "springs.leaf.thickness", margin=0.5)
     message = str(info.value)
     assert message.startswith("springs.leaf.thickness: no value in [0.0004 m, 0.0045 m]")
-    assert "springs.leaf.spacing = 0.0045: must be ≥ springs.leaf.thickness" in message
+    # Why, in a value a person would type just past the edge, not the bisection's last
+    # midpoint (springs.leaf.thickness = 0.004500000000000297).
+    assert "springs.leaf.spacing = 0.0045: must be ≥ springs.leaf.thickness = 0.004501 (leaves cannot overlap)" in message
     assert "the working-mode margin ranges from -74.69 % to +24.7 %" in message
     assert "keep_gap" in message
     # The stated range is what the range's ends give.

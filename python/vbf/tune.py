@@ -349,7 +349,26 @@ def _edge(evaluate: _Evaluator, good: float, bad: float, reason: str) -> tuple[O
             bad, reason = mid, str(e)
     if state is None or state.value != good:
         state = None
+    # Say why in a value a person would type: the shortest decimal just past the edge
+    # (within 0.1 % of the last refused value) that is refused too, rather than the
+    # bisection's last midpoint ("thickness = 0.004501", not "= 0.004500000000000297").
+    for digits in range(1, 16):
+        past = _past(bad, good, digits)
+        if abs(past - bad) > 1e-3 * abs(bad):
+            continue
+        try:
+            evaluate(past)
+        except ValueError as e:
+            reason = str(e)
+            break
     return state, _Edge(good, reason)
+
+
+def _past(x: float, good: float, digits: int) -> float:
+    """``x`` rounded to ``digits`` significant digits away from ``good``."""
+    step = 10.0 ** (math.floor(math.log10(abs(x))) - digits + 1)
+    n = math.ceil(x / step) if x > good else math.floor(x / step)
+    return float(f"{n * step:.{digits}g}")
 
 
 def _scan(evaluate: _Evaluator, start: float, bounds: Optional[tuple[float, float]]) -> _Scan:
