@@ -287,6 +287,21 @@ def test_cli_off_axis_commands(tmp_path) -> None:
     assert main(["transmission", str(design)]) == 2
 
 
+def test_cli_tolerance_without_tolerances_says_so(tmp_path, capsys) -> None:
+    # Every sample would be the nominal design, and the report rounding noise.
+    from vbf.cli import main
+
+    design = tmp_path / "default.toml"
+    design.write_text(DEFAULT.to_toml())
+    assert main(["tolerance", str(design), "--samples", "20"]) == 2
+    assert f"vbf: error: {design}: no tolerance to draw from: add a [tolerances] table" in capsys.readouterr().err
+    design.write_text(DEFAULT.replace(**{"tolerances.radius.normal": 0.0}).to_toml())
+    assert main(["tolerance", str(design), "--samples", "20"]) == 2
+    design.write_text(DEFAULT.replace(**{"tolerances.radius.normal": 2e-4}).to_toml())
+    assert main(["tolerance", str(design), "--samples", "20", "--seed", "1"]) == 0
+    assert "Tolerance study: 20 samples, seed 1" in capsys.readouterr().out
+
+
 def test_a_free_rigid_body_mode_is_reported_not_computed() -> None:
     # Feet that barely resist sideways motion leave the base free to slide: the model is
     # singular, and says so rather than returning zero or NaN frequencies.

@@ -121,7 +121,14 @@ def _json(data: object) -> str:
 def _cmd_tolerance(args: argparse.Namespace) -> int:
     from .offaxis import tolerance
 
-    study = tolerance(_load(args.design), samples=args.samples, seed=args.seed, points=args.points)
+    design = _load(args.design)
+    if not any(k.startswith("tolerances.") and v != 0 for k, v in design.to_flat().items()):
+        # Every sample would be the nominal design: a report of rounding noise.
+        raise UsageError(
+            f"{args.design}: no tolerance to draw from: add a [tolerances] table, e.g. "
+            "leaf_thickness = { normal = 2.0e-5 } (m, standard deviation); docs/off-axis.md lists the keys"
+        )
+    study = tolerance(design, samples=args.samples, seed=args.seed, points=args.points)
     print(_json(study.summary()) if args.json else study.report())
     return 0
 
