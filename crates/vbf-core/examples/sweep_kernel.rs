@@ -7,6 +7,8 @@
 //!
 //! `VARYING_KEYS=k` in the environment varies only the first k of the 20 keys per
 //! point: the same arithmetic with fewer input streams, which measures their cost.
+//! `GAP_US=g` also times per-point calls made after g µs of the caller's own work (as
+//! a Python loop between calls), when the pool's workers may have gone to sleep.
 //!
 //! Used to compare kernel variants (benches/README.md, "tried this session"); the
 //! side-by-side comparison with numpy and numba is benches/bench_sweep.py.
@@ -65,6 +67,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         // (at 10⁴ points, 7 runs gave 1.8e7 points/s where 1000 give 2.7e7).
         let t = best_of((10_000_000 / n.max(1)).clamp(7, 2000), || evaluate_points(&DEFAULT_VALUES, &columns, outputs(&mut values, &mut valid)).expect("valid columns"));
         println!("per point, {n} points: {:.3e} points/s", n as f64 / t);
+        if let Some(gap) = std::env::var("GAP_US").ok().and_then(|s| s.parse::<u128>().ok()) {
+            let mut best = f64::INFINITY;
+            for _ in 0..500 {
+                let t0 = Instant::now();
+                while t0.elapsed().as_micros() < gap {}
+                let t = Instant::now();
+                evaluate_points(&DEFAULT_VALUES, &columns, outputs(&mut values, &mut valid)).expect("valid columns");
+                best = best.min(t.elapsed().as_secs_f64());
+            }
+            println!("  after a busy gap of {gap} us: {:.0} us", best * 1e6);
+        }
     }
     if only.as_deref() == Some("points") {
         return Ok(());

@@ -24,7 +24,8 @@
 //! fractional count, a non-finite value, …) or whose outputs overflow gets NaN outputs
 //! and `valid = false`; it never aborts the sweep.
 //!
-//! **Speed.** Points run in parallel (rayon) over contiguous jobs of [`JOB`] points,
+//! **Speed.** Points run in parallel (rayon; on the calling thread when the pool has
+//! one thread) over contiguous jobs of [`JOB`] points,
 //! and inside a job in blocks of [`LANES`] points whose arithmetic is branch-free and
 //! free of library calls (the elementary functions are the polynomial ones of
 //! [`fastmath`]), so the compiler vectorises it; the block code is compiled for AVX2
@@ -193,12 +194,31 @@ pub fn evaluate_points(base: &DesignValues, columns: &[(usize, &[f64])], out: Ou
     let job = points_per_job(n);
     let jobs = out.split(n, job);
     let features = Features::detect();
-    jobs.into_par_iter().enumerate().for_each(|(j, mut out)| {
+    run_jobs(jobs, |j, mut out| {
         let start = j * job;
         let len = job.min(n - start);
         features.run(PointsJob { base, columns, torsion, fixed_ok, start, len, out: &mut out });
     });
     Ok(())
+}
+
+/// Runs `run(j, job)` for every job: in the rayon pool, or on the calling thread when
+/// the pool has one thread or there is one job. Handing such work to a pool worker and
+/// waiting for it gains no parallelism but costs the hand-over both ways, and (likely)
+/// the worker's core has none of the inputs the caller has just written in its cache:
+/// on one thread a call of `vbf.sweep` took 112–140 → 62–78 µs at 10³ points and
+/// 434–536 → 354–389 µs at 10⁴ (the development VM, best of 3000 calls, three runs
+/// each, alternated). With more threads the caller stays out: taking part beside the
+/// pool's threads (rayon's `in_place_scope`, jobs handed out by a shared counter) was
+/// 5–25 % slower at 10⁵ points on two threads.
+fn run_jobs<T: Send>(jobs: Vec<T>, run: impl Fn(usize, T) + Sync) {
+    if rayon::current_num_threads() <= 1 || jobs.len() <= 1 {
+        for (j, job) in jobs.into_iter().enumerate() {
+            run(j, job);
+        }
+    } else {
+        jobs.into_par_iter().enumerate().for_each(|(j, job)| run(j, job));
+    }
 }
 
 /// Points per task of the per-point kernel: [`JOB`], or fewer for small sweeps so that
@@ -397,7 +417,7 @@ pub fn evaluate_grid(base: &DesignValues, axes: &[(usize, &[f64])], out: Outputs
     let plan = GridPlan::new(base, axes, &table);
     let features = Features::detect();
     let jobs = out.split(n, JOB);
-    jobs.into_par_iter().enumerate().for_each(|(j, mut out)| {
+    run_jobs(jobs, |j, mut out| {
         let start = j * JOB;
         let len = JOB.min(n - start);
         features.run(GridJob { base, plan: &plan, table: &table, start, len, out: &mut out });
@@ -433,7 +453,7 @@ impl AxialTable {
         let size: usize = lens.iter().product();
         let mut rows = vec![AxialRow::default(); size];
         let features = Features::detect();
-        rows.par_chunks_mut(JOB).enumerate().for_each(|(j, rows)| {
+        run_jobs(rows.chunks_mut(JOB).collect(), |j, rows| {
             features.run(TableJob { base, axes, positions: &positions, lens: &lens, torsion, fixed_ok, start: j * JOB, rows });
         });
         AxialTable { positions, rows }
@@ -1434,6 +1454,25 @@ mod tests {
             v.0[LEAF_THICKNESS] = t[p % t.len()];
             let r = reference_point(&v).unwrap();
             assert!(close(major[p], r[10], 1e-10, 0.0));
+        }
+    }
+
+    #[test]
+    fn every_job_runs_once_whatever_the_pool() {
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            for jobs in [0, 1, 2, 5, 100] {
+                use std::sync::atomic::{AtomicUsize, Ordering};
+                let counts: Vec<AtomicUsize> = (0..jobs).map(|_| AtomicUsize::new(0)).collect();
+                // From outside the pool (as Python calls) and from one of its threads.
+                let run = || run_jobs((0..jobs).map(|j| 10 * j).collect(), |j, job| {
+                    assert_eq!(job, 10 * j);
+                    counts[j].fetch_add(1, Ordering::Relaxed);
+                });
+                run();
+                pool.install(run);
+                assert!(counts.iter().all(|c| c.load(Ordering::Relaxed) == 2), "{threads} threads, {jobs} jobs");
+            }
         }
     }
 
