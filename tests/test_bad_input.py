@@ -42,6 +42,34 @@ def test_bad_values_name_key_and_value(key: str, value: object, message: str) ->
     assert str(info.value) == message
 
 
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        # Rust's check of design keys (a typo, a unit suffix left off, a stack's field).
+        (lambda: DEFAULT.replace(**{"bowl.mas": 12.0}), 'unknown key "bowl.mas" (did you mean "bowl.mass"?); valid keys: bowl.mass, '),
+        (lambda: DEFAULT.replace(**{"drive.frequency": 100.0}), 'unknown key "drive.frequency" (did you mean "drive.frequency_hz"?); valid'),
+        (lambda: DEFAULT.replace(**{"springs.stack[1].radiu": 0.2}), 'unknown key "springs.stack[1].radiu" (did you mean "springs.stack[1].radius"?)'),
+        # Python's checks of sweep parameters, outputs and tuned keys.
+        (lambda: vbf.sweep(DEFAULT, {"springs.leaf.thicknes": [0.004]}), "unknown parameter 'springs.leaf.thicknes' (did you mean 'springs.leaf.thickness'?); valid parameters: bowl.mass, "),
+        (lambda: vbf.sweep(DEFAULT, {"drive.frequency": [100.0]}), "unknown parameter 'drive.frequency' (did you mean 'drive.frequency_hz'?)"),
+        (lambda: vbf.sweep(DEFAULT, {"bowl.mass": [12.0]}, outputs=["semimajor"]), "unknown output 'semimajor' (did you mean 'semi_major'?); valid outputs: xi, "),
+        (lambda: vbf.tune(DEFAULT, "springs.leaf.cont", margin=0.1), "unknown key 'springs.leaf.cont' (did you mean 'springs.leaf.count'?); numeric keys: "),
+        # Nothing near: no guess.
+        (lambda: DEFAULT.replace(**{"bowl.colour": 1.0}), 'unknown key "bowl.colour"; valid keys: '),
+        (lambda: vbf.sweep(DEFAULT, {"bowl.colour": [1.0]}), "unknown parameter 'bowl.colour'; valid parameters: "),
+    ],
+)
+def test_unknown_names_suggest_the_name_meant(call, message) -> None:
+    with pytest.raises(ValueError) as info:
+        call()
+    assert message in str(info.value)
+
+
+def test_design_lookup_of_an_unknown_key_suggests_the_name_meant() -> None:
+    with pytest.raises(KeyError, match=r"unknown key 'bowl.mas' \(did you mean 'bowl.mass'\?\); valid keys: "):
+        DEFAULT["bowl.mas"]
+
+
 def test_unknown_and_missing_keys() -> None:
     with pytest.raises(ValueError, match=r'unknown key "bowl.colour"; valid keys: bowl.mass, '):
         DEFAULT.replace(**{"bowl.colour": 1.0})

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import re
 import sys
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any, Union
 
@@ -142,7 +142,7 @@ class Design(Mapping[str, Value]):
         try:
             return self._values[key]
         except KeyError:
-            raise KeyError(f"unknown key {key!r}; valid keys: {', '.join(KEY_NAMES)}") from None
+            raise KeyError(f"unknown key {key!r}{_did_you_mean(key, KEY_NAMES)}; valid keys: {', '.join(KEY_NAMES)}") from None
 
     def __iter__(self) -> Iterator[str]:
         return iter(self._values)
@@ -195,6 +195,35 @@ class Design(Mapping[str, Value]):
         width = max(len(k) for k in self._values)
         rows = [f"  {k:<{width}}  {_toml_value(v):>14}  {_unit(k)}" for k, v in self._values.items()]
         return "Design(\n" + "\n".join(rows) + "\n)"
+
+
+def _did_you_mean(name: Any, valid: Iterable[str]) -> str:
+    """`` (did you mean 'x'?)`` for the valid name a user most likely meant, else "":
+    the one that is ``name`` with a unit suffix (``drive.frequency`` →
+    ``drive.frequency_hz``), else the one nearest within two edits and a quarter of its
+    length (``bowl.mas`` → ``bowl.mass``), when exactly one is nearest: the rule of
+    ``did_you_mean`` in ``crates/vbf-core/src/error.rs`` (which also reads the patterns
+    of its key list), for the names Python checks."""
+    if not isinstance(name, str):
+        return ""
+    valid = list(valid)
+    with_suffix = [v for v in valid if v.startswith(name + "_")]
+    if len(with_suffix) == 1:
+        return f" (did you mean {with_suffix[0]!r}?)"
+    near = [(d, v) for v in valid if 0 < (d := _edit_distance(name, v)) <= 2 and 4 * d <= len(name)]
+    best = min((d for d, _ in near), default=None)
+    meant = [v for d, v in near if d == best]
+    return f" (did you mean {meant[0]!r}?)" if len(meant) == 1 else ""
+
+
+def _edit_distance(a: str, b: str) -> int:
+    """Levenshtein distance: insertions, deletions and substitutions."""
+    row = list(range(len(b) + 1))
+    for i, ca in enumerate(a, 1):
+        diagonal, row[0] = row[0], i
+        for j, cb in enumerate(b, 1):
+            diagonal, row[j] = row[j], min(diagonal + (ca != cb), row[j - 1] + 1, row[j] + 1)
+    return row[-1]
 
 
 _ERROR_KEY = re.compile(r"^(?P<key>[\w.\[\]]+) = ")

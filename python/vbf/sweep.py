@@ -39,7 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .design import KEYS, Design
+from .design import KEYS, Design, _did_you_mean
 
 __all__ = ["OUTPUTS", "PARAMETERS", "grid", "sweep", "why_invalid"]
 
@@ -77,6 +77,7 @@ def _check_parameter(name: Any) -> str:
             why = " (a choice, not a number: set it on the design)"
         elif name in _KEY_INFO:
             why = " (the [part] table does not enter the sweep's outputs)"
+        why = why or _did_you_mean(name, PARAMETERS)
         raise ValueError(f"unknown parameter {name!r}{why}; valid parameters: {', '.join(PARAMETERS)}")
     return name
 
@@ -89,7 +90,7 @@ def _check_outputs(outputs: Sequence[str] | str | None) -> list[str]:
     names = list(outputs)
     for o in names:
         if not isinstance(o, str) or o not in _OUTPUT_INFO:
-            raise ValueError(f"unknown output {o!r}; valid outputs: {', '.join(OUTPUTS)}")
+            raise ValueError(f"unknown output {o!r}{_did_you_mean(o, OUTPUTS)}; valid outputs: {', '.join(OUTPUTS)}")
     wanted = set(names)
     return [o for o in OUTPUTS if o in wanted]  # core order, no duplicates
 
@@ -1004,7 +1005,7 @@ def parse_objective(text: str | None = None, where: Sequence[str] = (), top: int
         else:
             raise ValueError(f"--objective {text!r}: use margin=TARGET, max:OUTPUT or min:OUTPUT")
     if output is not None and output not in OUTPUTS:
-        raise ValueError(f"objective: unknown output {output!r}; valid outputs: {', '.join(OUTPUTS)}")
+        raise ValueError(f"objective: unknown output {output!r}{_did_you_mean(output, OUTPUTS)}; valid outputs: {', '.join(OUTPUTS)}")
     ranges: dict[str, tuple[float, float]] = {}
     spec_where = spec.get("where", {})
     if not isinstance(spec_where, Mapping):
@@ -1021,7 +1022,7 @@ def parse_objective(text: str | None = None, where: Sequence[str] = (), top: int
         ranges[name.strip()] = (_number(f"--where {name}", lo), _number(f"--where {name}", hi))
     for name in ranges:
         if name not in OUTPUTS:
-            raise ValueError(f"objective: unknown output {name!r} in where; valid outputs: {', '.join(OUTPUTS)}")
+            raise ValueError(f"objective: unknown output {name!r} in where{_did_you_mean(name, OUTPUTS)}; valid outputs: {', '.join(OUTPUTS)}")
     top = spec.get("top", 5) if top is None else top
     if isinstance(top, bool) or not isinstance(top, int) or top < 1:
         raise ValueError(f"objective top = {top!r}: must be an integer ≥ 1")

@@ -30,7 +30,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Optional, Sequence, Union
 
-from .design import KEYS, Design
+from .design import KEYS, Design, _did_you_mean
 from .model import analyze
 
 __all__ = [
@@ -78,7 +78,7 @@ def _check_key(design: Design, key: Any, purpose: str = "tuned") -> dict[str, An
     """The key's description, or a ValueError naming the key and the valid ones."""
     valid = ", ".join(numeric_keys(design))
     if not isinstance(key, str) or key not in _KEY_BY_NAME:
-        raise ValueError(f"unknown key {key!r}; numeric keys: {valid}")
+        raise ValueError(f"unknown key {key!r}{_did_you_mean(key, numeric_keys(design))}; numeric keys: {valid}")
     info = _KEY_BY_NAME[key]
     if info["kind"] == "choice":
         choices = ", ".join(f'"{c}"' for c in info["choices"])

@@ -44,7 +44,11 @@ impl fmt::Display for VbfError {
             }
             VbfError::MissingKey { key } => write!(f, "{key} is required but missing"),
             VbfError::UnknownKey { key, valid } => {
-                write!(f, "unknown key {key:?}; valid keys: {}", valid.join(", "))
+                write!(f, "unknown key {key:?}")?;
+                if let Some(meant) = did_you_mean(key, valid) {
+                    write!(f, " (did you mean {meant:?}?)")?;
+                }
+                write!(f, "; valid keys: {}", valid.join(", "))
             }
             VbfError::Shape { name, message } => write!(f, "{name}: {message}"),
             VbfError::Model { message } => write!(f, "{message}"),
@@ -53,6 +57,74 @@ impl fmt::Display for VbfError {
 }
 
 impl std::error::Error for VbfError {}
+
+/// The valid name a user most likely meant by `name`: the one that is `name` with a
+/// unit suffix (`drive.frequency` → `drive.frequency_hz`), else the one nearest within
+/// two edits and a quarter of its length (`bowl.mas` → `bowl.mass`), when exactly one
+/// is nearest. The list's patterns count as their instances: `springs.stack[i].radius`
+/// matches `springs.stack[2].radiu`, and `tolerances.radius.normal|uniform` stands for
+/// both names. `python/vbf/design.py` has the same rule for the names Python checks.
+pub fn did_you_mean(name: &str, valid: &[String]) -> Option<String> {
+    // A stack index as the list writes it, to put back in the suggestion.
+    let (pattern, index) = match (name.find("springs.stack["), name.find(']')) {
+        (Some(0), Some(close)) if close > 14 && name[14..close].bytes().all(|b| b.is_ascii_digit()) => {
+            (format!("springs.stack[i]{}", &name[close + 1..]), Some(&name[14..close]))
+        }
+        _ => (name.to_string(), None),
+    };
+    let candidates: Vec<String> = valid
+        .iter()
+        .flat_map(|v| match v.rsplit_once('.') {
+            Some((stem, last)) if last.contains('|') => last.split('|').map(|alt| format!("{stem}.{alt}")).collect(),
+            _ => vec![v.clone()],
+        })
+        .collect();
+    let restore = |c: &String| match index {
+        Some(i) => c.replace("[i]", &format!("[{i}]")),
+        None => c.clone(),
+    };
+    let with_suffix: Vec<&String> = candidates.iter().filter(|c| c.len() > pattern.len() && c.starts_with(&pattern) && c[pattern.len()..].starts_with('_')).collect();
+    if let [only] = with_suffix[..] {
+        return Some(restore(only));
+    }
+    let length = pattern.chars().count();
+    let mut best: Option<(usize, &String)> = None;
+    let mut tied = false;
+    for c in &candidates {
+        let d = edit_distance(&pattern, c);
+        if d == 0 || d > 2 || 4 * d > length {
+            continue;
+        }
+        match best {
+            Some((b, _)) if d > b => {}
+            Some((b, _)) if d == b => tied = true,
+            _ => {
+                best = Some((d, c));
+                tied = false;
+            }
+        }
+    }
+    match best {
+        Some((_, c)) if !tied => Some(restore(c)),
+        _ => None,
+    }
+}
+
+/// Levenshtein distance (insertions, deletions, substitutions) between two strings.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let next = (diagonal + usize::from(ca != cb)).min(row[j] + 1).min(row[j + 1] + 1);
+            diagonal = row[j + 1];
+            row[j + 1] = next;
+        }
+    }
+    row[b.len()]
+}
 
 /// A value as the user would have typed it: whole numbers without a trailing ".0",
 /// others in their shortest round-trip form.
@@ -100,4 +172,47 @@ pub fn require_count(key: &str, value: f64, minimum: usize) -> Result<usize> {
         return Err(VbfError::invalid(key, value, "must be an integer ≤ 1000000"));
     }
     Ok(value as usize)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(list: &[&str]) -> Vec<String> {
+        list.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn unknown_keys_suggest_the_name_meant() {
+        let valid = names(&[
+            "bowl.mass", "bowl.radius_of_gyration", "bowl.radius_of_gyration_tilt", "springs.incline_deg", "drive.frequency_hz",
+            "springs.stack[i].radius", "tolerances.radius.normal|uniform", "xi", "u",
+        ]);
+        let cases = [
+            ("bowl.mas", Some("bowl.mass")),
+            ("bowl.radius_of_gyratio", Some("bowl.radius_of_gyration")),
+            ("drive.frequency", Some("drive.frequency_hz")),
+            ("springs.incline", Some("springs.incline_deg")),
+            ("springs.stack[2].radiu", Some("springs.stack[2].radius")),
+            ("tolerances.radius.uniorm", Some("tolerances.radius.uniform")),
+            ("bowl.colour", None),
+            ("x", None),
+            ("springs.stack[].radiu", Some("springs.stack[i].radius")), // the pattern itself
+        ];
+        for (name, meant) in cases {
+            assert_eq!(did_you_mean(name, &valid).as_deref(), meant, "{name}");
+        }
+        // Two equally near: no guess.
+        assert_eq!(did_you_mean("ab", &names(&["abc", "abd"])), None);
+        let e = VbfError::UnknownKey { key: "bowl.mas".into(), valid: names(&["bowl.mass", "bowl.com_height"]) };
+        assert_eq!(e.to_string(), "unknown key \"bowl.mas\" (did you mean \"bowl.mass\"?); valid keys: bowl.mass, bowl.com_height");
+    }
+
+    #[test]
+    fn edit_distances() {
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+        assert_eq!(edit_distance("", "abc"), 3);
+        assert_eq!(edit_distance("θz", "θ"), 1);
+        assert_eq!(edit_distance("same", "same"), 0);
+    }
 }
