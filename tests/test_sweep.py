@@ -320,6 +320,25 @@ def test_stores_equal_memory(tmp_path, in_memory, suffix):
     assert sorted(p.name for p in tmp_path.iterdir()) == [f"g{suffix}"]
 
 
+def test_a_grid_too_large_for_memory_is_refused_before_any_work(tmp_path, monkeypatch):
+    # 162 points × (14 outputs × 8 B + 1 B) = 18306 B.
+    assert S._available_memory() > 2**20
+    calls = []
+    monkeypatch.setattr(S, "_evaluate", lambda *a: calls.append(a))
+    monkeypatch.setattr(S, "_available_memory", lambda: 18305)
+    with pytest.raises(MemoryError, match=r"the grid's 162 points need 0.0 GiB in memory for 14 outputs and valid, "
+                                          r"more than the 0.0 GiB available: stream it to a store \(store='grid.zarr'"):
+        vbf.grid(BASE, AXES)
+    assert calls == []
+    # Fewer outputs fit; so does a store, which holds one chunk at a time.
+    monkeypatch.undo()
+    monkeypatch.setattr(S, "_available_memory", lambda: 18305)
+    assert vbf.grid(BASE, AXES, outputs=["semi_major"])["semi_major"].shape == (6, 3, 9)
+    assert vbf.grid(BASE, AXES, store=tmp_path / "g.zarr")["valid"].shape == (6, 3, 9)
+    monkeypatch.setattr(S, "_available_memory", lambda: None)  # where it cannot be read: no check
+    assert vbf.grid(BASE, AXES)["valid"].shape == (6, 3, 9)
+
+
 def interrupt_after(chunks):
     calls = []
 

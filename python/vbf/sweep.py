@@ -404,8 +404,34 @@ def _coords(plan: _Plan) -> dict[str, Any]:
 # ---------------------------------------------------------------------------- writers
 
 
+def _available_memory() -> int | None:
+    """Bytes of memory the system can give without swapping (Linux's MemAvailable;
+    free pages elsewhere), or None where neither can be read."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
 class _MemoryWriter:
     def __init__(self, plan: _Plan) -> None:
+        # Refuse before any work a grid whose outputs cannot fit: the operating system
+        # would hand out the memory lazily and then swap or kill the process mid-run.
+        need = math.prod(plan.shape) * (8 * len(plan.outputs) + 1)
+        available = _available_memory()
+        if available is not None and need > available:
+            raise MemoryError(
+                f"the grid's {math.prod(plan.shape)} points need {need / 2**30:.1f} GiB in memory for "
+                f"{len(plan.outputs)} outputs and valid, more than the {available / 2**30:.1f} GiB available: "
+                "stream it to a store (store='grid.zarr', or vbf sweep), ask for fewer outputs, or make it smaller"
+            )
         self.plan = plan
         self.data = {name: np.empty(plan.shape) for name in plan.outputs}
         self.data["valid"] = np.zeros(plan.shape, dtype=bool)
