@@ -339,6 +339,19 @@ def test_a_grid_too_large_for_memory_is_refused_before_any_work(tmp_path, monkey
     assert vbf.grid(BASE, AXES)["valid"].shape == (6, 3, 9)
 
 
+def test_a_sweep_too_large_for_memory_is_refused_before_any_work(monkeypatch):
+    # (10⁵, 1) × (1, 10⁵): 10¹⁰ points, 1.2 TiB of outputs and broadcast columns.
+    monkeypatch.setattr(S, "_available_memory", lambda: 2**34)
+    a, b = np.full((100_000, 1), 0.004), np.full((1, 100_000), 12.0)
+    with pytest.raises(MemoryError, match=r"the sweep's 10000000000 points need 1201.4 GiB in memory \(2 broadcast parameters, "
+                                          r"14 fresh outputs\), more than the 16.0 GiB available: sweep fewer points"):
+        vbf.sweep(BASE, {"springs.leaf.thickness": a, "bowl.mass": b})
+    with pytest.raises(MemoryError, match=r"need 149.0 GiB in memory \(2 broadcast parameters, 0 fresh outputs\)"):
+        vbf.sweep(BASE, {"springs.leaf.thickness": a, "bowl.mass": b}, out={})
+    small = vbf.sweep(BASE, {"springs.leaf.thickness": a[:10], "bowl.mass": b[:, :10]})  # 1.1 kB: no check
+    assert small["valid"].shape == (10, 10)
+
+
 def interrupt_after(chunks):
     calls = []
 

@@ -163,6 +163,21 @@ def _check_out(out: Mapping[str, Any], names: list[str], shape: tuple[int, ...])
     return flat
 
 
+def _check_memory(n: int, expanded: int, outputs: int) -> None:
+    """MemoryError unless ``expanded`` broadcast columns and ``outputs`` fresh outputs
+    (and ``valid``) of ``n`` points fit in the memory available: refused before any work
+    rather than swapping or being killed halfway (parameters of shapes (10⁵, 1) and
+    (1, 10⁵) broadcast to 10¹⁰ points)."""
+    need = n * (8 * (expanded + outputs) + (outputs > 0))
+    available = _available_memory()
+    if available is not None and need > available:
+        raise MemoryError(
+            f"the sweep's {n} points need {need / 2**30:.1f} GiB in memory ({expanded} broadcast parameters, "
+            f"{outputs} fresh outputs), more than the {available / 2**30:.1f} GiB available: sweep fewer points at a time, "
+            "or a grid streamed to a store (vbf.grid(..., store='grid.zarr'))"
+        )
+
+
 # ---------------------------------------------------------------------------- sweep
 
 
@@ -212,6 +227,8 @@ def sweep(
     arrays = {_check_parameter(k): _numeric(k, v) for k, v in params.items()}
     shape = _broadcast_shape(arrays)
     n = math.prod(shape)
+    if n * 8 * (len(arrays) + len(names) + 1) >= 2**30:  # at most this much new memory
+        _check_memory(n, sum(a.size != 1 and a.shape != shape for a in arrays.values()), 0 if out is not None else len(names))
     keys, columns = [], []
     for k, a in arrays.items():
         if a.size == 1:
