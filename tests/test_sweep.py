@@ -326,7 +326,7 @@ def test_a_grid_too_large_for_memory_is_refused_before_any_work(tmp_path, monkey
     calls = []
     monkeypatch.setattr(S, "_evaluate", lambda *a: calls.append(a))
     monkeypatch.setattr(S, "_available_memory", lambda: 18305)
-    with pytest.raises(MemoryError, match=r"the grid's 162 points need 0.0 GiB in memory for 14 outputs and valid, "
+    with pytest.raises(MemoryError, match=r"the grid's 162 points \(14 outputs and valid\) need 0.0 GiB in memory, "
                                           r"more than the 0.0 GiB available: stream it to a store \(store='grid.zarr'"):
         vbf.grid(BASE, AXES)
     assert calls == []
@@ -343,10 +343,10 @@ def test_a_sweep_too_large_for_memory_is_refused_before_any_work(monkeypatch):
     # (10⁵, 1) × (1, 10⁵): 10¹⁰ points, 1.2 TiB of outputs and broadcast columns.
     monkeypatch.setattr(S, "_available_memory", lambda: 2**34)
     a, b = np.full((100_000, 1), 0.004), np.full((1, 100_000), 12.0)
-    with pytest.raises(MemoryError, match=r"the sweep's 10000000000 points need 1201.4 GiB in memory \(2 broadcast parameters, "
-                                          r"14 fresh outputs\), more than the 16.0 GiB available: sweep fewer points"):
+    with pytest.raises(MemoryError, match=r"the sweep's 10000000000 points \(2 broadcast parameters, 14 fresh outputs\) need 1201.4 GiB in memory, "
+                                          r"more than the 16.0 GiB available: sweep fewer points"):
         vbf.sweep(BASE, {"springs.leaf.thickness": a, "bowl.mass": b})
-    with pytest.raises(MemoryError, match=r"need 149.0 GiB in memory \(2 broadcast parameters, 0 fresh outputs\)"):
+    with pytest.raises(MemoryError, match=r"\(2 broadcast parameters, 0 fresh outputs\) need 149.0 GiB in memory"):
         vbf.sweep(BASE, {"springs.leaf.thickness": a, "bowl.mass": b}, out={})
     small = vbf.sweep(BASE, {"springs.leaf.thickness": a[:10], "bowl.mass": b[:, :10]})  # 1.1 kB: no check
     assert small["valid"].shape == (10, 10)

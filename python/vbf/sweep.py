@@ -163,19 +163,29 @@ def _check_out(out: Mapping[str, Any], names: list[str], shape: tuple[int, ...])
     return flat
 
 
-def _check_memory(n: int, expanded: int, outputs: int) -> None:
-    """MemoryError unless ``expanded`` broadcast columns and ``outputs`` fresh outputs
-    (and ``valid``) of ``n`` points fit in the memory available: refused before any work
-    rather than swapping or being killed halfway (parameters of shapes (10⁵, 1) and
-    (1, 10⁵) broadcast to 10¹⁰ points)."""
-    need = n * (8 * (expanded + outputs) + (outputs > 0))
+def _available_memory() -> int | None:
+    """Bytes of memory the system can give without swapping (Linux's MemAvailable;
+    free pages elsewhere), or None where neither can be read."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _require_memory(need: int, what: str, remedy: str) -> None:
+    """MemoryError, before any work, when ``need`` bytes of new memory are more than
+    the system has available: the operating system would hand them out lazily, and then
+    swap or kill the process halfway through."""
     available = _available_memory()
     if available is not None and need > available:
-        raise MemoryError(
-            f"the sweep's {n} points need {need / 2**30:.1f} GiB in memory ({expanded} broadcast parameters, "
-            f"{outputs} fresh outputs), more than the {available / 2**30:.1f} GiB available: sweep fewer points at a time, "
-            "or a grid streamed to a store (vbf.grid(..., store='grid.zarr'))"
-        )
+        raise MemoryError(f"{what} need {need / 2**30:.1f} GiB in memory, more than the {available / 2**30:.1f} GiB available: {remedy}")
 
 
 # ---------------------------------------------------------------------------- sweep
@@ -227,8 +237,11 @@ def sweep(
     arrays = {_check_parameter(k): _numeric(k, v) for k, v in params.items()}
     shape = _broadcast_shape(arrays)
     n = math.prod(shape)
-    if n * 8 * (len(arrays) + len(names) + 1) >= 2**30:  # at most this much new memory
-        _check_memory(n, sum(a.size != 1 and a.shape != shape for a in arrays.values()), 0 if out is not None else len(names))
+    if n * 8 * (len(arrays) + len(names) + 1) >= 2**30:  # at most this much new memory; below, no check
+        # Parameters of shapes (10⁵, 1) and (1, 10⁵) broadcast to 10¹⁰ points.
+        expanded, fresh = sum(a.size != 1 and a.shape != shape for a in arrays.values()), 0 if out is not None else len(names)
+        _require_memory(n * (8 * (expanded + fresh) + (fresh > 0)), f"the sweep's {n} points ({expanded} broadcast parameters, {fresh} fresh outputs)",
+                        "sweep fewer points at a time, or a grid streamed to a store (vbf.grid(..., store='grid.zarr'))")
     keys, columns = [], []
     for k, a in arrays.items():
         if a.size == 1:
@@ -421,34 +434,11 @@ def _coords(plan: _Plan) -> dict[str, Any]:
 # ---------------------------------------------------------------------------- writers
 
 
-def _available_memory() -> int | None:
-    """Bytes of memory the system can give without swapping (Linux's MemAvailable;
-    free pages elsewhere), or None where neither can be read."""
-    try:
-        with open("/proc/meminfo", encoding="ascii") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):
-        return None
-
-
 class _MemoryWriter:
     def __init__(self, plan: _Plan) -> None:
-        # Refuse before any work a grid whose outputs cannot fit: the operating system
-        # would hand out the memory lazily and then swap or kill the process mid-run.
-        need = math.prod(plan.shape) * (8 * len(plan.outputs) + 1)
-        available = _available_memory()
-        if available is not None and need > available:
-            raise MemoryError(
-                f"the grid's {math.prod(plan.shape)} points need {need / 2**30:.1f} GiB in memory for "
-                f"{len(plan.outputs)} outputs and valid, more than the {available / 2**30:.1f} GiB available: "
-                "stream it to a store (store='grid.zarr', or vbf sweep), ask for fewer outputs, or make it smaller"
-            )
+        n = math.prod(plan.shape)
+        _require_memory(n * (8 * len(plan.outputs) + 1), f"the grid's {n} points ({len(plan.outputs)} outputs and valid)",
+                        "stream it to a store (store='grid.zarr', or vbf sweep), ask for fewer outputs, or make it smaller")
         self.plan = plan
         self.data = {name: np.empty(plan.shape) for name in plan.outputs}
         self.data["valid"] = np.zeros(plan.shape, dtype=bool)
