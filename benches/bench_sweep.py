@@ -445,9 +445,10 @@ def measure(sizes_points, grid_sizes, numpy_max, threads, check):
             for _, sub in chunks:
                 g6(bvec, *sub, nb_out, nb_valid)
 
-        reps = 3 if n <= 1e7 else 1
+        # The same number of runs for both (numba's 10⁸-point grid takes 8–16 s a run).
+        reps = 3 if n <= 1e7 else 2
         t_vbf, _ = best_time(run_vbf, reps)
-        t_nb, _ = best_time(run_numba, reps if n < 1e7 else 1)
+        t_nb, _ = best_time(run_numba, reps)
         err = math.nan
         if check and n <= 1e6:
             full = {name: np.empty(n) for name in OUTPUTS} | {"valid": np.empty(n, dtype=bool)}
@@ -464,7 +465,7 @@ def measure(sizes_points, grid_sizes, numpy_max, threads, check):
         axes = grid_axes(gn)
         n = math.prod(len(a) for a in axes.values())
         t_vbf, _ = best_time(lambda: vbf.grid(base, axes), 3)
-        t_nb, _ = best_time(lambda: g6(bvec, *axes.values(), np.empty((14, n)), np.empty(n, dtype=np.bool_)), 3 if n < 1e7 else 1)
+        t_nb, _ = best_time(lambda: g6(bvec, *axes.values(), np.empty((14, n)), np.empty(n, dtype=np.bool_)), 3)
         rows.append(dict(case="structured grid, in memory", points=n, threads=threads, vbf=n / t_vbf, numba=n / t_nb, numpy=math.nan, err=math.nan))
     return rows
 
