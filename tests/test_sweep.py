@@ -322,7 +322,8 @@ def test_stores_equal_memory(tmp_path, in_memory, suffix):
 
 def test_a_grid_too_large_for_memory_is_refused_before_any_work(tmp_path, monkeypatch):
     # 162 points × (14 outputs × 8 B + 1 B) = 18306 B.
-    assert S._available_memory() > 2**20
+    available = S._available_memory()
+    assert available is None or available > 2**20  # None where it cannot be read (then no check)
     calls = []
     monkeypatch.setattr(S, "_evaluate", lambda *a: calls.append(a))
     monkeypatch.setattr(S, "_available_memory", lambda: 18305)
@@ -337,6 +338,25 @@ def test_a_grid_too_large_for_memory_is_refused_before_any_work(tmp_path, monkey
     assert vbf.grid(BASE, AXES, store=tmp_path / "g.zarr")["valid"].shape == (6, 3, 9)
     monkeypatch.setattr(S, "_available_memory", lambda: None)  # where it cannot be read: no check
     assert vbf.grid(BASE, AXES)["valid"].shape == (6, 3, 9)
+
+
+def test_a_containers_memory_limit_counts(tmp_path):
+    # cgroup v2 (one unified hierarchy) and v1 (a memory controller of its own).
+    v2 = tmp_path / "v2"
+    (v2 / "box").mkdir(parents=True)
+    (v2 / "box" / "memory.max").write_text("4294967296\n")
+    (v2 / "box" / "memory.current").write_text("1073741824\n")
+    (tmp_path / "cgroup2").write_text("0::/box\n")
+    assert S._cgroup_headroom(str(tmp_path / "cgroup2"), str(v2)) == 3 * 2**30
+    (v2 / "box" / "memory.max").write_text("max\n")
+    assert S._cgroup_headroom(str(tmp_path / "cgroup2"), str(v2)) is None
+    v1 = tmp_path / "v1"
+    (v1 / "memory" / "job").mkdir(parents=True)
+    (v1 / "memory" / "job" / "memory.limit_in_bytes").write_text("2147483648\n")
+    (v1 / "memory" / "job" / "memory.usage_in_bytes").write_text("3221225472\n")  # over: none left
+    (tmp_path / "cgroup1").write_text("9:name=systemd:/\n4:memory:/job\n1:cpu:/\n")
+    assert S._cgroup_headroom(str(tmp_path / "cgroup1"), str(v1)) == 0
+    assert S._cgroup_headroom(str(tmp_path / "missing"), str(v1)) is None
 
 
 def test_a_sweep_too_large_for_memory_is_refused_before_any_work(monkeypatch):

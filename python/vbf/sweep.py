@@ -164,19 +164,53 @@ def _check_out(out: Mapping[str, Any], names: list[str], shape: tuple[int, ...])
 
 
 def _available_memory() -> int | None:
-    """Bytes of memory the system can give without swapping (Linux's MemAvailable;
-    free pages elsewhere), or None where neither can be read."""
+    """Bytes of memory the process can have without swapping: Linux's MemAvailable (free
+    pages elsewhere), or less under a container's memory limit; None where nothing can
+    be read."""
+    system = None
     try:
         with open("/proc/meminfo", encoding="ascii") as f:
             for line in f:
                 if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
+                    system = int(line.split()[1]) * 1024
+                    break
     except (OSError, ValueError, IndexError):
         pass
+    if system is None:
+        try:
+            system = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+        except (ValueError, OSError, AttributeError):
+            pass
+    limits = [x for x in (system, _cgroup_headroom()) if x is not None]
+    return min(limits) if limits else None
+
+
+def _cgroup_headroom(proc: str = "/proc/self/cgroup", root: str = "/sys/fs/cgroup") -> int | None:
+    """Bytes left under the memory limit of this process's cgroup (a container's limit,
+    which MemAvailable does not see), cgroup v2 or v1; None without a limit or a cgroup."""
     try:
-        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):
+        with open(proc, encoding="ascii") as f:
+            lines = f.read().splitlines()
+    except OSError:
         return None
+    for line in lines:
+        parts = line.split(":", 2)
+        if len(parts) != 3:
+            continue
+        controllers, path = parts[1], parts[2].lstrip("/")
+        if controllers == "":
+            limit, usage = Path(root, path, "memory.max"), Path(root, path, "memory.current")
+        elif "memory" in controllers.split(","):
+            limit, usage = Path(root, "memory", path, "memory.limit_in_bytes"), Path(root, "memory", path, "memory.usage_in_bytes")
+        else:
+            continue
+        try:
+            text = limit.read_text().strip()
+            if text != "max":
+                return max(int(text) - int(usage.read_text()), 0)
+        except (OSError, ValueError):
+            continue
+    return None
 
 
 def _require_memory(need: int, what: str, remedy: str) -> None:
