@@ -199,31 +199,11 @@ class Design(Mapping[str, Value]):
 
 def _did_you_mean(name: Any, valid: Iterable[str]) -> str:
     """`` (did you mean 'x'?)`` for the valid name a user most likely meant, else "":
-    the one that is ``name`` with a unit suffix (``drive.frequency`` →
-    ``drive.frequency_hz``), else the one nearest within two edits and a quarter of its
-    length (``bowl.mas`` → ``bowl.mass``), when exactly one is nearest: the rule of
-    ``did_you_mean`` in ``crates/vbf-core/src/error.rs`` (which also reads the patterns
-    of its key list), for the names Python checks."""
-    if not isinstance(name, str):
-        return ""
-    valid = list(valid)
-    with_suffix = [v for v in valid if v.startswith(name + "_")]
-    if len(with_suffix) == 1:
-        return f" (did you mean {with_suffix[0]!r}?)"
-    near = [(d, v) for v in valid if 0 < (d := _edit_distance(name, v)) <= 2 and 4 * d <= len(name)]
-    best = min((d for d, _ in near), default=None)
-    meant = [v for d, v in near if d == best]
-    return f" (did you mean {meant[0]!r}?)" if len(meant) == 1 else ""
-
-
-def _edit_distance(a: str, b: str) -> int:
-    """Levenshtein distance: insertions, deletions and substitutions."""
-    row = list(range(len(b) + 1))
-    for i, ca in enumerate(a, 1):
-        diagonal, row[0] = row[0], i
-        for j, cb in enumerate(b, 1):
-            diagonal, row[j] = row[j], min(diagonal + (ca != cb), row[j - 1] + 1, row[j] + 1)
-    return row[-1]
+    the core's rule for unknown keys (``vbf_core::error::did_you_mean``: a unit suffix
+    left off, ``drive.frequency`` → ``drive.frequency_hz``, else the unique nearest
+    within two edits, ``bowl.mas`` → ``bowl.mass``), for the names Python checks."""
+    meant = _core.did_you_mean(name, list(valid)) if isinstance(name, str) else None
+    return f" (did you mean {meant!r}?)" if meant is not None else ""
 
 
 _ERROR_KEY = re.compile(r"^(?P<key>[\w.\[\]]+) = ")

@@ -63,7 +63,7 @@ impl std::error::Error for VbfError {}
 /// two edits and a quarter of its length (`bowl.mas` → `bowl.mass`), when exactly one
 /// is nearest. The list's patterns count as their instances: `springs.stack[i].radius`
 /// matches `springs.stack[2].radiu`, and `tolerances.radius.normal|uniform` stands for
-/// both names. `python/vbf/design.py` has the same rule for the names Python checks.
+/// both names. Python calls it (through `vbf._core`) for the names it checks itself.
 pub fn did_you_mean(name: &str, valid: &[String]) -> Option<String> {
     // A stack index as the list writes it, to put back in the suggestion.
     let (pattern, index) = match (name.find("springs.stack["), name.find(']')) {

@@ -224,6 +224,13 @@ fn full_to_dict<'py>(py: Python<'py>, full: &FullDesign) -> PyResult<Bound<'py, 
     Ok(d)
 }
 
+/// The name in `valid` a user most likely meant by `name`, or None: the rule of the
+/// core's unknown-key errors, for the names Python checks.
+#[pyfunction]
+fn did_you_mean(name: &str, valid: Vec<String>) -> Option<String> {
+    vbf_core::error::did_you_mean(name, &valid)
+}
+
 /// The design-file keys: a list of dicts (name, kind, default, unit, description).
 #[pyfunction]
 fn design_keys<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
@@ -436,6 +443,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(torsion_constant, m)?)?;
     m.add_function(wrap_pyfunction!(leaf_stiffness, m)?)?;
     m.add_function(wrap_pyfunction!(pack_stiffness, m)?)?;
+    m.add_function(wrap_pyfunction!(did_you_mean, m)?)?;
     m.add_function(wrap_pyfunction!(design_keys, m)?)?;
     m.add_function(wrap_pyfunction!(default_design, m)?)?;
     m.add_function(wrap_pyfunction!(normalize_design, m)?)?;
