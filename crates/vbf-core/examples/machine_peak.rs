@@ -47,18 +47,36 @@ fn chains<const C: usize>(reps: usize, step: impl Fn(f64) -> f64) -> f64 {
     acc.iter().flatten().sum()
 }
 
+/// A measured loop: `reps` steps of its chains. `steps` is `#[inline(always)]` in each,
+/// so that it is compiled into the `run_*` functions below with their instruction sets
+/// (the pattern of `vbf_core::sweep`'s `Job`; a closure handed to one generic function
+/// would be compiled on its own, without them, and run scalar).
+trait Kernel: Copy {
+    fn steps(self, reps: usize) -> f64;
+}
+
 /// x ← x·m + a: a fused multiply-add, fixed point 1 (the values stay normal).
-#[inline(always)]
-fn fma_steps(reps: usize) -> f64 {
-    let (m, a) = (black_box(0.999_999_f64), black_box(1.0e-6_f64));
-    chains::<FMA_CHAINS>(reps, |x| x.mul_add(m, a))
+#[derive(Clone, Copy)]
+struct Fma;
+
+impl Kernel for Fma {
+    #[inline(always)]
+    fn steps(self, reps: usize) -> f64 {
+        let (m, a) = (black_box(0.999_999_f64), black_box(1.0e-6_f64));
+        chains::<FMA_CHAINS>(reps, |x| x.mul_add(m, a))
+    }
 }
 
 /// x ← √(q / x): a division and a square root, fixed point near 1.
-#[inline(always)]
-fn divsqrt_steps(reps: usize) -> f64 {
-    let q = black_box(1.000_000_1_f64);
-    chains::<DIV_CHAINS>(reps, |x| (q / x).sqrt())
+#[derive(Clone, Copy)]
+struct DivSqrt;
+
+impl Kernel for DivSqrt {
+    #[inline(always)]
+    fn steps(self, reps: usize) -> f64 {
+        let q = black_box(1.000_000_1_f64);
+        chains::<DIV_CHAINS>(reps, |x| (q / x).sqrt())
+    }
 }
 
 #[derive(Clone, Copy)]
@@ -95,55 +113,29 @@ impl Isa {
         }
     }
 
-    fn fma(self, reps: usize) -> f64 {
+    /// `kernel`'s steps compiled for this instruction set.
+    fn run<K: Kernel>(self, kernel: K, reps: usize) -> f64 {
         match self {
             // SAFETY: `detect` returns these variants only when the CPU has the features.
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => unsafe { fma_avx512(reps) },
+            Isa::Avx512 => unsafe { run_avx512(kernel, reps) },
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => unsafe { fma_avx2(reps) },
-            Isa::Baseline => fma_steps(reps),
-        }
-    }
-
-    fn divsqrt(self, reps: usize) -> f64 {
-        match self {
-            // SAFETY: as above.
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => unsafe { divsqrt_avx512(reps) },
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => unsafe { divsqrt_avx2(reps) },
-            Isa::Baseline => divsqrt_steps(reps),
+            Isa::Avx2 => unsafe { run_avx2(kernel, reps) },
+            Isa::Baseline => kernel.steps(reps),
         }
     }
 }
 
-// Each kernel compiled for each instruction set: the steps are `#[inline(always)]`, so
-// they are compiled into these functions with their features (a closure handed to one
-// generic `with_features(f)` is compiled on its own, without them, and runs scalar).
-
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
-unsafe fn fma_avx512(reps: usize) -> f64 {
-    fma_steps(reps)
+unsafe fn run_avx512<K: Kernel>(kernel: K, reps: usize) -> f64 {
+    kernel.steps(reps)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn fma_avx2(reps: usize) -> f64 {
-    fma_steps(reps)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
-unsafe fn divsqrt_avx512(reps: usize) -> f64 {
-    divsqrt_steps(reps)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn divsqrt_avx2(reps: usize) -> f64 {
-    divsqrt_steps(reps)
+unsafe fn run_avx2<K: Kernel>(kernel: K, reps: usize) -> f64 {
+    kernel.steps(reps)
 }
 
 /// Operations per second of `run(reps)` on `threads` threads at once (each `reps`
@@ -166,8 +158,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let max_threads: usize = std::env::args().nth(1).map(|s| s.parse()).transpose()?.unwrap_or(1);
     let isa = Isa::detect();
     for threads in 1..=max_threads {
-        let flops = rate(threads, 100_000_000, (FMA_CHAINS * LANES * 2) as f64, |r| isa.fma(r));
-        let divsqrt = rate(threads, 1_000_000, (DIV_CHAINS * LANES * 2) as f64, |r| isa.divsqrt(r));
+        let flops = rate(threads, 100_000_000, (FMA_CHAINS * LANES * 2) as f64, |r| isa.run(Fma, r));
+        let divsqrt = rate(threads, 1_000_000, (DIV_CHAINS * LANES * 2) as f64, |r| isa.run(DivSqrt, r));
         println!("{{\"threads\": {threads}, \"isa\": \"{}\", \"flops\": {flops:.4e}, \"divsqrt\": {divsqrt:.4e}}}", isa.name());
     }
     Ok(())
