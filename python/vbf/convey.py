@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .design import Design
+from .design import Design, _show
 
 __all__ = ["convey", "convey_design", "convey_trace", "track_motion", "REGIMES", "STANDARD_GRAVITY"]
 
@@ -55,12 +55,6 @@ def _floats(name: str, value: ArrayLike) -> NDArray[np.float64]:
         return np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
         raise TypeError(f"{name}: must be a number or an array of numbers, got {value!r:.60}") from None
-
-
-def _show(x: float) -> str:
-    """A value as the core shows it: whole numbers without ".0"."""
-    x = float(x)
-    return str(int(x)) if math.isfinite(x) and x.is_integer() and abs(x) < 1e15 else repr(x)
 
 
 def regime_names(code: ArrayLike, period: ArrayLike) -> NDArray[np.str_]:

@@ -197,6 +197,13 @@ class Design(Mapping[str, Value]):
         return "Design(\n" + "\n".join(rows) + "\n)"
 
 
+def _show(x: float) -> str:
+    """A value as the core shows it (``vbf_core::error::show``): whole numbers without
+    ".0", others in their shortest round-trip form."""
+    x = float(x)
+    return str(int(x)) if math.isfinite(x) and x.is_integer() and abs(x) < 1e15 else repr(x)
+
+
 def _did_you_mean(name: Any, valid: Iterable[str]) -> str:
     """`` (did you mean 'x'?)`` for the valid name a user most likely meant, else "":
     the core's rule for unknown keys (``vbf_core::error::did_you_mean``: a unit suffix

@@ -39,7 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .design import KEYS, Design, _did_you_mean
+from .design import KEYS, Design, _did_you_mean, _show
 
 __all__ = ["OUTPUTS", "PARAMETERS", "grid", "sweep", "why_invalid"]
 
@@ -646,8 +646,9 @@ class _CsvWriter:
     def __init__(self, plan: _Plan, path: Path) -> None:
         self.plan, self.path, self.tmp = plan, path, _partial(path)
         self.done: set[tuple[int, ...]] = set()
-        # Each axis value formatted once; a row takes its axes' texts by index.
-        self.labels = [np.array([_csv_number(x) for x in a.tolist()], dtype=object) for a in plan.axes.values()]
+        # Each axis value formatted once (a leaf count of 3 as 3); a row takes its axes'
+        # texts by index.
+        self.labels = [np.array([_show(x) for x in a.tolist()], dtype=object) for a in plan.axes.values()]
         self.file = open(self.tmp, "w", encoding="utf-8", newline="")
         self.file.write(",".join([*plan.keys, *plan.outputs, "valid"]) + "\n")
 
@@ -669,13 +670,6 @@ class _CsvWriter:
 
     def abort(self) -> None:
         self.file.close()
-
-
-def _csv_number(x: float) -> str:
-    """``x`` as CSV text: the shortest that reads back to ``x``; whole numbers without
-    ".0" (a leaf count of 3 as ``3``)."""
-    text = repr(float(x))
-    return text[:-2] if text.endswith(".0") else text
 
 
 def _writer(plan: _Plan, store: Union[str, os.PathLike[str], None], resume: bool, csv: bool = False) -> Any:
