@@ -30,6 +30,7 @@ def designs(draw: st.DrawFn, pitch: bool = True) -> vbf.Design:
         "bowl.com_height": com_height,
         "bowl.track_radius": draw(st.floats(0.05, 0.4)),
         "bowl.track_angle_deg": draw(st.floats(0.0, 10.0)),
+        "bowl.track_height": draw(st.floats(-0.1, 0.3)),
         "springs.count": draw(st.integers(2, 8)),
         "springs.radius": draw(st.floats(0.05, 0.4)),
         # An incline keeps θz and z coupled (at β = 0 and pitch 0, θz is never driven).

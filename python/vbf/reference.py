@@ -610,13 +610,18 @@ def reduced_system(design):
 # ---------------------------------------------------------------------------
 
 
+def _track_height(design):
+    """h_t, m: the track's height above the origin (0, the paper's, when not given)."""
+    return float(design["bowl"].get("track_height", 0.0))
+
+
 def _track_point(design):
-    """The track point q = (R, 0, 0), m."""
-    return np.array([float(design["bowl"]["track_radius"]), 0.0, 0.0])
+    """The track point q = (R, 0, h_t), m (the paper's (R, 0, 0) for h_t = 0)."""
+    return np.array([float(design["bowl"]["track_radius"]), 0.0, _track_height(design)])
 
 
 def track_displacement(design, X6):
-    """Complex displacement δq of the track point q = (R, 0, 0), eq. (2).
+    """Complex displacement δq of the track point q = (R, 0, h_t), eq. (2).
 
     ``δq = δθ × q + δp`` applied to the complex twist amplitude.
 
@@ -1089,7 +1094,8 @@ def circumference(design, points=72, fraction=0.5):
     """Track motion around the whole circumference at the drive frequency.
 
     The bowl twist X (full model, :func:`full_steady_state`) moves the track
-    point ``q = (R cos φ, R sin φ, 0)`` (R = ``bowl.track_radius``) at azimuths
+    point ``q = (R cos φ, R sin φ, h_t)`` (R = ``bowl.track_radius``, h_t =
+    ``bowl.track_height``) at azimuths
     ``φ_j = 2πj/points`` by ``D = X_θ × q + X_p``.  With the horizontal
     tangent ``t̂ = (−sin φ, cos φ, 0)``, the radial ``r̂ = (cos φ, sin φ, 0)``
     and θt = ``bowl.track_angle_deg``: along-track ``D_t = cos θt (D·t̂) +
@@ -1117,8 +1123,7 @@ def circumference(design, points=72, fraction=0.5):
 
     phi = 2.0 * math.pi * np.arange(points) / points
     c, s = np.cos(phi), np.sin(phi)
-    zero = np.zeros_like(phi)
-    q = np.stack([R * c, R * s, zero], axis=-1)
+    q = np.stack([R * c, R * s, np.full_like(phi, _track_height(design))], axis=-1)
     D = np.cross(X[:3], q) + X[3:6]
     D_tan = -s * D[:, 0] + c * D[:, 1]
     D_r = c * D[:, 0] + s * D[:, 1]

@@ -189,7 +189,7 @@ fn analyze_model(model: &Model, design: &Design, axial_hz: Vec<f64>, around_opti
     let resonance = resonance(model, &axial_hz, design.drive_frequency_hz())?;
     let hop = hop(response.track_y, response.track_z, design.track_angle, design.drive_omega);
     let circumference = match around_options {
-        Some(o) => Some(around(&response.twist, design.track_radius, design.track_angle, design.drive_omega, o.points, o.fraction)?),
+        Some(o) => Some(around(&response.twist, design.track_radius, design.track_height, design.track_angle, design.drive_omega, o.points, o.fraction)?),
         None => None,
     };
     let base = BaseResponse::of(model, &x, design.drive_omega);

@@ -2,7 +2,9 @@
 //! track moves differently at every azimuth, and parts slow down at "dead spots" (the
 //! paper's §VIII, after its ref. [6]).
 //!
-//! The track point at azimuth φ is `q = (R cos φ, R sin φ, 0)`; its horizontal tangent
+//! The track point at azimuth φ is `q = (R cos φ, R sin φ, h_t)`, h_t the track's height
+//! above the origin (0 in the paper; rocking about the radial axis moves a raised track
+//! along itself by h_t times the rotation, which is why it is a key); its horizontal tangent
 //! `t̂ = (−sin φ, cos φ, 0)`, radial `r̂` and the axis `ẑ`. The track rises toward +t̂ at
 //! θt: along-track `t = cos θt t̂ + sin θt ẑ`, normal `n = −sin θt t̂ + cos θt ẑ`.
 
@@ -45,9 +47,9 @@ pub fn ellipse_axes_3d(d: &Vector3<C64>) -> (f64, f64) {
     (a, (re.cross(&im).norm() / a).min(a))
 }
 
-pub fn track_point(twist: &Vector6<C64>, radius: f64, azimuth: f64, track_angle: f64, omega: f64) -> TrackPoint {
+pub fn track_point(twist: &Vector6<C64>, radius: f64, height: f64, azimuth: f64, track_angle: f64, omega: f64) -> TrackPoint {
     let (s, c) = azimuth.sin_cos();
-    let q = Vector3::new(radius * c, radius * s, 0.0);
+    let q = Vector3::new(radius * c, radius * s, height);
     let d = point_displacement(twist, &q);
     let tangent = Vector3::new(-s, c, 0.0);
     let radial = Vector3::new(c, s, 0.0);
@@ -85,8 +87,8 @@ pub struct Circumference {
     pub throw_max: f64,
 }
 
-/// Samples `points` azimuths 2πj/points.
-pub fn around(twist: &Vector6<C64>, radius: f64, track_angle: f64, omega: f64, points: usize, fraction: f64) -> Result<Circumference> {
+/// Samples `points` azimuths 2πj/points of the track at radius `radius` and height `height`.
+pub fn around(twist: &Vector6<C64>, radius: f64, height: f64, track_angle: f64, omega: f64, points: usize, fraction: f64) -> Result<Circumference> {
     if !(4..=1_000_000).contains(&points) {
         return Err(VbfError::invalid("points", points as f64, "must be an integer in [4, 1000000]"));
     }
@@ -94,7 +96,7 @@ pub fn around(twist: &Vector6<C64>, radius: f64, track_angle: f64, omega: f64, p
         return Err(VbfError::invalid("fraction", fraction, "must be in [0, 1]"));
     }
     let pts: Vec<TrackPoint> =
-        (0..points).map(|j| track_point(twist, radius, 2.0 * PI * j as f64 / points as f64, track_angle, omega)).collect();
+        (0..points).map(|j| track_point(twist, radius, height, 2.0 * PI * j as f64 / points as f64, track_angle, omega)).collect();
     let mean_along = pts.iter().map(|p| p.along.norm()).sum::<f64>() / points as f64;
     let min_along = pts.iter().map(|p| p.along.norm()).fold(f64::INFINITY, f64::min);
     let dead_spots = pts.iter().filter(|p| p.along.norm() < fraction * mean_along).map(|p| p.azimuth).collect();
@@ -124,8 +126,11 @@ mod tests {
     #[test]
     fn a_pure_axial_twist_moves_every_azimuth_alike() {
         let twist = Vector6::new(C64::new(0.0, 0.0), C64::new(0.0, 0.0), C64::new(1e-3, 1e-4), C64::new(0.0, 0.0), C64::new(0.0, 0.0), C64::new(2e-5, -1e-5));
-        let c = around(&twist, 0.15, 3f64.to_radians(), 628.0, 36, 0.5).unwrap();
+        let c = around(&twist, 0.15, 0.0, 3f64.to_radians(), 628.0, 36, 0.5).unwrap();
         assert!((c.worst_ratio - 1.0).abs() < 1e-12);
+        // The track's height does not enter: θz and z move every height alike.
+        let raised = around(&twist, 0.15, 0.2, 3f64.to_radians(), 628.0, 36, 0.5).unwrap();
+        assert_eq!(raised.points, c.points);
         assert!(c.dead_spots.is_empty());
         assert!((c.throw_max - c.throw_min).abs() < 1e-12 * c.throw_max);
         // At φ = 0 it is the point of §VI: horizontal tangent along y.
@@ -135,10 +140,24 @@ mod tests {
     }
 
     #[test]
+    fn rocking_moves_a_raised_track_along_itself() {
+        // θx with the track h above the origin: δq = θ × q = (0, −θx h, θx R sin φ) at
+        // q = (R cos φ, R sin φ, h): along the track at φ = 0, radial at φ = 90°.
+        let (theta_x, radius, height) = (C64::new(1e-4, 2e-5), 0.15, 0.1);
+        let zero = C64::new(0.0, 0.0);
+        let twist = Vector6::new(theta_x, zero, zero, zero, zero, zero);
+        let c = around(&twist, radius, height, 0.0, 628.0, 4, 0.5).unwrap();
+        assert!((c.points[0].along + theta_x * height).norm() < 1e-20, "{:?}", c.points[0].along);
+        assert!((c.points[1].radial + theta_x * height).norm() < 1e-20 && c.points[1].along.norm() < 1e-20);
+        let flat = around(&twist, radius, 0.0, 0.0, 628.0, 4, 0.5).unwrap();
+        assert!(flat.points[0].along.norm() < 1e-20, "on the paper's track rocking moves no part along");
+    }
+
+    #[test]
     fn rocking_makes_dead_spots() {
         // Rocking about x: the track moves up and down, opposite on either side.
         let twist = Vector6::new(C64::new(1e-3, 0.0), C64::new(0.0, 0.0), C64::new(1e-4, 0.0), C64::new(0.0, 0.0), C64::new(0.0, 0.0), C64::new(0.0, 0.0));
-        let c = around(&twist, 0.15, 0.0, 628.0, 72, 0.99).unwrap();
+        let c = around(&twist, 0.15, 0.0, 0.0, 628.0, 72, 0.99).unwrap();
         assert!(c.throw_max > 10.0 * c.throw_min.max(1e-30));
         let (a, b) = ellipse_axes_3d(&c.points[5].displacement);
         assert!(a >= b && b >= 0.0);

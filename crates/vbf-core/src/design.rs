@@ -54,29 +54,30 @@ pub mod index {
     pub const COM_HEIGHT: usize = 3;
     pub const TRACK_RADIUS: usize = 4;
     pub const TRACK_ANGLE_DEG: usize = 5;
-    pub const SPRING_COUNT: usize = 6;
-    pub const SPRING_RADIUS: usize = 7;
-    pub const INCLINE_DEG: usize = 8;
-    pub const LEAF_LENGTH: usize = 9;
-    pub const LEAF_THICKNESS: usize = 10;
-    pub const LEAF_WIDTH: usize = 11;
-    pub const LEAF_COUNT: usize = 12;
-    pub const LEAF_SPACING: usize = 13;
-    pub const YOUNGS_MODULUS: usize = 14;
-    pub const SHEAR_MODULUS: usize = 15;
-    pub const TORSION: usize = 16;
-    pub const FREQUENCY_HZ: usize = 17;
-    pub const AMPLITUDE: usize = 18;
-    pub const PITCH: usize = 19;
-    pub const DAMPING: usize = 20;
-    pub const PART_MU_STATIC: usize = 21;
-    pub const PART_MU_KINETIC: usize = 22;
-    pub const PART_RESTITUTION: usize = 23;
-    pub const PART_LENGTH: usize = 24;
-    pub const PART_GAP: usize = 25;
+    pub const TRACK_HEIGHT: usize = 6;
+    pub const SPRING_COUNT: usize = 7;
+    pub const SPRING_RADIUS: usize = 8;
+    pub const INCLINE_DEG: usize = 9;
+    pub const LEAF_LENGTH: usize = 10;
+    pub const LEAF_THICKNESS: usize = 11;
+    pub const LEAF_WIDTH: usize = 12;
+    pub const LEAF_COUNT: usize = 13;
+    pub const LEAF_SPACING: usize = 14;
+    pub const YOUNGS_MODULUS: usize = 15;
+    pub const SHEAR_MODULUS: usize = 16;
+    pub const TORSION: usize = 17;
+    pub const FREQUENCY_HZ: usize = 18;
+    pub const AMPLITUDE: usize = 19;
+    pub const PITCH: usize = 20;
+    pub const DAMPING: usize = 21;
+    pub const PART_MU_STATIC: usize = 22;
+    pub const PART_MU_KINETIC: usize = 23;
+    pub const PART_RESTITUTION: usize = 24;
+    pub const PART_LENGTH: usize = 25;
+    pub const PART_GAP: usize = 26;
 }
 
-pub const N_KEYS: usize = 26;
+pub const N_KEYS: usize = 27;
 
 /// Every key of the design file, in file order.
 pub const KEYS: [Key; N_KEYS] = [
@@ -86,6 +87,7 @@ pub const KEYS: [Key; N_KEYS] = [
     Key { name: "bowl.com_height", kind: Kind::Real, default: Default::Required, unit: "m", description: "c_z, height of the centre of mass above the origin" },
     Key { name: "bowl.track_radius", kind: Kind::Real, default: Default::Required, unit: "m", description: "R, radius of the track point" },
     Key { name: "bowl.track_angle_deg", kind: Kind::Real, default: Default::Value(0.0), unit: "deg", description: "θt, helix angle of the track" },
+    Key { name: "bowl.track_height", kind: Kind::Real, default: Default::Value(0.0), unit: "m", description: "h_t, height of the track point above the origin (default 0: in the plane of the stacks' centres, the paper's q = (R, 0, 0))" },
     Key { name: "springs.count", kind: Kind::Count(2), default: Default::Required, unit: "", description: "n, number of spring stacks" },
     Key { name: "springs.radius", kind: Kind::Real, default: Default::Required, unit: "m", description: "r, radius of the stacks' centres" },
     Key { name: "springs.incline_deg", kind: Kind::Real, default: Default::Required, unit: "deg", description: "β, incline of the stacks about the radial axis" },
@@ -110,7 +112,7 @@ pub const KEYS: [Key; N_KEYS] = [
 
 /// The embedded default design, in file units (see docs/default-design.md for the sources).
 pub const DEFAULT_VALUES: DesignValues = DesignValues([
-    12.0, 0.16, 0.14, 0.05, 0.15, 3.0, // bowl
+    12.0, 0.16, 0.14, 0.05, 0.15, 3.0, 0.0, // bowl
     3.0, 0.17, 20.0, // springs
     0.15, 0.004, 0.05, 4.0, 0.0045, 206e9, 79.3e9, 0.0, // leaf
     100.0, 200.0, 0.0, 6e-5, // drive
@@ -188,7 +190,7 @@ impl DesignValues {
             (Kind::Pitch, Value::Text(s)) => {
                 Err(VbfError::InvalidChoice { key: key.name.into(), value: s, allowed: vec!["a number (m)".into(), "inf".into()] })
             }
-            (_, Value::Text(s)) => Err(VbfError::InvalidChoice { key: key.name.into(), value: s, allowed: vec!["a number".into()] }),
+            (_, Value::Text(s)) => Err(VbfError::NotANumber { key: key.name.into(), value: s }),
             (_, Value::Number(v)) => Ok(v),
         }
     }
@@ -279,6 +281,10 @@ pub struct Design {
     pub track_radius: f64,
     /// θt, rad
     pub track_angle: f64,
+    /// h_t, m: the track point is q = (R, 0, h_t). Rocking moves it along the track by
+    /// h_t times the rotation about the radial axis, so it matters off the symmetric
+    /// model (unequal stacks, tolerances, a base); with θz and z alone it does not.
+    pub track_height: f64,
     /// n
     pub spring_count: usize,
     /// r, m
@@ -355,6 +361,7 @@ impl Design {
             bowl,
             track_radius: require_positive(name(TRACK_RADIUS), v[TRACK_RADIUS])?,
             track_angle: angle(name(TRACK_ANGLE_DEG), v[TRACK_ANGLE_DEG])?,
+            track_height: require_finite(name(TRACK_HEIGHT), v[TRACK_HEIGHT])?,
             spring_count: require_count(name(SPRING_COUNT), v[SPRING_COUNT], 2)?,
             spring_radius: require_positive(name(SPRING_RADIUS), v[SPRING_RADIUS])?,
             incline: angle(name(INCLINE_DEG), v[INCLINE_DEG])?,
@@ -401,9 +408,9 @@ impl Design {
         drive_wrench(self.drive_amplitude, self.drive_pitch)
     }
 
-    /// The track point q = (R, 0, 0).
+    /// The track point q = (R, 0, h_t) (the paper's (R, 0, 0) with h_t = 0).
     pub fn track_point(&self) -> Vector3<f64> {
-        Vector3::new(self.track_radius, 0.0, 0.0)
+        Vector3::new(self.track_radius, 0.0, self.track_height)
     }
 
     pub fn drive_frequency_hz(&self) -> f64 {

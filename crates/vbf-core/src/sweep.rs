@@ -81,10 +81,15 @@ pub fn output_index(name: &str) -> Result<usize> {
     })
 }
 
-/// Whether a key can vary in a sweep: every numeric key except the optional `[part]`
-/// table (which no output depends on). `springs.leaf.torsion` is a choice, not a number.
+/// Whether a key can vary in a sweep: every numeric key except those no output of the
+/// symmetric, fixed-base model depends on: the optional `[part]` table and the track's
+/// height (which moves the track only through rocking, which that model has none of).
+/// `springs.leaf.torsion` is a choice, not a number.
 pub fn is_sweepable(key: usize) -> bool {
-    key < N_KEYS && !matches!(KEYS[key].kind, Kind::Choice(_)) && !matches!(KEYS[key].default, crate::design::Default::Optional(_))
+    key < N_KEYS
+        && key != index::TRACK_HEIGHT
+        && !matches!(KEYS[key].kind, Kind::Choice(_))
+        && !matches!(KEYS[key].default, crate::design::Default::Optional(_))
 }
 
 /// The names of the keys a sweep can vary, in file order.

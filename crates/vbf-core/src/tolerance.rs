@@ -122,7 +122,7 @@ fn evaluate(full: &FullDesign, stacks: &[Stack], pairs: &[usize], points: usize)
     let pair_splits = pairs.iter().map(|&i| (f[i + 1] - f[i]) / (0.5 * (f[i + 1] + f[i]))).collect();
     let d = &full.design;
     let twist = model.steady_state(d.drive_omega)?;
-    let c = around(&twist, d.track_radius, d.track_angle, d.drive_omega, points, 0.5)?;
+    let c = around(&twist, d.track_radius, d.track_height, d.track_angle, d.drive_omega, points, 0.5)?;
     Ok(Sample {
         valid: true,
         frequencies_hz: modes.frequencies_hz.clone(),

@@ -55,7 +55,7 @@ fn circumference<'py>(py: Python<'py>, design: &Bound<'py, PyDict>, points: usiz
     let d = &full.design;
     let model = Model::from_full(&full).map_err(value_error)?;
     let twist = model.steady_state(d.drive_omega).map_err(value_error)?;
-    let c = vbf_core::circumference::around(&twist, d.track_radius, d.track_angle, d.drive_omega, points, fraction).map_err(value_error)?;
+    let c = vbf_core::circumference::around(&twist, d.track_radius, d.track_height, d.track_angle, d.drive_omega, points, fraction).map_err(value_error)?;
     circumference_dict(py, &c)
 }
 
