@@ -84,9 +84,15 @@ def test_unknown_and_missing_keys() -> None:
 def test_types_are_checked() -> None:
     with pytest.raises(TypeError, match=r"bowl.mass = True: must be a number"):
         DEFAULT.replace(**{"bowl.mass": True})
+    with pytest.raises(TypeError, match=r"bowl.mass = True: must be a number"):
+        DEFAULT.replace(**{"bowl.mass": np.bool_(True)})
+    # numpy's numbers (an element of a swept array, a 0-d array) are the numbers they hold.
+    d = DEFAULT.replace(**{"springs.leaf.count": np.int64(5), "bowl.mass": np.array(11.5), "drive.damping": np.float32(1e-4)})
+    assert (d["springs.leaf.count"], d["bowl.mass"], d["drive.damping"]) == (5, 11.5, float(np.float32(1e-4)))
+    assert type(d["bowl.mass"]) is float and vbf.Design.from_toml_string(d.to_toml()) == d
     with pytest.raises(TypeError, match=r"bowl.mass = \[1\]: must be a number"):
         DEFAULT.replace(**{"bowl.mass": [1]})
-    with pytest.raises(ValueError, match='bowl.mass = "heavy": must be one of "a number"'):
+    with pytest.raises(ValueError, match='bowl.mass = "heavy": must be a number$'):
         DEFAULT.replace(**{"bowl.mass": "heavy"})
     with pytest.raises(TypeError, match="expected a vbf.Design"):
         vbf.stiffness({"bowl.mass": 1.0})  # type: ignore[arg-type]

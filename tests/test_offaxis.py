@@ -287,6 +287,49 @@ def test_cli_off_axis_commands(tmp_path) -> None:
     assert main(["transmission", str(design)]) == 2
 
 
+@given(designs(), st.floats(-0.2, 0.4))
+def test_the_track_height_moves_nothing_in_the_symmetric_model(design: vbf.Design, height: float) -> None:
+    # θz and z alone move every height alike: the paper's (R, 0, 0) loses nothing.
+    raised = design.replace(**{"bowl.track_height": height})
+    a, b = vbf.analyze(design), vbf.analyze(raised)
+    for part in ("track", "hop", "response"):
+        x, y = getattr(a, part), getattr(b, part)
+        assert x.keys() == y.keys(), part
+        for k in x:  # to round-off: the full solve's θx, θy are zero or ~1e-16 of θz
+            same = x[k] == y[k] if isinstance(x[k], (str, bool)) else np.allclose(x[k], y[k], rtol=1e-12, atol=0)
+            assert same, (part, k, x[k], y[k])
+    got, want = offaxis.circumference(raised, points=8), offaxis.circumference(design, points=8)
+    for key in ("along_amplitude", "normal_amplitude", "throw_number"):
+        np.testing.assert_allclose(got[key], want[key], rtol=1e-12, atol=0)
+
+
+def test_a_raised_track_feels_the_rocking() -> None:
+    # One stack at 10° rocks the bowl (θy ≈ 1e-4 rad at 100 Hz): on the paper's track in
+    # the stacks' plane the along-track amplitude varies by 0.7 % around the bowl, on a
+    # track 0.1 m higher by 8 % (the rocking times the height, along the track).
+    tilted = DEFAULT.replace(**{"springs.stack[0].incline_deg": 10.0})
+    worst = [offaxis.circumference(tilted.replace(**{"bowl.track_height": h}))["worst_ratio"] for h in (0.0, 0.1)]
+    assert worst == pytest.approx([0.9929, 0.9167], abs=5e-5)
+    # The mean along-track amplitude stays: the rocking adds ± around the bowl.
+    means = [offaxis.circumference(tilted.replace(**{"bowl.track_height": h}))["mean_along_amplitude"] for h in (0.0, 0.1)]
+    assert means[1] == pytest.approx(means[0], rel=2e-3)
+
+
+def test_report_on_a_base_names_every_axial_mode_and_the_working_one() -> None:
+    # On feet the axial modes are four, the two lowest the base's: the report had shown
+    # those two as the "working" pair and left out the mode the margin is taken from.
+    a = vbf.analyze(vbf.Design.from_toml("examples/designs/on-feet.toml"))
+    axial = a.modes["axial_hz"]
+    assert len(axial) == 4 and len(a.modes["all_hz"]) == 12
+    lines = a.report().splitlines()
+    assert lines[3].split()[:2] == ["axial", "modes"] and [float(x) for x in lines[3].split()[2:-1]] == pytest.approx(axial, abs=0.006)
+    working = a.resonance["_nearest_mode_hz"]
+    assert working == pytest.approx(127.35, abs=0.01) and lines[4].split()[:4] == ["working", "mode", f"{working:.2f}", "Hz"]
+    assert lines[5].startswith("  all twelve modes ")
+    fixed = vbf.analyze(DEFAULT).report().splitlines()
+    assert fixed[3].startswith("  axial (working) modes ") and fixed[4].startswith("  all six modes ")
+
+
 def test_cli_tolerance_without_tolerances_says_so(tmp_path, capsys) -> None:
     # Every sample would be the nominal design, and the report rounding noise.
     from vbf.cli import main

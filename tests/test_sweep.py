@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -262,6 +263,8 @@ def test_bad_input_is_refused_before_any_work(tmp_path):
         vbf.sweep(BASE, {"springs.leaf.torsion": [0.0]})
     with pytest.raises(ValueError, match=r"\[part\] table"):
         vbf.grid(BASE, {"part.mu_static": [0.3]})
+    with pytest.raises(ValueError, match=r"'bowl\.track_height' \(the track's height moves it only through rocking"):
+        vbf.sweep(BASE, {"bowl.track_height": [0.0, 0.1]})
     with pytest.raises(ValueError, match=r"bowl\.mass has shape \(3,\), drive\.frequency_hz has shape \(4,\)"):
         vbf.sweep(BASE, {"bowl.mass": [1.0, 2.0, 3.0], "drive.frequency_hz": [1.0, 2.0, 3.0, 4.0]})
     for bad in (["a", "b"], [True, False], [1 + 2j], [object()]):
@@ -363,11 +366,15 @@ def test_a_sweep_too_large_for_memory_is_refused_before_any_work(monkeypatch):
     # (10⁵, 1) × (1, 10⁵): 10¹⁰ points, 1.2 TiB of outputs and broadcast columns.
     monkeypatch.setattr(S, "_available_memory", lambda: 2**34)
     a, b = np.full((100_000, 1), 0.004), np.full((1, 100_000), 12.0)
-    with pytest.raises(MemoryError, match=r"the sweep's 10000000000 points \(2 broadcast parameters, 14 fresh outputs\) need 1201.4 GiB in memory, "
+    with pytest.raises(MemoryError, match=r"the sweep's 10000000000 points \(2 parameters copied to full columns, 14 fresh outputs\) need 1201.4 GiB in memory, "
                                           r"more than the 16.0 GiB available: sweep fewer points"):
         vbf.sweep(BASE, {"springs.leaf.thickness": a, "bowl.mass": b})
-    with pytest.raises(MemoryError, match=r"\(2 broadcast parameters, 0 fresh outputs\) need 149.0 GiB in memory"):
+    with pytest.raises(MemoryError, match=r"\(2 parameters copied to full columns, 0 fresh outputs\) need 149.0 GiB in memory"):
         vbf.sweep(BASE, {"springs.leaf.thickness": a, "bowl.mass": b}, out={})
+    # A strided view of the full shape is copied too, and counted.
+    full = np.broadcast_to(np.float64(12.0), (100_000, 100_000))
+    with pytest.raises(MemoryError, match=r"\(2 parameters copied to full columns, 0 fresh outputs\)"):
+        vbf.sweep(BASE, {"springs.leaf.thickness": a, "bowl.mass": full}, out={})
     small = vbf.sweep(BASE, {"springs.leaf.thickness": a[:10], "bowl.mass": b[:, :10]})  # 1.1 kB: no check
     assert small["valid"].shape == (10, 10)
 
@@ -423,6 +430,18 @@ def test_why_invalid_gives_the_design_checks_reason_or_says_the_outputs_are_not_
     # Every value in range, but an amplitude whose throw number overflows: the sweep marks it invalid too.
     assert vbf.why_invalid(BASE, {"drive.amplitude": 1e308}) == "every value is in range, but its outputs are not all finite numbers"
     assert vbf.sweep(BASE, {"drive.amplitude": [1e308, 200.0]})["valid"].tolist() == [False, True]
+    # A valid point has no reason; values as a sweep's arrays hold them are numbers.
+    assert vbf.why_invalid(BASE, {"drive.amplitude": 200.0}) is None
+    counts = np.array([3, 4])
+    assert vbf.why_invalid(BASE, {"springs.leaf.count": counts[0]}) is None  # np.int64, not "must be a number"
+    assert vbf.why_invalid(BASE, {"springs.leaf.count": np.float32(2.5), "bowl.mass": np.array(12.0)}) == "springs.leaf.count = 2.5: must be an integer ≥ 1"
+    # Bad input is an error, not a reason.
+    with pytest.raises(ValueError, match=r"unknown parameter 'bowl\.mas' \(did you mean 'bowl\.mass'\?\)"):
+        vbf.why_invalid(BASE, {"bowl.mas": 1.0})
+    with pytest.raises(TypeError, match="bowl.mass: expected a numeric array, got strings"):
+        vbf.why_invalid(BASE, {"bowl.mass": "heavy"})
+    with pytest.raises(ValueError, match=r"bowl.mass: a point has one value per key, got shape \(2,\)"):
+        vbf.why_invalid(BASE, {"bowl.mass": [1.0, 2.0]})
 
 
 def test_summary_keeps_the_grids_first_invalid_point_in_any_chunk_order():
@@ -559,6 +578,13 @@ def test_cli_interrupt_and_resume(spec, tmp_path, capsys, monkeypatch):
         (["--where", "tilt_deg=1"], SPEC, "OUTPUT=LOW:HIGH"),
         (["--resume"], SPEC, "--resume needs a Zarr output"),
         ([], SPEC.replace('"throw_number"]', '"throw_number"]').replace('"tilt_deg", ', ""), "the objective needs the outputs ['tilt_deg']"),
+        # An axis's table is a range, nothing else; an axis is given once.
+        ([], SPEC.replace("[2, 3, 4]", "{}"), "axes.springs.leaf.count: expected a list of numbers or {start = …, stop = …, num = …[, log = true]}, got {}"),
+        ([], SPEC.replace("[2, 3, 4]", "{begin = 2, end = 4, n = 3}"), "axes.springs.leaf.count: expected a list of numbers or {start"),
+        ([], SPEC + '\n[axes.springs.leaf]\ncount = [5]\n', "axes.springs.leaf.count is given twice"),
+        ([], SPEC.replace("num = 11 }", 'num = 11, log = "yes" }'), "axes.drive.frequency_hz.log = 'yes': must be true or false"),
+        ([], SPEC.replace("chunk = 40", 'chunk = { "drive.frequency_hz" = 2 }'), "chunk = {'drive.frequency_hz': 2}: must be a number of points"),
+        (["--where", "tilt_deg=40:10"], SPEC, "where tilt_deg in [40, 10] is empty (low above high)"),
     ],
 )
 def test_cli_bad_input_exits_2(tmp_path, capsys, extra, text, message):
@@ -570,3 +596,66 @@ def test_cli_bad_input_exits_2(tmp_path, capsys, extra, text, message):
     err = capsys.readouterr().err
     assert err.startswith("vbf: error: ") and message in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["feeder.toml", "spec.toml"]
+
+
+def test_cli_default_objective_without_its_output_only_counts(tmp_path, capsys):
+    # outputs = ["axial_low_hz"] and no objective: the default (largest semi_major) is
+    # not asked for, so the run counts and writes, and says why nothing is ranked.
+    spec = tmp_path / "spec.toml"
+    spec.write_text('design = "default"\noutputs = ["axial_low_hz"]\n[axes]\n"springs.leaf.count" = [2, 3, 4]\n')
+    assert main(["sweep", str(spec), "-o", str(tmp_path / "out.csv")]) == 0
+    text = capsys.readouterr().out
+    assert "3 points (0 invalid)" in text and "no ranking: the default objective, the largest semi_major, is not among the spec's outputs" in text
+    assert main(["sweep", str(spec), "-o", str(tmp_path / "out.csv"), "--objective", "max:axial_low_hz", "--top", "1"]) == 0
+    assert "best by largest axial_low_hz" in capsys.readouterr().out
+    assert main(["sweep", str(spec), "-o", str(tmp_path / "out.csv"), "--objective", "max:semi_major"]) == 2  # asked for: an error
+    assert "the objective needs the outputs ['semi_major']" in capsys.readouterr().err
+
+
+def test_cli_never_replaces_a_directory_of_other_things(tmp_path, capsys):
+    spec = tmp_path / "spec.toml"
+    spec.write_text('design = "default"\n[axes]\n"springs.leaf.count" = [2, 3]\n')
+    (tmp_path / "d.csv").mkdir()
+    (tmp_path / "d.csv" / "keep.txt").write_text("mine")
+    (tmp_path / "junk.zarr").mkdir()
+    for out, message in [("d.csv", "d.csv exists and is a directory: remove it"), ("junk.zarr", "junk.zarr exists and is a directory that is not a Zarr store"),
+                         ("nodir/t.nc", "nodir/t.nc: no such directory")]:
+        assert main(["sweep", str(spec), "-o", str(tmp_path / out)]) == 2
+        assert message in capsys.readouterr().err
+    assert (tmp_path / "d.csv" / "keep.txt").read_text() == "mine"
+    # A Zarr store is replaced by a new run, and its metadata consolidated (no warning on reading).
+    store = tmp_path / "s.zarr"
+    for _ in range(2):
+        assert main(["sweep", str(spec), "-o", str(store)]) == 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert xr.open_zarr(store)["valid"].values.tolist() == [True, True]
+
+
+def test_cli_interrupt_before_any_chunk_says_nothing_was_written(spec, tmp_path, capsys, monkeypatch):
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(S, "_ZarrWriter", interrupted)  # Ctrl-C while the store is being made
+    assert main(["sweep", str(spec), "-o", str(tmp_path / "out.zarr")]) == 130
+    assert capsys.readouterr().err == "vbf: interrupted; nothing written\n"
+    monkeypatch.setattr(vbf.cli, "_cmd_sweep", interrupted)  # anywhere else: no traceback
+    assert main(["sweep", str(spec), "-o", str(tmp_path / "out.zarr")]) == 130
+    assert capsys.readouterr().err == "vbf: interrupted\n"
+
+
+def test_sweep_inputs_a_user_might_hand_over():
+    masked = np.ma.masked_array([10.0, 12.0], mask=[False, True])
+    with pytest.raises(TypeError, match=r"bowl.mass: a masked array; fill the masked values first"):
+        vbf.sweep(BASE, {"bowl.mass": masked})
+    r = vbf.sweep(BASE, {"bowl.mass": masked.filled(np.nan)}, outputs=["semi_major", "valid"])
+    assert list(r) == ["semi_major", "valid"] and r["valid"].tolist() == [True, False]
+
+
+def test_csv_axis_values_read_back_as_themselves(tmp_path):
+    spec = tmp_path / "spec.toml"
+    spec.write_text('design = "default"\noutputs = ["semi_major"]\n[axes]\n"bowl.com_height" = [-0.0, 0.0, 0.01]\n')
+    out = tmp_path / "out.csv"
+    assert main(["sweep", str(spec), "-o", str(out)]) == 0
+    column = [line.split(",")[0] for line in out.read_text().splitlines()[1:]]
+    assert column == ["-0", "0", "0.01"] and math.copysign(1.0, float(column[0])) == -1.0

@@ -177,6 +177,11 @@ def test_leaf_count_neighbours_of_the_default() -> None:
     exact = analysed(DEFAULT.replace(**{"springs.leaf.count": 6}))[0]
     r6 = vbf.tune(DEFAULT, "springs.leaf.count", margin=exact)
     assert r6.value == 6 and r6.exact and r6.margin == exact
+    # Or to the digits a continuous tune leaves (a design tuned by thickness, then asked
+    # for its leaf count): that count, not the two either side of a root next to it.
+    near = vbf.tune(DEFAULT, "springs.leaf.count", margin=exact * (1 + 1e-11) + 1e-11)
+    assert near.value == 6 and near.exact and [n.value for n in near.neighbours] == [6, 6]
+    assert "a whole number gives the margin (to 1e-9)" in near.report()
 
 
 def test_count_max_area_and_unreachable() -> None:

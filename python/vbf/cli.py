@@ -54,7 +54,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         import zarr  # noqa: F401
     except ImportError as e:
         raise UsageError(f"{e.name} is needed for vbf sweep: pip install 'vbf[sweep]'") from None
-    from .sweep import _partial, _run_spec, load_spec, parse_objective, why_invalid
+    from .sweep import _check_engine, _partial, _run_spec, load_spec, parse_objective, why_invalid
 
     spec = load_spec(args.spec)
     objective = parse_objective(args.objective, args.where, args.top, spec["objective"])
@@ -65,13 +65,14 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if args.scheduler:
         from distributed import Client
 
+        _check_engine("dask", out)  # before connecting, which can take its timeout
         engine, client = "dask", Client(args.scheduler)
     start = time.perf_counter()
     try:
-        plan, summary = _run_spec(spec, out, args.resume, objective, chunk=args.chunk, engine=engine, client=client, progress=sys.stderr.isatty())
+        plan, summary, objective = _run_spec(spec, out, args.resume, objective, chunk=args.chunk, engine=engine, client=client, progress=sys.stderr.isatty())
     except KeyboardInterrupt:
         partial = _partial(out)
-        if out.suffix.lower() == ".zarr":
+        if out.suffix.lower() == ".zarr" and partial.exists():
             print(f"vbf: interrupted; the finished chunks are in {partial}: run again with --resume to continue", file=sys.stderr)
         else:
             partial.unlink(missing_ok=True)
@@ -87,6 +88,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         at = ", ".join(f"{k} = {v:g}" for k, v in point.items())
         print(f"  the first invalid point ({at}): {why_invalid(Design(plan.base), point)}")
     print(f"  written to {out} in {elapsed:.1f} s")
+    if objective.kind == "none":
+        print("  no ranking: the default objective, the largest semi_major, is not among the spec's outputs (give --objective or an [objective] table)")
+        return 0
     print(f"best by {objective.describe()}:")
     if not summary.best:
         print("  (no valid point satisfies the objective)")
@@ -204,7 +208,7 @@ def _cmd_feed(args: argparse.Namespace) -> int:
 def _add_mains_arguments(p: argparse.ArgumentParser) -> None:
     """The options :func:`_mains` reads."""
     p.add_argument("--mains", type=int, choices=[50, 60], help="drive from the mains: drive.frequency_hz = 50 or 60 Hz")
-    p.add_argument("--rectified", action="store_true", help="with --mains: a rectified drive, at twice the mains frequency")
+    p.add_argument("--rectified", action="store_true", help="with --mains: the drive at twice the mains frequency (the paper's 'rectified'; a magnet straight on AC mains pulls at twice their frequency too: see docs/tuning.md)")
 
 
 def _mains(args: argparse.Namespace, design: Design) -> Design:
@@ -313,10 +317,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("tolerance", help="Monte Carlo over the design's [tolerances]: modes, pair splits, margin, dead spots")
     p.add_argument("design", metavar="DESIGN.toml")
-    p.add_argument("--samples", type=int, default=1000)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--samples", type=int, default=1000, help="Monte Carlo samples (default 1000)")
+    p.add_argument("--seed", type=int, default=0, help="random seed: the same seed, the same numbers on any number of threads (default 0)")
     p.add_argument("--points", type=int, default=72, help="azimuths for the dead-spot search")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print the study as JSON")
     p.set_defaults(run=_cmd_tolerance)
 
     p = sub.add_parser("around", help="the track's motion around the circumference, and its dead spots")
@@ -391,6 +395,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. `vbf sensitivities | head`: the reader has all it wants
         sys.stderr.close()
         return 0
+    except KeyboardInterrupt:  # Ctrl-C outside a command's own handling (vbf sweep has one)
+        print("vbf: interrupted", file=sys.stderr)
+        return 130
     except (ValueError, TypeError, UsageError, OSError) as e:
         print(f"vbf: error: {e}", file=sys.stderr)
         return 2

@@ -10,6 +10,7 @@ flattens tables.
 from __future__ import annotations
 
 import math
+import numbers
 import re
 import sys
 from collections.abc import Iterable, Iterator, Mapping
@@ -71,10 +72,18 @@ def _nest(flat: Mapping[str, Any]) -> dict[str, Any]:
     return nested
 
 
-def _check_types(flat: Mapping[str, Any]) -> None:
+def _plain_values(flat: Mapping[str, Any]) -> dict[str, Value]:
+    """The values as Python numbers and strings: numpy's scalars (``np.int64(3)``, an
+    element of a swept array) and 0-d arrays as the int or float they hold; booleans and
+    anything else refused."""
+    out: dict[str, Value] = {}
     for name, value in flat.items():
-        if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        if getattr(value, "shape", None) == () and hasattr(value, "item"):
+            value = value.item()  # a numpy scalar or 0-d array: its Python value
+        if isinstance(value, bool) or not isinstance(value, (numbers.Real, str)):
             raise TypeError(f"{name} = {value!r}: must be a number" + (" or a string" if name in ("drive.pitch", "springs.leaf.torsion") else ""))
+        out[name] = value
+    return out
 
 
 class Design(Mapping[str, Value]):
@@ -96,8 +105,7 @@ class Design(Mapping[str, Value]):
 
     def __init__(self, values: Mapping[str, Any]) -> None:
         """From a flat ``{dotted key: value}`` mapping; missing keys take their defaults."""
-        flat = dict(values)
-        _check_types(flat)
+        flat = _plain_values(values)
         try:
             normalized = _core.normalize_design(flat)
         except ValueError as e:

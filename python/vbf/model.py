@@ -225,6 +225,22 @@ class Analysis:
     def to_json(self, indent: int | None = 2) -> str:
         return json.dumps(self.to_dict(), indent=indent)
 
+    def _mode_lines(self) -> list[str]:
+        """The report's natural frequencies. On a base, the axial modes are four (two of
+        the base on its feet as well): all are listed, and the working one (the nearest
+        to the drive, which the margin is taken from) is named."""
+        m = self.modes
+        axial, every = list(m["axial_hz"]), list(m["all_hz"])
+        if len(axial) == 2:
+            lines = [f"  axial (working) modes   {axial[0]:10.2f} Hz  {axial[1]:10.2f} Hz"]
+        else:
+            lines = [
+                "  axial modes             " + "  ".join(f"{x:.2f}" for x in axial) + " Hz",
+                f"  working mode            {self.resonance['_nearest_mode_hz']:10.2f} Hz (the axial mode nearest the drive)",
+            ]
+        count = {6: "six", 12: "twelve"}.get(len(every), str(len(every)))
+        return [*lines, f"  all {count} modes{' ' * (14 - len(count))}" + "  ".join(f"{x:.1f}" for x in every) + " Hz"]
+
     def report(self) -> str:
         """A readable summary: modes, side of resonance, stroke, tilt, throw number."""
         d = self.design
@@ -234,20 +250,19 @@ class Analysis:
             "vbf analysis",
             "",
             "Natural frequencies",
-            f"  axial (working) modes   {m['axial_hz'][0]:10.2f} Hz  {m['axial_hz'][1]:10.2f} Hz",
-            "  all six modes           " + "  ".join(f"{x:.1f}" for x in m["all_hz"]) + " Hz",
+            *self._mode_lines(),
             "",
             "Resonance",
             f"  drive                   {f:10.2f} Hz, {res['side']} the nearest axial mode "
             f"({res['_nearest_mode_hz']:.2f} Hz), margin {100 * res['margin']:+.1f} %",
-            f"  peak of track motion    {res['frequency_hz']:10.2f} Hz",
+            f"  largest ellipse (ab)    {res['frequency_hz']:10.2f} Hz",
             "",
             f"Response at {f:g} Hz",
             f"  rotation θz             {r['theta_amplitude'] * 1e3:10.4f} mrad   phase {math.degrees(r['theta_phase']):8.2f}°",
             f"  axial z                 {r['z_amplitude'] * 1e3:10.4f} mm     phase {math.degrees(r['z_phase']):8.2f}°",
             f"  phase difference        {math.degrees(r['phase_difference']):10.2f}°",
             "",
-            f"Track at R = {d['bowl.track_radius'] * 1e3:g} mm",
+            f"Track at R = {d['bowl.track_radius'] * 1e3:g} mm" + (f", {d['bowl.track_height'] * 1e3:g} mm above the origin" if d["bowl.track_height"] else ""),
             f"  stroke (2a)             {2e3 * t['semi_major']:10.4f} mm",
             f"  semi-axes a, b          {t['semi_major'] * 1e3:10.4f} mm  {t['semi_minor'] * 1e3:.4g} mm",
             f"  tilt of major axis      {t['tilt_deg']:10.2f}° from the horizontal tangent",

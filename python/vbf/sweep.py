@@ -30,8 +30,9 @@ import os
 import shutil
 import sys
 import time
+import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Union
 
@@ -75,6 +76,8 @@ def _check_parameter(name: Any) -> str:
         why = ""
         if name == "springs.leaf.torsion":
             why = " (a choice, not a number: set it on the design)"
+        elif name == "bowl.track_height":
+            why = " (the track's height moves it only through rocking, which the sweeps' symmetric model has none of: every output is the same at every height)"
         elif name in _KEY_INFO:
             why = " (the [part] table does not enter the sweep's outputs)"
         why = why or _did_you_mean(name, PARAMETERS)
@@ -87,7 +90,7 @@ def _check_outputs(outputs: Sequence[str] | str | None) -> list[str]:
         return list(OUTPUTS)
     if isinstance(outputs, str):
         outputs = [outputs]
-    names = list(outputs)
+    names = [o for o in outputs if o != "valid"]  # always there
     for o in names:
         if not isinstance(o, str) or o not in _OUTPUT_INFO:
             raise ValueError(f"unknown output {o!r}{_did_you_mean(o, OUTPUTS)}; valid outputs: {', '.join(OUTPUTS)}")
@@ -99,6 +102,8 @@ def _numeric(name: str, value: ArrayLike) -> NDArray[np.float64]:
     """``value`` as a float64 array; TypeError unless it holds real numbers."""
     if type(value) is np.ndarray and value.dtype == np.float64:
         return value  # the common case, checked in a fraction of the general path's time
+    if isinstance(value, np.ma.MaskedArray):  # np.asarray would drop the mask and sweep the hidden values
+        raise TypeError(f"{name}: a masked array; fill the masked values first (a.filled(np.nan) marks those points invalid)")
     try:
         a = np.asarray(value)
     except (ValueError, TypeError) as e:
@@ -273,8 +278,10 @@ def sweep(
     n = math.prod(shape)
     if n * 8 * (len(arrays) + len(names) + 1) >= 2**30:  # at most this much new memory; below, no check
         # Parameters of shapes (10⁵, 1) and (1, 10⁵) broadcast to 10¹⁰ points.
-        expanded, fresh = sum(a.size != 1 and a.shape != shape for a in arrays.values()), 0 if out is not None else len(names)
-        _require_memory(n * (8 * (expanded + fresh) + (fresh > 0)), f"the sweep's {n} points ({expanded} broadcast parameters, {fresh} fresh outputs)",
+        # A column of another shape, or strided (a broadcast view), is copied to a flat one.
+        expanded = sum(a.size != 1 and (a.shape != shape or not a.flags.c_contiguous) for a in arrays.values())
+        fresh = 0 if out is not None else len(names)
+        _require_memory(n * (8 * (expanded + fresh) + (fresh > 0)), f"the sweep's {n} points ({expanded} parameters copied to full columns, {fresh} fresh outputs)",
                         "sweep fewer points at a time, or a grid streamed to a store (vbf.grid(..., store='grid.zarr'))")
     keys, columns = [], []
     for k, a in arrays.items():
@@ -539,6 +546,7 @@ class _ZarrWriter:
         self.log = self.tmp.with_name(self.tmp.name + ".log")
         self.done: set[tuple[int, ...]] = set()
         self.resumed = False
+        self._stored: Any = None  # the store as read back by `read`
         if resume and self.tmp.exists():
             try:
                 attrs = xr.open_zarr(self.tmp, consolidated=False).attrs
@@ -547,7 +555,7 @@ class _ZarrWriter:
             if attrs.get("vbf_fingerprint") != plan.fingerprint():
                 raise ValueError(
                     f"cannot resume {self.tmp}: it was started with a different design, axes, outputs or chunks; "
-                    "remove it or run without --resume"
+                    "remove it, or start afresh (resume=False; on the command line, without --resume)"
                 )
             if self.log.exists():
                 for line in self.log.read_text().splitlines():
@@ -578,19 +586,31 @@ class _ZarrWriter:
         self.done.add(cid)
 
     def read(self, slices: tuple[slice, ...]) -> dict[str, NDArray[Any]]:
+        """A finished chunk, read back for the summary of a resumed run: the store opened
+        once (opening it took 54 ms a chunk, more than computing one) and without dask,
+        so that only the chunk's region is read."""
         import xarray as xr
 
-        ds = xr.open_zarr(self.tmp, consolidated=False)
-        region = ds.isel(dict(zip(self.plan.keys, slices)))
+        if self._stored is None:
+            self._stored = xr.open_zarr(self.tmp, consolidated=False, chunks=None)
+        region = self._stored.isel(dict(zip(self.plan.keys, slices)))
         return {name: region[name].values for name in [*self.plan.outputs, "valid"]}
 
     def finish(self) -> Any:
         import xarray as xr
 
+        import zarr
+
         self._log.close()
+        # The metadata of every array in one document, which readers (xr.open_zarr) look
+        # for first and otherwise warn about. (zarr 3 warns that format 3 has no such
+        # document in its specification yet; xarray and zarr-python read it.)
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="Consolidated metadata is currently not part")
+            zarr.consolidate_metadata(str(self.tmp))
         _replace(self.tmp, self.path)
         self.log.unlink()
-        return xr.open_zarr(self.path, consolidated=False)
+        return xr.open_zarr(self.path, consolidated=True)
 
     def abort(self) -> None:
         self._log.close()
@@ -646,9 +666,10 @@ class _CsvWriter:
     def __init__(self, plan: _Plan, path: Path) -> None:
         self.plan, self.path, self.tmp = plan, path, _partial(path)
         self.done: set[tuple[int, ...]] = set()
-        # Each axis value formatted once (a leaf count of 3 as 3); a row takes its axes'
-        # texts by index.
-        self.labels = [np.array([_show(x) for x in a.tolist()], dtype=object) for a in plan.axes.values()]
+        # Each axis value formatted once (a leaf count of 3 as 3, −0.0 as -0 so that it
+        # reads back as itself); a row takes its axes' texts by index.
+        self.labels = [np.array(["-0" if x == 0 and math.copysign(1.0, x) < 0 else _show(x) for x in a.tolist()], dtype=object)
+                       for a in plan.axes.values()]
         self.file = open(self.tmp, "w", encoding="utf-8", newline="")
         self.file.write(",".join([*plan.keys, *plan.outputs, "valid"]) + "\n")
 
@@ -679,6 +700,12 @@ def _writer(plan: _Plan, store: Union[str, os.PathLike[str], None], resume: bool
         return _MemoryWriter(plan)
     path = Path(store)
     suffix = path.suffix.lower()
+    if not path.parent.is_dir():  # said so, before the writers' own errors (netCDF's: "Permission denied")
+        raise ValueError(f"{path}: no such directory {str(path.parent)!r}")
+    if path.is_dir() and not path.is_symlink() and not (suffix == ".zarr" and _is_zarr_store(path)):
+        # The finished output replaces what is at `path`: never a directory of other things.
+        what = "a directory that is not a Zarr store" if suffix == ".zarr" else "a directory"
+        raise ValueError(f"{path} exists and is {what}: remove it or choose another name")
     if suffix == ".zarr":
         return _ZarrWriter(plan, path, resume)
     if resume:
@@ -689,6 +716,11 @@ def _writer(plan: _Plan, store: Union[str, os.PathLike[str], None], resume: bool
         return _CsvWriter(plan, path)
     allowed = ".zarr, .nc or .csv" if csv else ".zarr or .nc"
     raise ValueError(f"{path}: unknown output format {suffix or '(no extension)'!r}; use {allowed}")
+
+
+def _is_zarr_store(path: Path) -> bool:
+    """Whether the directory holds a Zarr group (format 2 or 3)."""
+    return any((path / name).is_file() for name in (".zgroup", ".zattrs", "zarr.json"))
 
 
 # ---------------------------------------------------------------------------- progress
@@ -897,8 +929,10 @@ class Objective:
 
     ``kind``: ``"margin"`` (the margin of the nearest axial mode above or below the
     drive, ``f_mode/f_drive − 1`` as in ``vbf analyze``, closest to ``target``),
-    ``"max"`` or ``"min"`` (of the output ``output``). ``where`` keeps only points whose
-    outputs lie in closed ranges, ``{"tilt_deg": (20, 40)}``. ``top``: how many to keep.
+    ``"max"`` or ``"min"`` (of the output ``output``), or ``"none"`` (counts only, no
+    ranking). ``where`` keeps only points whose outputs lie in closed ranges,
+    ``{"tilt_deg": (20, 40)}``. ``top``: how many to keep. ``implicit``: the default,
+    not asked for (the largest ``semi_major``), which a spec without that output drops.
     """
 
     kind: str
@@ -906,14 +940,21 @@ class Objective:
     target: float = 0.0
     where: tuple[tuple[str, float, float], ...] = ()
     top: int = 5
+    implicit: bool = False
 
     def needs(self) -> set[str]:
         need = {w[0] for w in self.where}
-        need |= {"axial_low_hz", "axial_high_hz"} if self.kind == "margin" else {self.output or ""}
+        if self.kind == "margin":
+            need |= {"axial_low_hz", "axial_high_hz"}
+        elif self.output is not None:
+            need.add(self.output)
         return need
 
+    def without_ranking(self) -> "Objective":
+        return replace(self, kind="none", output=None)
+
     def describe(self) -> str:
-        what = {"margin": f"margin closest to {self.target:+g}", "max": f"largest {self.output}", "min": f"smallest {self.output}"}[self.kind]
+        what = {"margin": f"margin closest to {self.target:+g}", "max": f"largest {self.output}", "min": f"smallest {self.output}", "none": "no objective"}[self.kind]
         return what + "".join(f", {k} in [{lo:g}, {hi:g}]" for k, lo, hi in self.where)
 
     def summary(self) -> "Summary":
@@ -938,6 +979,8 @@ class Objective:
                 mode = np.where(np.abs(low - f) <= np.abs(high - f), low, high)
                 margin = mode / f - 1.0
                 score = np.abs(margin - self.target)
+            elif self.kind == "none":
+                score = np.full(shape, np.inf)
             else:
                 value = block[self.output]
                 score = -value if self.kind == "max" else value
@@ -984,18 +1027,36 @@ class Summary:
             self.first_invalid = other.first_invalid
 
 
-def why_invalid(design: Design, point: Mapping[str, float]) -> str:
+def why_invalid(design: Design, point: Mapping[str, float]) -> str | None:
     """Why a sweep marks the design ``design`` with the keys of ``point`` replaced as
     invalid: the design check's message (the first value out of range), or, when every
-    value is in range, that its outputs are not finite numbers.
+    value is in range, that its outputs are not finite numbers; None when the sweep
+    marks it valid.
+
+    :param point: sweep parameters (:data:`PARAMETERS`) → values, as a sweep's axes or
+        columns hold them (numpy scalars included)
+    :raises ValueError: unknown parameter names, as :func:`sweep` does
+    :raises TypeError: values that are not real numbers
 
     >>> why_invalid(Design.default(), {"springs.leaf.thickness": 0.005})
     'springs.leaf.spacing = 0.0045: must be ≥ springs.leaf.thickness = 0.005 (leaves cannot overlap)'
+    >>> why_invalid(Design.default(), {"springs.leaf.thickness": 0.004}) is None
+    True
     """
+    base = _design(design)
+    if not isinstance(point, Mapping):
+        raise TypeError(f"point: expected a mapping of design keys to numbers, got {type(point).__name__}")
+    values = {_check_parameter(k): _numeric(k, v) for k, v in point.items()}
+    for k, a in values.items():
+        if a.size != 1:
+            raise ValueError(f"{k}: a point has one value per key, got shape {a.shape}")
+    point = {k: a.reshape(-1)[0].item() for k, a in values.items()}
     try:
-        Design({**design.to_flat(), **point})
-    except (ValueError, TypeError) as e:
+        Design({**base, **point})
+    except ValueError as e:
         return str(e)
+    if sweep(design, {k: [v] for k, v in point.items()}, outputs=[])["valid"][0]:
+        return None
     return "every value is in range, but its outputs are not all finite numbers"
 
 
@@ -1023,6 +1084,8 @@ def _axis_from_spec(key: str, value: Any) -> NDArray[np.float64]:
             raise TypeError(f"axes.{key}.num = {num!r}: must be an integer")
         if num < 1:
             raise ValueError(f"axes.{key}.num = {num}: empty axis (must be ≥ 1)")
+        if not isinstance(value.get("log", False), bool):
+            raise TypeError(f"axes.{key}.log = {value['log']!r}: must be true or false")
         if value.get("log", False):
             if not (start > 0 and stop > 0):
                 raise ValueError(f"axes.{key}: a log axis needs start and stop > 0")
@@ -1081,13 +1144,15 @@ def parse_objective(text: str | None = None, where: Sequence[str] = (), top: int
         if not sep or not sep2:
             raise ValueError(f"--where {item!r}: use OUTPUT=LOW:HIGH")
         ranges[name.strip()] = (_number(f"--where {name}", lo), _number(f"--where {name}", hi))
-    for name in ranges:
+    for name, (lo, hi) in ranges.items():
         if name not in OUTPUTS:
             raise ValueError(f"objective: unknown output {name!r} in where{_did_you_mean(name, OUTPUTS)}; valid outputs: {', '.join(OUTPUTS)}")
+        if not lo <= hi:
+            raise ValueError(f"objective: where {name} in [{lo:g}, {hi:g}] is empty (low above high)")
     top = spec.get("top", 5) if top is None else top
     if isinstance(top, bool) or not isinstance(top, int) or top < 1:
         raise ValueError(f"objective top = {top!r}: must be an integer ≥ 1")
-    return Objective(kind, output, target, tuple((k, lo, hi) for k, (lo, hi) in ranges.items()), top)
+    return Objective(kind, output, target, tuple((k, lo, hi) for k, (lo, hi) in ranges.items()), top, implicit=not chosen and text is None)
 
 
 def _number(name: str, x: Any) -> float:
@@ -1133,6 +1198,8 @@ def load_spec(path: Union[str, os.PathLike[str]]) -> dict[str, Any]:
     axes = {}
     for key, value in _flat_axes(axes_spec):
         _check_parameter(key)
+        if key in axes:  # quoted ("bowl.mass" = …) and as a table ([axes.bowl] mass = …)
+            raise ValueError(f"{path}: axes.{key} is given twice")
         axes[key] = _axis_from_spec(key, value)
     outputs = spec.get("outputs")
     if outputs is not None and (not isinstance(outputs, list) or not all(isinstance(o, str) for o in outputs)):
@@ -1140,24 +1207,36 @@ def load_spec(path: Union[str, os.PathLike[str]]) -> dict[str, Any]:
     objective = spec.get("objective", {})
     if not isinstance(objective, Mapping):
         raise TypeError(f"{path}: objective must be a table")
-    return {"design": design, "axes": axes, "outputs": outputs, "chunk": spec.get("chunk"), "objective": objective}
+    chunk = spec.get("chunk")
+    if chunk is not None and (isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1):
+        # A number of points: chunks are then runs of the grid in C order, as a CSV's rows are.
+        raise TypeError(f"{path}: chunk = {chunk!r}: must be a number of points (an integer ≥ 1)")
+    return {"design": design, "axes": axes, "outputs": outputs, "chunk": chunk, "objective": objective}
 
 
 def _flat_axes(table: Mapping[str, Any], prefix: str = "") -> Iterator[tuple[str, Any]]:
-    """``[axes]`` entries as dotted keys: quoted (``"bowl.mass" = …``) or nested tables."""
+    """``[axes]`` entries as dotted keys: quoted (``"bowl.mass" = …``) or nested tables
+    (``[axes.bowl]``, ``bowl.mass = …``). A design key's value is its axis, whatever it
+    holds (a table there must be a range, and `_axis_from_spec` says so); a table under
+    any other name is a level of nesting."""
     for k, v in table.items():
         name = prefix + k
-        if isinstance(v, Mapping) and not ({"start", "stop", "num"} & set(v)):
+        if isinstance(v, Mapping) and name not in _KEY_INFO:
+            if not v:
+                raise ValueError(f"axes.{name}: an empty table, and not a design key: give axes as \"{name}.KEY\" = [values]")
             yield from _flat_axes(v, name + ".")
         else:
             yield name, v
 
 
 def _run_spec(spec: Mapping[str, Any], out: Union[str, os.PathLike[str]], resume: bool, objective: Objective,
-              chunk: Any = None, engine: Any = None, client: Any = None, progress: Progress = None) -> tuple[_Plan, Summary]:
+              chunk: Any = None, engine: Any = None, client: Any = None, progress: Progress = None) -> tuple[_Plan, Summary, Objective]:
     """The ``vbf sweep`` command's work: checks everything, then streams the grid to
-    ``out`` (.zarr, .nc or .csv) and returns the plan and the summary."""
+    ``out`` (.zarr, .nc or .csv) and returns the plan, the summary and the objective
+    ranked by (the default one dropped when the spec's outputs leave its output out)."""
     plan = _plan(spec["design"], spec["axes"], spec["outputs"], chunk if chunk is not None else spec["chunk"])
+    if objective.implicit and objective.output not in plan.outputs:
+        objective = objective.without_ranking()  # outputs chosen without the default's
     missing = objective.needs() - set(plan.outputs)
     if missing:
         raise ValueError(f"the objective needs the outputs {sorted(missing)}, which the spec leaves out: "
@@ -1165,4 +1244,4 @@ def _run_spec(spec: Mapping[str, Any], out: Union[str, os.PathLike[str]], resume
     _check_engine(engine, out)
     writer = _writer(plan, out, resume, csv=True)
     _, summary = _run(plan, writer, engine=engine, client=client, progress=progress, objective=objective)
-    return plan, summary
+    return plan, summary, objective

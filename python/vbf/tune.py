@@ -390,7 +390,7 @@ def _scan(evaluate: _Evaluator, start: float, bounds: Optional[tuple[float, floa
     if bounds is not None:
         limit = "the end of the search range"
     elif start != 0:
-        limit = f"the end of the search range ({10 ** _DECADES:g}× the current value)"
+        limit = f"the end of the search range ({10 ** -_DECADES:g}× to {10 ** _DECADES:g}× the current value)"
     else:
         limit = f"the end of the search range (±{_fmt(10 ** _DECADES * _scale(key, start), key)})"
     runs: list[list[_State]] = []
@@ -530,7 +530,7 @@ class TuneResult:
         if self.neighbours is not None:
             a, b = self.neighbours
             if self.objective == "margin":
-                lines.append("  no whole number gives the margin exactly; the two either side:" if a != b else "  a whole number gives the margin exactly:")
+                lines.append("  no whole number gives the margin exactly; the two either side:" if a != b else "  a whole number gives the margin (to 1e-9):")
                 shown = (a, b) if a != b else (a,)
             else:
                 lines.append(f"  the largest area over whole numbers is at {key} = {self.value}; either side:")
@@ -741,14 +741,19 @@ def _margin_real(evaluate: _Evaluator, scan: _Scan, start: float, target: float)
 
 def _margin_count(evaluate: _Evaluator, scan: _Scan, start: float, target: float) -> _Outcome:
     key = evaluate.key
+    # A whole number whose margin is the target to 1e-9 (as one tuned before by a
+    # continuous key is, to the root finder's tolerance) gives it: not two either side.
+    def hits(s: _State) -> bool:
+        return abs(s.margin - target) <= 1e-9
+
     pairs = []
     for run in scan.runs:
         for s in run:
-            if s.margin == target:
+            if hits(s):
                 pairs.append((s, s))
         for a, b in zip(run, run[1:]):
             ga, gb = a.margin - target, b.margin - target
-            if ga != 0.0 and gb != 0.0 and (ga < 0.0) != (gb < 0.0):
+            if not (hits(a) or hits(b)) and (ga < 0.0) != (gb < 0.0):
                 pairs.append((a, b))
     if not pairs:
         raise _unreachable(key, scan, target)

@@ -10,6 +10,8 @@ pub enum VbfError {
     InvalidValue { key: String, value: f64, requirement: String },
     /// A string that is not one of the allowed choices.
     InvalidChoice { key: String, value: String, allowed: Vec<String> },
+    /// Text where a number is wanted: `bowl.mass = "heavy": must be a number`.
+    NotANumber { key: String, value: String },
     /// A required key is missing.
     MissingKey { key: String },
     /// A key that does not exist.
@@ -42,6 +44,7 @@ impl fmt::Display for VbfError {
                 let allowed: Vec<String> = allowed.iter().map(|a| format!("{a:?}")).collect();
                 write!(f, "{key} = {value:?}: must be one of {}", allowed.join(", "))
             }
+            VbfError::NotANumber { key, value } => write!(f, "{key} = {value:?}: must be a number"),
             VbfError::MissingKey { key } => write!(f, "{key} is required but missing"),
             VbfError::UnknownKey { key, valid } => {
                 write!(f, "unknown key {key:?}")?;

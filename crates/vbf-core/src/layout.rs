@@ -146,7 +146,7 @@ fn unknown(name: &str) -> VbfError {
 fn number(name: &str, value: &Value) -> Result<f64> {
     match value {
         Value::Number(v) => Ok(*v),
-        Value::Text(s) => Err(VbfError::InvalidChoice { key: name.into(), value: s.clone(), allowed: vec!["a number".into()] }),
+        Value::Text(s) => Err(VbfError::NotANumber { key: name.into(), value: s.clone() }),
     }
 }
 
