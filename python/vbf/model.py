@@ -244,7 +244,7 @@ class Analysis:
     def report(self) -> str:
         """A readable summary: modes, side of resonance, stroke, tilt, throw number."""
         d = self.design
-        m, r, t, h, res = self.modes, self.response, self.track, self.hop, self.resonance
+        r, t, h, res = self.response, self.track, self.hop, self.resonance
         f = d["drive.frequency_hz"]
         lines = [
             "vbf analysis",

@@ -598,7 +598,6 @@ class _ZarrWriter:
 
     def finish(self) -> Any:
         import xarray as xr
-
         import zarr
 
         self._log.close()
