@@ -232,3 +232,15 @@ def test_cli_bad_input_exits_2(tmp_path, content: str, params: list[str], messag
     result = subprocess.run([sys.executable, "-m", "vbf", "fit", str(design), str(data), *params], capture_output=True, text=True)
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert result.stderr.startswith("vbf: error: ") and message in result.stderr and result.stderr.count("\n") == 1
+
+
+def test_an_error_bar_its_profile_does_not_bear_out_is_undetermined() -> None:
+    # 10–40 Hz, far below the mode: the linearised fit put ν at 2.2e-3 ± 3.5e-4 (and k at
+    # 0.257 ± 0.028), 6σ from the truth along a valley of χ² that bends away; fixed 3σ
+    # below its estimate, with k refitted, χ² rose by 2.3 instead of 9.
+    data = synthesize_sweep(TRUE, np.linspace(10.0, 40.0, 30), noise=0.02, seed=15)
+    r = vbf.fit(DEFAULT, data)
+    assert r.undetermined == ("drive.damping",)
+    assert "with the others refitted, χ² rises by 2.3, not 9: its error bar does not hold" in r.reasons["drive.damping"]
+    k = r["bowl.radius_of_gyration"]
+    assert abs(k - TRUTH["bowl.radius_of_gyration"]) < 2 * r.standard_errors["bowl.radius_of_gyration"]

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from . import __version__
 from .design import Design
@@ -22,20 +23,40 @@ def _load(path: str | None) -> Design:
     return Design.default() if path is None else Design.from_toml(path)
 
 
+def _figure_path(path: str | None) -> str | None:
+    """Where a figure will be written: ``path``, or ``path.png`` when it has no extension
+    (as matplotlib writes it). Checked before any work: a format matplotlib cannot
+    write, or a directory that does not exist, would otherwise fail after it."""
+    if path is None:
+        return None
+    p = Path(path)
+    if not p.suffix:
+        p = p.with_name(p.name + ".png")
+    from matplotlib.figure import Figure
+
+    formats = Figure().canvas.get_supported_filetypes()
+    if p.suffix[1:].lower() not in formats:
+        raise UsageError(f"{path}: matplotlib cannot write {p.suffix!r} figures; use one of {', '.join('.' + f for f in sorted(formats))}")
+    if not p.parent.is_dir():
+        raise UsageError(f"{path}: no such directory {str(p.parent)!r}")
+    return str(p)
+
+
 def _cmd_analyze(args: argparse.Namespace) -> int:
     from .model import analyze
 
+    figure = _figure_path(args.plot)
     analysis = analyze(_load(args.design))
     if args.json:
         print(analysis.to_json())
     else:
         print(analysis.report())
-    if args.plot:
+    if figure:
         from .plot import plot_analysis
 
-        plot_analysis(analysis, args.plot)
+        plot_analysis(analysis, figure)
         if not args.json:
-            print(f"\nplot written to {args.plot}")
+            print(f"\nplot written to {figure}")
     return 0
 
 
@@ -106,20 +127,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _json(data: object) -> str:
-    import json
+    from .model import _json_text
 
-    import numpy as np
-
-    def plain(x: object) -> object:
-        if isinstance(x, dict):
-            return {k: plain(v) for k, v in x.items() if not str(k).startswith("_")}
-        if isinstance(x, np.ndarray):
-            return x.tolist()
-        if isinstance(x, (list, tuple)):
-            return [plain(v) for v in x]
-        return x
-
-    return json.dumps(plain(data), indent=2)
+    return _json_text(data)
 
 
 def _cmd_tolerance(args: argparse.Namespace) -> int:
@@ -140,6 +150,7 @@ def _cmd_tolerance(args: argparse.Namespace) -> int:
 def _cmd_around(args: argparse.Namespace) -> int:
     from .offaxis import circumference, plot_circumference
 
+    figure = _figure_path(args.plot)
     design = _load(args.design)
     c = circumference(design, args.points, args.fraction)
     if args.json:
@@ -150,8 +161,10 @@ def _cmd_around(args: argparse.Namespace) -> int:
         print(f"  along-track amplitude  mean {c['mean_along_amplitude'] * 1e3:.4f} mm, worst {100 * c['worst_ratio']:.2f} % of the mean")
         print(f"  throw number           {c['throw_min']:.3f} to {c['throw_max']:.3f}")
         print(f"  dead spots (< {100 * args.fraction:.0f} % of the mean): " + (", ".join(f"{a:.1f}°" for a in spots) if spots else "none"))
-    if args.plot:
-        plot_circumference(design, args.plot, points=max(args.points, 180), fraction=args.fraction)
+    if figure:
+        plot_circumference(design, figure, points=max(args.points, 180), fraction=args.fraction)
+        if not args.json:
+            print(f"\nplot written to {figure}")
     return 0
 
 
@@ -159,6 +172,7 @@ def _cmd_transmission(args: argparse.Namespace) -> int:
     from .model import analyze
     from .offaxis import plot_transmissibility
 
+    figure = _figure_path(args.plot)
     design = _load(args.design)
     a = analyze(design)
     if a.base is None:
@@ -172,17 +186,20 @@ def _cmd_transmission(args: argparse.Namespace) -> int:
         print(f"  base axial motion     {b['z_amplitude'] * 1e3:.4f} mm")
         print(f"  force on the floor    {b['force_amplitude']:.3f} N, moment {b['moment_amplitude']:.4f} N·m")
         print(f"  transmissibility      {b['transmissibility']:.5f}")
-    if args.plot:
-        plot_transmissibility(design, args.plot)
+    if figure:
+        plot_transmissibility(design, figure)
+        if not args.json:
+            print(f"\nplot written to {figure}")
     return 0
 
 
 def _cmd_feed(args: argparse.Namespace) -> int:
     from .convey import convey_design
 
+    figure = _figure_path(args.map)
     design = _load(args.design)
-    if args.resolution < 4:
-        raise UsageError(f"--resolution {args.resolution}: must be at least 4")
+    if not 4 <= args.resolution <= 1000:
+        raise UsageError(f"--resolution {args.resolution}: must be an integer in [4, 1000]")
     r = convey_design(design, cycles=args.cycles)
     if args.json:
         print(_json(r))
@@ -195,13 +212,15 @@ def _cmd_feed(args: argparse.Namespace) -> int:
         print(f"in flight          {100 * r['flight_fraction']:9.1f} % of the time")
         print(f"throw number       {r['throw_number']:10.3f}  (A_n/g_n; track motion a_t {r['tangential_amplitude'] * 1e3:.4f} mm, "
               f"a_n {r['normal_amplitude'] * 1e3:.4f} mm, δ {r['phase_deg']:.2f}°)")
-    if args.map:
+    if figure:
         from .plot_convey import plot_feed_map
 
         n = args.resolution
-        plot_feed_map(design, args.map, axes=args.map_axes, resolution=(n, max(4, (3 * n) // 4)))
+        # The map's cases get the same cycle budget as the feed above (slow-settling
+        # slides need more than the map's own default of 400).
+        plot_feed_map(design, figure, axes=args.map_axes, resolution=(n, max(4, (3 * n) // 4)), cycles=args.cycles)
         if not args.json:
-            print(f"\nmap written to {args.map}")
+            print(f"\nmap written to {figure}")
     return 0
 
 
@@ -288,15 +307,16 @@ def _cmd_fit(args: argparse.Namespace) -> int:
         raise UsageError("scipy is needed for vbf fit: pip install 'vbf[fit]'") from None
     from .fit import DEFAULT_PARAMETERS, fit
 
+    figure = _figure_path(args.plot)
     design = _load(args.design)
     result = fit(design, args.data, parameters=args.param or DEFAULT_PARAMETERS)
     print(result.report())
     if args.output:
         Path(args.output).write_text(result.design.to_toml(), encoding="utf-8")
         print(f"\nfitted design written to {args.output}")
-    if args.plot:
-        result.plot(args.plot)
-        print(f"\nplot written to {args.plot}")
+    if figure:
+        result.plot(figure)
+        print(f"\nplot written to {figure}")
     return 0
 
 
@@ -354,7 +374,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--map", metavar="FILE.png", help="draw the feed over drive amplitude × frequency, and against amplitude")
     p.add_argument("--map-axes", choices=["drive", "throw"], default="drive", help="map over drive amplitude × frequency (default) or throw number × vibration angle")
     p.add_argument("--resolution", type=int, default=81, metavar="N", help="map points along the amplitude axis (default 81)")
-    p.add_argument("--cycles", type=int, default=1000, metavar="N", help="cycle budget of the simulation (default 1000)")
+    p.add_argument("--cycles", type=int, default=1000, metavar="N", help="cycle budget of the simulation, and of each case of --map (default 1000)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(run=_cmd_feed)
     p = sub.add_parser("tune", help="tune one key to a margin above the drive (or to maximal track area); --leaves, --sensitivities")

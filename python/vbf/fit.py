@@ -589,6 +589,61 @@ def _assess(
     return cov, se, rel, reasons
 
 
+#: How far out (in standard errors) each parameter's profile is checked, and the least
+#: rise of χ² there, as a fraction of the σ² a model linear in its parameters gives.
+_PROFILE_SIGMAS = 3.0
+_PROFILE_LEAST = 0.45
+
+
+def _profile(
+    params: Sequence[_Parameter], fun: Any, u: NDArray[np.float64], se: NDArray[np.float64], chi2: float, s2: float
+) -> tuple[dict[str, str], int]:
+    """The parameters whose linearised standard error does not hold, and the model
+    evaluations spent finding out. Each parameter is fixed 3 standard errors either side
+    of its estimate and the others refitted: χ² should rise by 9 (in units of the noise,
+    ``s2``), as it does for a model linear in its parameters. Where it rises by less
+    than 45 % of that on a side (the error understated by 1.5× or more), the valley of
+    χ² bends away within the error bar, and the data do not determine the parameter.
+    (Found with a sweep from 10 to 40 Hz of a feeder whose mode is at 110 Hz: ν was
+    reported as 2.2e-3 ± 3.5e-4 where the truth, 5e-5, had a χ² only 4.3 above the
+    minimum; fixed 3σ below, ν's profile rose by 2.3.)"""
+    from scipy.optimize import least_squares
+
+    reasons: dict[str, str] = {}
+    evaluations = 0
+    for i, par in enumerate(params):
+        if not (np.isfinite(se[i]) and se[i] > 0):
+            continue
+        others = [j for j in range(len(params)) if j != i]
+        least = math.inf
+        for sign in (1.0, -1.0):
+            target = u[i] + sign * _PROFILE_SIGMAS * se[i]
+            fixed = min(max(target, par.lower), par.upper)
+            t = abs(fixed - u[i]) / (_PROFILE_SIGMAS * se[i])
+            if t < 0.1:
+                continue  # the estimate is at a bound: nothing to check on this side
+
+            def at(x: NDArray[np.float64], fixed: float = fixed) -> NDArray[np.float64]:
+                v = u.copy()
+                v[i] = fixed
+                v[others] = x
+                return fun(v)  # type: ignore[no-any-return]
+
+            if others:
+                res = least_squares(at, u[others], bounds=([params[j].lower for j in others], [params[j].upper for j in others]),
+                                    x_scale="jac", method="trf", ftol=1e-12, xtol=1e-12, gtol=1e-12, max_nfev=50 * len(others))
+                evaluations += int(res.nfev) + 2 * len(others) * int(res.njev or 0)
+                r = res.fun
+            else:
+                r = at(np.empty(0))
+                evaluations += 1
+            least = min(least, (float(r @ r) - chi2) / s2 / (_PROFILE_SIGMAS * t) ** 2)
+        if least < _PROFILE_LEAST:
+            reasons[par.key] = (f"fixed {_PROFILE_SIGMAS:g} standard errors from its estimate, with the others refitted, χ² rises by "
+                                f"{least * _PROFILE_SIGMAS ** 2:.2g}, not {_PROFILE_SIGMAS ** 2:g}: its error bar does not hold")
+    return reasons, evaluations
+
+
 def fit(
     design: Design,
     data: Union[str, Path, Sweep, Mapping[str, ArrayLike], NDArray[Any]],
@@ -608,9 +663,11 @@ def fit(
     variables, scaled by χ²/dof when the data have no stds. A parameter is reported as
     undetermined — not given a value — when the data do not depend on it, when JᵀJ is
     near-singular, when its relative standard error exceeds ``relative_error_limit``,
-    when it is correlated with another beyond ``max_correlation``, or when the fit runs
-    to the edge of its allowed range; it is then held at its start value and the
-    others refitted. Needs scipy.
+    when it is correlated with another beyond ``max_correlation``, when the fit runs
+    to the edge of its allowed range, or when its profile does not bear out its
+    standard error (fixed 3 standard errors out with the others refitted, χ² rises by
+    less than 45 % of 9); it is then held at its start value and the others refitted.
+    Needs scipy.
 
     Raises ValueError for a bad key or bad data (naming it), and when there are fewer
     measured values than parameters (or as many, with no stds to give the noise).
@@ -682,6 +739,11 @@ def fit(
         chi2 = float(r @ r)
         s2 = 1.0 if weighted else chi2 / dof
         cov, se, rel, reasons = _assess(free, u, res.jac, s2, relative_error_limit, max_correlation, 1e4)
+        # The profiles, unless the data are the model's to round-off (residuals of
+        # 1e-8 and less: no noise, and error bars that are round-off themselves).
+        if not reasons and (weighted or chi2 > 1e-16 * dof):
+            reasons, spent = _profile(free, fun, u, se, chi2, s2)
+            nfev += spent
         if not reasons:
             break
         # Hold the worst one at its start value and fit the rest again.

@@ -158,11 +158,30 @@ def frequency_response(design: Design, frequency_hz: ArrayLike) -> dict[str, NDA
 
 
 def _plain(value: Any) -> Any:
+    """Plain Python values: dicts without their private ("_") keys, arrays as lists."""
     if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items() if not k.startswith("_")}
+        return {k: _plain(v) for k, v in value.items() if not str(k).startswith("_")}
     if isinstance(value, np.ndarray):
         return value.tolist()
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
     return value
+
+
+def _json_text(value: Any, indent: int | None = 2) -> str:
+    """JSON of :func:`_plain` values with every non-finite number as null: JSON has no
+    NaN or Infinity (Python writes them, strict readers such as jq refuse them)."""
+
+    def finite(x: Any) -> Any:
+        if isinstance(x, float) and not math.isfinite(x):
+            return None
+        if isinstance(x, dict):
+            return {k: finite(v) for k, v in x.items()}
+        if isinstance(x, list):
+            return [finite(v) for v in x]
+        return x
+
+    return json.dumps(finite(_plain(value)), indent=indent, allow_nan=False)
 
 
 class Analysis:
@@ -223,7 +242,8 @@ class Analysis:
         return out
 
     def to_json(self, indent: int | None = 2) -> str:
-        return json.dumps(self.to_dict(), indent=indent)
+        """The ``--json`` object as text (non-finite numbers as null)."""
+        return _json_text(self.to_dict(), indent=indent)
 
     def _mode_lines(self) -> list[str]:
         """The report's natural frequencies. On a base, the axial modes are four (two of

@@ -37,7 +37,17 @@ def circumference(design: Design, points: int = 72, fraction: float = 0.5) -> di
     >>> round(c["worst_ratio"], 12), c["dead_spots_deg"]
     (1.0, [])
     """
-    return _core.circumference(_design(design), int(points), float(fraction))
+    return _core.circumference(_design(design), _points(points), float(fraction))
+
+
+def _points(points: Any) -> int:
+    """The number of azimuths, checked (the core's range) before it becomes an unsigned
+    integer, which a negative one cannot."""
+    if isinstance(points, bool) or not isinstance(points, (int, np.integer)):
+        raise TypeError(f"points = {points!r}: must be an integer")
+    if not 4 <= points <= 1_000_000:
+        raise ValueError(f"points = {points}: must be an integer in [4, 1000000]")
+    return int(points)
 
 
 def base_response(design: Design, frequency_hz: ArrayLike) -> dict[str, NDArray[Any]]:
@@ -130,7 +140,7 @@ def tolerance(design: Design, samples: int = 1000, seed: int = 0, points: int = 
         raise ValueError(f"seed = {seed!r}: must be an integer in [0, 2**64)")
     if not 1 <= samples <= 100_000_000:
         raise ValueError(f"samples = {samples}: must be an integer in [1, 100000000]")
-    r = _core.tolerance(_design(design), int(samples), int(seed), int(points))
+    r = _core.tolerance(_design(design), int(samples), int(seed), _points(points))
     return ToleranceStudy(design=design, samples=int(samples), seed=int(seed), **r)
 
 

@@ -21,10 +21,12 @@ def plot_analysis(analysis: Analysis, path: Union[str, Path]) -> None:
     design = analysis.design
     radius = design["bowl.track_radius"]
     f_drive = design["drive.frequency_hz"]
-    low, high = analysis.modes["axial_hz"]
-    f_max = max(2.0 * low, 1.5 * f_drive)
+    # The working mode: the axial mode nearest the drive (on a base, one of four; with
+    # every stack at one azimuth, the one mode with axial participation).
+    working = analysis.resonance["_nearest_mode_hz"]
+    f_max = max(2.0 * working, 1.5 * f_drive)
     # Dense near the working mode so a sharp peak is drawn as it is.
-    f = np.unique(np.concatenate([np.linspace(f_max / 2000, f_max, 2000), low * (1 + np.linspace(-0.05, 0.05, 801))]))
+    f = np.unique(np.concatenate([np.linspace(f_max / 2000, f_max, 2000), working * (1 + np.linspace(-0.05, 0.05, 801))]))
     f = f[f > 0]
     r = frequency_response(design, f)
 

@@ -49,6 +49,9 @@ _EPS = 2.220446049250313e-16
 _KEY_BY_NAME = {k["name"]: k for k in KEYS}
 #: Scan: this many points per decade, from 1/10 to 10 times the current value.
 _PER_DECADE = 24
+#: The widest search a range may ask for: whole numbers of a count key, decades of another.
+_MAX_COUNTS = 10_000
+_MAX_DECADES = 30
 _DECADES = 1
 #: Scale of a key whose current value is 0 (or an infinite pitch), by unit.
 _ZERO_SCALE = {"m": 0.1, "deg": 10.0}
@@ -77,6 +80,10 @@ def numeric_keys(design: Optional[Design] = None) -> tuple[str, ...]:
 def _check_key(design: Design, key: Any, purpose: str = "tuned") -> dict[str, Any]:
     """The key's description, or a ValueError naming the key and the valid ones."""
     valid = ", ".join(numeric_keys(design))
+    if isinstance(key, str) and key in design and key.startswith(("base.", "springs.stack[", "tolerances.")):
+        table = "[springs.stack]" if key.startswith("springs.stack[") else key.split(".")[0]
+        raise ValueError(f"{key}: the keys of a design's [{table}] table cannot be {purpose} (only those of [bowl], [springs] "
+                         f"and [drive]); numeric keys: {valid}")
     if not isinstance(key, str) or key not in _KEY_BY_NAME:
         raise ValueError(f"unknown key {key!r}{_did_you_mean(key, numeric_keys(design))}; numeric keys: {valid}")
     info = _KEY_BY_NAME[key]
@@ -389,10 +396,14 @@ def _scan(evaluate: _Evaluator, start: float, bounds: Optional[tuple[float, floa
             samples.append((x, str(e)))
     if bounds is not None:
         limit = "the end of the search range"
+    elif evaluate.count:
+        limit = "the end of the search range"
     elif start != 0:
         limit = f"the end of the search range ({10 ** -_DECADES:g}× to {10 ** _DECADES:g}× the current value)"
     else:
         limit = f"the end of the search range (±{_fmt(10 ** _DECADES * _scale(key, start), key)})"
+    # A count's own scan starts at the key's least value: nothing lies below it to search.
+    least = f"the least value {key} allows" if evaluate.count and bounds is None else limit
     runs: list[list[_State]] = []
     edges: list[tuple[_Edge, _Edge]] = []
     i = 0
@@ -408,7 +419,7 @@ def _scan(evaluate: _Evaluator, start: float, bounds: Optional[tuple[float, floa
         for end, outside, place in ((i, i - 1, 0), (j, j + 1, len(run))):
             x = samples[end][0]
             if not 0 <= outside < len(samples):
-                ends.append(_Edge(x, limit))
+                ends.append(_Edge(x, least if outside < 0 else limit))
                 continue
             bad, reason = samples[outside][0], str(samples[outside][1])
             if x == 0.0 or bad == 0.0 or (x > 0) != (bad > 0):
@@ -427,8 +438,10 @@ def _scan(evaluate: _Evaluator, start: float, bounds: Optional[tuple[float, floa
         edges.append((ends[0], ends[1]))
         i = j + 1
     if not runs:
-        reasons = sorted({str(s) for _, s in samples if isinstance(s, str)})
-        raise ValueError(f"{key}: no valid value in the search range ({'; '.join(reasons)})")
+        # Every value refused, each for its own value: the first reason, and how many more.
+        reasons = [str(s) for _, s in samples if isinstance(s, str)]
+        more = f"; and {len(reasons) - 1} more values, up to {key} = {_fmt(samples[-1][0], key)}" if len(reasons) > 1 else ""
+        raise ValueError(f"{key}: no valid value in the search range ({reasons[0]}{more})")
     return _Scan(runs, edges[0][0], edges[-1][1])
 
 
@@ -683,6 +696,15 @@ def _check_bounds(key: str, bounds: Any) -> tuple[float, float]:
         raise ValueError(f"bounds = {bounds!r}: must be (low, high)") from None
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise ValueError(f"{key}: bounds = ({lo:g}, {hi:g}): must be finite with low < high")
+    # Each whole number, or 24 values a decade, is a model evaluation: keep the scan
+    # to seconds (and its list in memory: a count range of 10⁹ had exhausted it).
+    if _KEY_BY_NAME[key]["kind"] == "count":
+        if math.floor(hi) - math.ceil(lo) + 1 > _MAX_COUNTS:
+            raise ValueError(f"{key}: bounds = ({lo:g}, {hi:g}) hold more than {_MAX_COUNTS} whole numbers: narrow them")
+        if math.floor(hi) < math.ceil(lo):
+            raise ValueError(f"{key}: bounds = ({lo:g}, {hi:g}) hold no whole number")
+    elif lo > 0 and math.log10(hi) - math.log10(lo) > _MAX_DECADES:
+        raise ValueError(f"{key}: bounds = ({lo:g}, {hi:g}) span more than {_MAX_DECADES} decades: narrow them")
     return lo, hi
 
 
@@ -692,7 +714,9 @@ _Outcome = tuple[_State, tuple[float, float], int, bool, Optional[tuple[Neighbou
 def _unreachable(key: str, scan: _Scan, target: float) -> ValueError:
     margins = [s.margin for s in scan.states]
     lo, hi = min(margins), max(margins)
-    if hi - lo <= 1e-12 * max(1.0, abs(hi)):
+    if len(margins) == 1:
+        reach = f"the range holds one value, {key} = {_fmt(scan.states[0].value, key)}, with margin {100 * lo:+.4g} %"
+    elif hi - lo <= 1e-12 * max(1.0, abs(hi)):
         reach = f"{key} does not move the working mode (margin {100 * lo:+.4g} % throughout)"
     else:
         reach = f"the working-mode margin ranges from {100 * lo:+.4g} % to {100 * hi:+.4g} %"
@@ -753,7 +777,10 @@ def _margin_count(evaluate: _Evaluator, scan: _Scan, start: float, target: float
                 pairs.append((s, s))
         for a, b in zip(run, run[1:]):
             ga, gb = a.margin - target, b.margin - target
-            if not (hits(a) or hits(b)) and (ga < 0.0) != (gb < 0.0):
+            # The same mode either side: where the working mode jumps to another (on a
+            # base, from the springs' mode to one of the feet's), its margin jumps too,
+            # across the target without reaching it.
+            if not (hits(a) or hits(b)) and (ga < 0.0) != (gb < 0.0) and a.mode_index == b.mode_index:
                 pairs.append((a, b))
     if not pairs:
         raise _unreachable(key, scan, target)

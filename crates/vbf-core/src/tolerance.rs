@@ -141,6 +141,10 @@ pub fn run(full: &FullDesign, samples: usize, seed: u64, points: usize) -> Resul
     if samples == 0 || samples > 100_000_000 {
         return Err(VbfError::invalid("samples", samples as f64, "must be an integer in [1, 100000000]"));
     }
+    // Checked here, not per sample: each sample's error would make it "not physical".
+    if !(4..=1_000_000).contains(&points) {
+        return Err(VbfError::invalid("points", points as f64, "must be an integer in [4, 1000000]"));
+    }
     let nominal = full.stacks()?;
     let nominal_model = Model::from_full(full)?;
     let nominal_modes = nominal_model.modes()?;
