@@ -73,3 +73,28 @@ def test_bad_design_exits_2_with_one_line(tmp_path, content: str, message: str) 
 def test_version() -> None:
     result = subprocess.run([sys.executable, "-m", "vbf", "--version"], capture_output=True, text=True)
     assert result.returncode == 0 and result.stdout.strip() == f"vbf {vbf.__version__}"
+
+
+def test_figures_go_where_the_message_says_and_bad_paths_are_refused_first(tmp_path, capsys) -> None:
+    on_feet = "examples/designs/on-feet.toml"  # four axial modes: the plot had failed on two
+    assert main(["analyze", on_feet, "--plot", str(tmp_path / "response")]) == 0
+    assert capsys.readouterr().out.endswith(f"plot written to {tmp_path / 'response.png'}\n")
+    assert (tmp_path / "response.png").stat().st_size > 1000
+    for plot, message in [(tmp_path / "x.xyz", "matplotlib cannot write '.xyz' figures"), (tmp_path / "no" / "x.png", "no such directory")]:
+        assert main(["around", "--plot", str(plot)]) == 2
+        captured = capsys.readouterr()
+        assert message in captured.err and captured.out == ""  # before the work, not after it
+
+
+def test_off_axis_counts_are_checked(tmp_path, capsys) -> None:
+    design = tmp_path / "d.toml"
+    design.write_text(vbf.Design.default().replace(**{"tolerances.leaf_thickness.uniform": 1.0}).to_toml())
+    for argv in (["tolerance", str(design), "--samples", "5", "--points", "2"], ["around", "--points", "-3"]):
+        assert main(argv) == 2
+        assert capsys.readouterr().err.startswith("vbf: error: points = ")
+    assert main(["feed", "examples/designs/puzzles.toml", "--map", str(tmp_path / "m.png"), "--resolution", "5000"]) == 2
+    assert "--resolution 5000: must be an integer in [4, 1000]" in capsys.readouterr().err
+    # Leaves thicker than they are wide in every sample: NaN statistics, written as null.
+    assert main(["tolerance", str(design), "--samples", "5", "--json"]) == 0
+    text = capsys.readouterr().out
+    assert "NaN" not in text and json.loads(text)["invalid"] == 5

@@ -5,8 +5,8 @@ momentum and energy balances, and bad input; vbf.convey_design, `vbf analyze` an
 
 from __future__ import annotations
 
+import json
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -293,28 +293,30 @@ wild = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from
 @settings(max_examples=150, deadline=None, derandomize=True)
 @given(st.lists(wild, min_size=8, max_size=8))
 def test_wild_input_gives_a_result_or_a_value_error(values):
-    start = time.perf_counter()
+    # (The work is bounded by the budget and the core's event limits, not checked by a clock.)
     try:
         r = vbf.convey(*values, cycles=200)
     except ValueError:
         return
-    finally:
-        assert time.perf_counter() - start < 5.0
-    assert np.isfinite(r["mean_velocity"]) and str(r["regime"]) != ""
+    assert int(r["cycles"]) <= 200 and str(r["regime"]) != ""
+    assert np.isfinite(r["mean_velocity"]) or str(r["regime"]) == "runaway"
     assert 0.0 <= float(r["slide_fraction"]) <= 1.0 and 0.0 <= float(r["flight_fraction"]) <= 1.0
 
 
-def test_budget_ends_an_unsettled_case_as_irregular_without_hanging():
-    start = time.perf_counter()
-    # μk < tan θt: the part slides down ever faster and never settles.
-    r = vbf.convey(1e-4, 0.0, 0.0, F, 10.0, 0.1, 0.1, cycles=300)
-    assert str(r["regime"]) == "irregular" and int(r["cycles"]) == 300 and int(r["period"]) == 0
-    assert float(r["mean_velocity"]) < 0 and float(r["slide_fraction"]) == 1.0
+def test_budget_ends_an_unsettled_case():
+    # μk < tan θt: the part slides down ever faster and never settles. Within a short
+    # budget it is irregular (still near the track's speeds); within a longer one it has
+    # left them far behind, a runaway, with no feed rate.
+    r = vbf.convey(1e-4, 0.0, 0.0, F, 10.0, 0.1, 0.1, cycles=2, part_length=0.02)
+    assert str(r["regime"]) == "irregular" and int(r["cycles"]) == 2 and float(r["mean_velocity"]) < 0
+    r = vbf.convey(1e-4, 0.0, 0.0, F, 10.0, 0.1, 0.1, cycles=300, part_length=0.02)
+    assert str(r["regime"]) == "runaway" and int(r["cycles"]) == 300 and int(r["period"]) == 0
+    assert math.isnan(float(r["mean_velocity"])) and math.isnan(float(r["parts_per_minute"]))
+    assert float(r["slide_fraction"]) == 1.0 and float(r["backward_fraction"]) == 1.0
     # Violent bouncing (throw number 8, e = 0.9) within a small budget.
     r = vbf.convey(2e-4, 8 * G / OMEGA**2, 30.0, F, 0.0, 0.5, 0.4, 0.9, cycles=50)
     assert int(r["cycles"]) <= 50
     assert str(r["regime"]) in ("irregular",) or int(r["period"]) > 0
-    assert time.perf_counter() - start < 5.0
 
 
 # ----------------------------------------------------------------- designs, CLI
@@ -382,3 +384,25 @@ def test_feed_command(capsys, tmp_path):
     assert main(["feed", str(PUZZLES), "--map", str(tmp_path / "t.png"), "--map-axes", "throw", "--resolution", "8"]) == 0
     assert main(["feed"]) == 2
     assert "no [part] table" in capsys.readouterr().err
+
+
+def test_a_runaway_part_and_a_drive_beyond_any_feeder_are_said_so(tmp_path, capsys):
+    # μk = 0.04 < tan 3° = 0.0524: the part slides down ever faster; vbf feed prints no
+    # feed rate, analyze's Feed section neither, and --json has null, not NaN.
+    base = vbf.Design.from_toml(PUZZLES)
+    path = tmp_path / "slippery.toml"
+    path.write_text(base.replace(**{"part.mu_static": 0.05, "part.mu_kinetic": 0.04}).to_toml())
+    assert main(["feed", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "none: the part slides DOWN the track ever faster" in out and "part.mu_kinetic = 0.04 < tan θt = 0.05241" in out
+    assert main(["feed", str(path), "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["regime"] == "runaway" and r["velocity_mm_s"] is None and r["parts_per_minute"] is None
+    assert main(["feed", str(path), "--cycles", "100"]) == 0  # not yet far enough gone: irregular, and a hint
+    assert "μk < tan θt: a part sliding down may never stop; more --cycles tell" in capsys.readouterr().out
+    # A drive no feeder has (10¹⁰ N): the analysis stands, its Feed section says why it is missing.
+    path.write_text(base.replace(**{"drive.amplitude": 1e10}).to_toml())
+    a = vbf.analyze(vbf.Design.from_toml(path))
+    assert "drive.amplitude = 10000000000" in a.feed["error"] and "beyond 1e6 g" in a.feed["error"]
+    assert "Feed (part μs 0.3, μk 0.25): not simulated: the track's motion at the drive" in a.report()
+    assert main(["feed", str(path)]) == 2

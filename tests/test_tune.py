@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 import sys
 
@@ -400,3 +401,30 @@ def test_cli_subprocess_exit_code() -> None:
     result = subprocess.run([sys.executable, "-m", "vbf", "tune", "--param", "drive.damping"], capture_output=True, text=True)
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert "drive.damping does not move the working mode" in result.stderr
+
+
+def test_ranges_too_wide_or_empty_are_refused_and_edges_say_what_they_are() -> None:
+    # A count range of 10⁹ whole numbers had exhausted memory; 400 decades overflowed.
+    for key, bounds, message in [("springs.leaf.count", (1e9, 2e9), "hold more than 10000 whole numbers"),
+                                 ("springs.leaf.length", (1e-200, 1e200), "span more than 30 decades"),
+                                 ("springs.leaf.count", (4.2, 4.8), "hold no whole number")]:
+        with pytest.raises(ValueError, match=message):
+            vbf.tune(DEFAULT, key, margin=0.08, bounds=bounds)
+    with pytest.raises(ValueError, match=r"below 2: the least value springs\.count allows; above 30: the end of the search range"):
+        vbf.tune(DEFAULT, "springs.count", margin=3.0)
+    with pytest.raises(ValueError, match=r"the range holds one value, springs\.leaf\.count = 5, with margin \+25\.54 %"):
+        vbf.tune(DEFAULT, "springs.leaf.count", margin=0.08, bounds=(5, 5.5))
+    with pytest.raises(ValueError) as info:  # every value refused: the first reason and a count, not 65 reasons
+        vbf.tune(DEFAULT, "springs.leaf.thickness", margin=0.08, bounds=(0.005, 0.01))
+    assert str(info.value).count("must be ≥") == 1 and "and 64 more values, up to springs.leaf.thickness = 0.01 m" in str(info.value)
+
+
+def test_count_keys_on_feet_and_keys_that_cannot_be_tuned() -> None:
+    on_feet = vbf.Design.from_toml("examples/designs/on-feet.toml")
+    r = vbf.tune(on_feet, "springs.leaf.count", margin=0.08)
+    # From 7 to 8 leaves the nearest axial mode jumps from the springs' to the feet's:
+    # the margin crosses the target there without reaching it, which is no solution.
+    assert r.other_solutions == ()
+    for key, table in [("base.feet.stiffness_along", "[base]"), ("springs.stack[2].leaf.thickness", "[[springs.stack]]")]:
+        with pytest.raises(ValueError, match=rf"{re.escape(key)}: the keys of a design's {re.escape(table)} table cannot be tuned"):
+            vbf.tune(on_feet, key, margin=0.08)

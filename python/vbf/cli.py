@@ -7,6 +7,7 @@ Errors in the user's input (a bad value, a missing file, invalid TOML) print one
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -204,9 +205,16 @@ def _cmd_feed(args: argparse.Namespace) -> int:
     if args.json:
         print(_json(r))
     else:
-        direction = "up the track" if r["velocity_mm_s"] >= 0 else "DOWN the track"
-        print(f"feed velocity      {r['velocity_mm_s']:10.3f} mm/s ({direction})")
-        print(f"parts per minute   {r['parts_per_minute']:10.1f}")
+        if r["regime"] == "runaway":
+            print("feed velocity            none: the part slides DOWN the track ever faster (no steady state)")
+            print(f"                   part.mu_kinetic = {design['part.mu_kinetic']:g} < tan θt = "
+                  f"{math.tan(math.radians(design['bowl.track_angle_deg'])):.4g}: kinetic friction cannot hold it against gravity")
+        else:
+            direction = "up the track" if r["velocity_mm_s"] > 0 else "DOWN the track" if r["velocity_mm_s"] < 0 else "at rest on the track"
+            print(f"feed velocity      {r['velocity_mm_s']:10.3f} mm/s ({direction})")
+            print(f"parts per minute   {r['parts_per_minute']:10.1f}")
+            if r["regime"] == "irregular" and design["part.mu_kinetic"] < math.tan(math.radians(design["bowl.track_angle_deg"])):
+                print("                   (not settled, and μk < tan θt: a part sliding down may never stop; more --cycles tell)")
         print(f"regime             {r['regime']:>10}")
         print(f"sliding            {100 * r['slide_fraction']:9.1f} % of the time (backward {100 * r['backward_fraction']:.1f} %)")
         print(f"in flight          {100 * r['flight_fraction']:9.1f} % of the time")

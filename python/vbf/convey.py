@@ -32,7 +32,7 @@ __all__ = ["convey", "convey_design", "convey_trace", "track_motion", "REGIMES",
 STANDARD_GRAVITY = 9.80665
 
 #: The regime names by the core's regime code (hop with a period k > 1 is "hop-period-k").
-REGIMES = ("stick", "slide", "hop", "irregular")
+REGIMES = ("stick", "slide", "hop", "irregular", "runaway")
 
 _ARGS = (
     "tangential_amplitude",
@@ -100,8 +100,10 @@ def convey(
     Returns a dict of arrays of the broadcast shape:
 
     - ``mean_velocity``: m/s along the track, positive up the track;
-    - ``regime``: ``"stick"``, ``"slide"``, ``"hop"``, ``"hop-period-k"`` (k > 1) or
-      ``"irregular"`` (not periodic within the budget: statistics over its second half);
+    - ``regime``: ``"stick"``, ``"slide"``, ``"hop"``, ``"hop-period-k"`` (k > 1),
+      ``"irregular"`` (not periodic within the budget: statistics over its second half)
+      or ``"runaway"`` (μk < tan θt and the part sliding down far faster than the track
+      moves: it only gets faster; ``mean_velocity`` and ``parts_per_minute`` NaN);
     - ``period`` (cycles; 0 when irregular), ``slide_fraction``, ``backward_fraction``
       (sliding down the track), ``flight_fraction``, ``impacts_per_cycle``, ``cycles``
       (simulated);
@@ -231,20 +233,27 @@ def convey_design(design: Any, *, cycles: int = 1000, initial_phase_deg: float =
         raise TypeError(f"design: expected a vbf.Design or vbf.Analysis, got {type(design).__name__}")
     part = part_of(d)
     motion = track_motion(design)
-    r = convey(
-        motion["tangential_amplitude"],
-        motion["normal_amplitude"],
-        motion["phase_deg"],
-        motion["frequency_hz"],
-        motion["track_angle_deg"],
-        part["mu_static"],
-        part["mu_kinetic"],
-        part["restitution"],
-        part_length=part["length"],
-        gap=part["gap"],
-        cycles=cycles,
-        initial_phase_deg=initial_phase_deg,
-    )
+    try:
+        r = convey(
+            motion["tangential_amplitude"],
+            motion["normal_amplitude"],
+            motion["phase_deg"],
+            motion["frequency_hz"],
+            motion["track_angle_deg"],
+            part["mu_static"],
+            part["mu_kinetic"],
+            part["restitution"],
+            part_length=part["length"],
+            gap=part["gap"],
+            cycles=cycles,
+            initial_phase_deg=initial_phase_deg,
+        )
+    except ValueError as e:
+        if "peak acceleration" not in str(e):
+            raise
+        # The core names its own arguments: say which design values the motion comes from.
+        raise ValueError(f"the track's motion at the drive (drive.amplitude = {_show(d['drive.amplitude'])}, "
+                         f"drive.frequency_hz = {_show(d['drive.frequency_hz'])}) is beyond any feeder: {e}") from None
     v = float(r["mean_velocity"])
     return {
         "mean_velocity": v,
@@ -263,7 +272,10 @@ def feed_section(analysis: Any) -> dict[str, Any] | None:
     """The ``feed`` section of ``vbf analyze`` (None without a ``[part]`` table)."""
     if analysis.design.get("part.mu_static") is None:
         return None
-    r = convey_design(analysis)
+    try:
+        r = convey_design(analysis)
+    except ValueError as e:  # the rest of the analysis stands without it
+        return {"error": str(e)}
     keys = ("velocity_mm_s", "parts_per_minute", "regime", "period", "slide_fraction", "backward_fraction", "flight_fraction")
     return {k: r[k] for k in keys}
 
@@ -271,12 +283,16 @@ def feed_section(analysis: Any) -> dict[str, Any] | None:
 def feed_report(feed: dict[str, Any], design: Design) -> list[str]:
     """Lines of the ``vbf analyze`` report for the feed section."""
     p = part_of(design)
+    if "error" in feed:
+        return ["", f"Feed (part μs {p['mu_static']:g}, μk {p['mu_kinetic']:g}): not simulated: {feed['error']}"]
     return [
         "",
         f"Feed (part μs {p['mu_static']:g}, μk {p['mu_kinetic']:g}, e {p['restitution']:g}, "
         f"length {p['length'] * 1e3:g} mm, gap {p['gap'] * 1e3:g} mm)",
-        f"  feed velocity           {feed['velocity_mm_s']:10.3f} mm/s ({'up' if feed['velocity_mm_s'] >= 0 else 'DOWN'} the track)",
-        f"  parts per minute        {feed['parts_per_minute']:10.1f}",
+        *(["  feed velocity                 none: the part slides DOWN the track ever faster (μk < tan θt)"] if feed["regime"] == "runaway" else [
+            f"  feed velocity           {feed['velocity_mm_s']:10.3f} mm/s ({'up' if feed['velocity_mm_s'] >= 0 else 'DOWN'} the track)",
+            f"  parts per minute        {feed['parts_per_minute']:10.1f}",
+        ]),
         f"  regime                  {feed['regime']:>10}",
         f"  sliding / in flight     {100 * feed['slide_fraction']:9.1f} % / {100 * feed['flight_fraction']:.1f} % of the time"
         f" (backward {100 * feed['backward_fraction']:.1f} %)",

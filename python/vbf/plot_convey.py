@@ -18,13 +18,13 @@ from .model import frequency_response
 __all__ = ["feed_map", "amplitude_sweep", "plot_feed_map", "REGIME_CODES"]
 
 #: Codes of the map's regime field: hop is split into period 1 and subharmonic.
-REGIME_CODES = {"stick": 0, "slide": 1, "hop": 2, "hop-period-k": 3, "irregular": 4}
-_REGIME_LABELS = ["stick", "slide", "hop", "hop, period k > 1", "irregular"]
+REGIME_CODES = {"stick": 0, "slide": 1, "hop": 2, "hop-period-k": 3, "irregular": 4, "runaway": 5}
+_REGIME_LABELS = ["stick", "slide", "hop", "hop, period k > 1", "irregular", "runaway (no steady state)"]
 
 
 def _code(regime: NDArray[np.str_]) -> NDArray[np.int64]:
     out = np.full(regime.shape, REGIME_CODES["irregular"], dtype=np.int64)
-    for name in ("stick", "slide", "hop"):
+    for name in ("stick", "slide", "hop", "runaway"):
         out[regime == name] = REGIME_CODES[name]
     out[np.char.startswith(regime.astype(str), "hop-period-")] = REGIME_CODES["hop-period-k"]
     return out
@@ -116,7 +116,7 @@ def plot_feed_map(design: Design, path: Union[str, Path], *, axes: str = "drive"
     pc = ax1.pcolormesh(X, Y, v, cmap="RdBu_r", norm=norm, shading="nearest")
     fig.colorbar(pc, ax=ax1, label="feed velocity, mm/s (red: up the track, blue: down)")
     code = m["regime_code"].astype(float)
-    ax1.contour(X, Y, code, levels=[0.5, 1.5, 2.5, 3.5], colors="k", linewidths=1.0)
+    ax1.contour(X, Y, code, levels=[0.5, 1.5, 2.5, 3.5, 4.5], colors="k", linewidths=1.0)
     if np.any(v > 0) and np.any(v < 0):
         ax1.contour(X, Y, v, levels=[0.0], colors="0.35", linewidths=0.8, linestyles="--")
     # Label each regime once, at the middle of its largest region.
@@ -145,7 +145,7 @@ def plot_feed_map(design: Design, path: Union[str, Path], *, axes: str = "drive"
     ax1.legend(fontsize=8, loc="upper left")
 
     sv = sweep["mean_velocity"] * 1e3
-    colours = ["0.6", "tab:green", "tab:orange", "tab:purple", "tab:red"]
+    colours = ["0.6", "tab:green", "tab:orange", "tab:purple", "tab:red", "k"]
     scode = _code(sweep["regime"])
     amp = sweep["amplitude"]
     ax2.plot(amp, sv, "k-", lw=1.0)
@@ -167,7 +167,7 @@ def plot_feed_map(design: Design, path: Union[str, Path], *, axes: str = "drive"
     ax2.set_xlabel("drive amplitude, N" + (" m" if design["drive.pitch"] == "inf" else ""))
     ax2.set_ylabel("feed velocity, mm/s")
     ax2.set_title(f"Feed velocity at the design's {float(design['drive.frequency_hz']):g} Hz", fontsize=9)
-    handles = [Patch(color=colours[c], label=_REGIME_LABELS[c]) for c in range(5) if np.any(scode == c)]
+    handles = [Patch(color=colours[c], label=_REGIME_LABELS[c]) for c in range(len(colours)) if np.any(scode == c)]
     ax2.legend(handles=[*handles, *ax2.get_legend_handles_labels()[0]], fontsize=8, loc="upper left")
     ax2.grid(True, alpha=0.3)
     top = ax2.secondary_xaxis("top", functions=(lambda a: a * sweep["throw_number"][-1] / amp[-1], lambda g: g * amp[-1] / sweep["throw_number"][-1]))

@@ -194,10 +194,14 @@ pub enum Regime {
     HopPeriod(usize),
     /// Not periodic within the cycle budget.
     Irregular,
+    /// Sliding down the track ever faster: kinetic friction cannot hold the part against
+    /// gravity (μk < tan θt) and it has left the track's motion far behind. No steady
+    /// state: its mean velocity is NaN (it grows with the budget).
+    Runaway,
 }
 
 impl Regime {
-    /// `"stick"`, `"slide"`, `"hop"`, `"hop-period-k"` or `"irregular"`.
+    /// `"stick"`, `"slide"`, `"hop"`, `"hop-period-k"`, `"irregular"` or `"runaway"`.
     pub fn name(&self) -> String {
         match self {
             Regime::Stick => "stick".into(),
@@ -205,16 +209,18 @@ impl Regime {
             Regime::Hop => "hop".into(),
             Regime::HopPeriod(k) => format!("hop-period-{k}"),
             Regime::Irregular => "irregular".into(),
+            Regime::Runaway => "runaway".into(),
         }
     }
 
-    /// 0 stick, 1 slide, 2 hop (any period), 3 irregular.
+    /// 0 stick, 1 slide, 2 hop (any period), 3 irregular, 4 runaway.
     pub fn code(&self) -> u8 {
         match self {
             Regime::Stick => 0,
             Regime::Slide => 1,
             Regime::Hop | Regime::HopPeriod(_) => 2,
             Regime::Irregular => 3,
+            Regime::Runaway => 4,
         }
     }
 }
@@ -1013,7 +1019,25 @@ fn run(p: &Problem, options: &Options) -> Conveyance {
         }
     }
     let window = if walker.cycle > half_cycle && half_cycle > 0 { totals.minus(&half) } else { totals };
+    if runs_away(p, &walker.state) {
+        let mut c = summarize(p, &window, Regime::Runaway, 0, walker.cycle);
+        c.mean_velocity = f64::NAN;
+        return c;
+    }
     summarize(p, &window, Regime::Irregular, 0, walker.cycle)
+}
+
+/// Relative speeds down the track, in units of [`Problem::velocity_scale`], beyond which
+/// no bounded motion goes: a bounded one stays within a few of them.
+const RUNAWAY_SPEEDS: f64 = 10.0;
+
+/// Whether an unsettled part is running away down the track: kinetic friction, whose
+/// mean over a cycle is at most μk cos θt (the mean normal force is cos θt), is less
+/// than gravity's sin θt, and the part slides back relative to the track far faster
+/// than any bounded motion ([`RUNAWAY_SPEEDS`]), so friction pushes it up the track in
+/// every cycle and still loses.
+fn runs_away(p: &Problem, s: &State) -> bool {
+    p.mu_k * p.cos_t < p.sin_t && s.v < -RUNAWAY_SPEEDS * p.velocity_scale()
 }
 
 /// Replays the k cycles of the periodic state from its section state, with the energy
@@ -1362,13 +1386,20 @@ mod tests {
     }
 
     #[test]
-    fn budget_ends_an_unsettled_case_as_irregular() {
-        // Frictionless on a rising track: the part slides down ever faster.
+    fn a_part_friction_cannot_hold_runs_away_and_has_no_feed_rate() {
+        // Frictionless on a rising track: the part slides down ever faster. Early in
+        // the budget it is still near the track's speeds (irregular, moving down); later,
+        // far beyond them, a runaway with no mean velocity.
         let c = input(1e-4, 0.0, 0.0, 5.0, 0.0, 0.0, 0.0);
+        let early = convey(&c, &Options { cycles: 2, ..Options::default() }).unwrap();
+        assert_eq!((early.regime, early.cycles), (Regime::Irregular, 2));
+        assert!(early.mean_velocity < 0.0);
         let r = convey(&c, &Options { cycles: 50, ..Options::default() }).unwrap();
-        assert_eq!(r.regime, Regime::Irregular);
-        assert_eq!(r.cycles, 50);
-        assert!(r.mean_velocity < 0.0);
+        assert_eq!((r.regime, r.cycles), (Regime::Runaway, 50));
+        assert!(r.mean_velocity.is_nan() && r.backward_fraction > 0.99);
+        // μk above tan θt: friction holds, whatever the budget.
+        let held = input(1e-4, 0.0, 0.0, 5.0, 0.09, 0.09, 0.0); // tan 5° = 0.0875
+        assert_ne!(convey(&held, &Options { cycles: 50, ..Options::default() }).unwrap().regime, Regime::Runaway);
     }
 
     #[test]
