@@ -428,3 +428,12 @@ def test_count_keys_on_feet_and_keys_that_cannot_be_tuned() -> None:
     for key, table in [("base.feet.stiffness_along", "[base]"), ("springs.stack[2].leaf.thickness", "[[springs.stack]]")]:
         with pytest.raises(ValueError, match=rf"{re.escape(key)}: the keys of a design's {re.escape(table)} table cannot be tuned"):
             vbf.tune(on_feet, key, margin=0.08)
+
+
+def test_sensitivities_of_one_key_given_as_a_string_and_keys_that_move_nothing() -> None:
+    s = vbf.sensitivities(DEFAULT, keys="bowl.mass")  # not its letters
+    assert s.report().count("bowl.mass") == 1
+    assert vbf.sensitivities(DEFAULT, keys=["bowl.mass", "bowl.mass"]).report().count("  bowl.mass ") == 1
+    with pytest.raises(ValueError) as info:  # a wider search cannot help a key that moves nothing
+        vbf.tune(DEFAULT, "drive.amplitude", margin=0.08)
+    assert "does not move the working mode" in str(info.value) and "search wider" not in str(info.value)

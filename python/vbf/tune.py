@@ -723,8 +723,8 @@ def _unreachable(key: str, scan: _Scan, target: float) -> ValueError:
     hint = ""
     if key == "springs.leaf.thickness" and "springs.leaf.spacing" in scan.high.reason:
         hint += "; keep_gap (--keep-gap) moves the spacing with the thickness"
-    if any(e.reason.startswith("the end of the search range") for e in (scan.low, scan.high)):
-        hint += "; search wider with bounds=(low, high) (--range LOW:HIGH)"
+    if hi - lo > 1e-12 * max(1.0, abs(hi)) and any(e.reason.startswith("the end of the search range") for e in (scan.low, scan.high)):
+        hint += "; search wider with bounds=(low, high) (--range LOW:HIGH)"  # not for a key that moves nothing
     return ValueError(f"{key}: no value in {_range_text(key, scan)} gives margin {100 * target:+g} %: {reach}{hint}")
 
 
@@ -1096,7 +1096,8 @@ def sensitivities(design: Design, *, sort: str = "frequency", mains: Optional[fl
         design = with_mains(design, mains, rectified)
     elif rectified:
         raise ValueError("rectified needs the mains frequency (mains=50 or 60)")
-    names = numeric_keys(design) if keys is None else tuple(keys)
+    # One key as a string, not its letters; a key given twice, one row.
+    names = numeric_keys(design) if keys is None else tuple(dict.fromkeys([keys] if isinstance(keys, str) else keys))
     for k in names:
         _check_key(design, k, "differentiated")
     base = _state(design)
