@@ -4,6 +4,7 @@ and nothing reachable from Python panics Rust or crashes the interpreter."""
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -209,3 +210,19 @@ def test_mismatched_matrices_are_named() -> None:
         vbf.solve_modes(np.eye(3), np.eye(2))
     with pytest.raises(ValueError, match="^stiffness: must be 3×3, got 2×2$"):
         vbf.steady_state(np.eye(3), np.eye(2), np.ones(3), 1e-4, 1.0)
+
+
+def test_design_file_slips_are_named(tmp_path) -> None:
+    text = DEFAULT.to_toml()
+    # A number where a tolerance's distribution belongs.
+    with pytest.raises(ValueError, match=r"^tolerances\.radius is a distribution, not a number: tolerances\.radius = \{ normal = σ \} or \{ uniform = half-width \}$"):
+        vbf.Design.from_toml_string(text + "\n[tolerances]\nradius = 1e-4\n")
+    # More [[springs.stack]] entries than stacks, the extra ones empty (they had been dropped unsaid).
+    with pytest.raises(ValueError, match=r"^springs\.stack: 4 entries, but springs\.count = 3 \(one entry per stack, in order\)$"):
+        vbf.Design.from_toml_string(text + "\n[[springs.stack]]\n" * 4)
+    assert vbf.Design.from_toml_string(text + "\n[[springs.stack]]\n" * 3) == DEFAULT
+    # Not UTF-8 text: the file is named.
+    path = tmp_path / "binary.toml"
+    path.write_bytes(b"\xff\xfe\x00bowl")
+    with pytest.raises(ValueError, match=rf"^{re.escape(str(path))}: not a text file in UTF-8 \(byte 0: invalid start byte\)$"):
+        vbf.Design.from_toml(path)

@@ -176,7 +176,7 @@ def test_bad_data_name_the_column(tmp_path, content: str, message: str) -> None:
 
 def test_bad_parameters_and_too_few_points() -> None:
     data = synthesize_sweep(TRUE, SWEEP[:1], columns=("z_amplitude",))
-    with pytest.raises(ValueError, match=r"1 measured values \(1 frequencies × 1 columns\) for 2 parameters: need more than 2"):
+    with pytest.raises(ValueError, match=r"1 measured value \(1 frequency × 1 column\) for 2 parameters: need more than 2"):
         vbf.fit(DEFAULT, data)
     noisy = synthesize_sweep(TRUE, SWEEP[:1], noise=0.01, columns=("z_amplitude",))
     with pytest.raises(ValueError, match="for 2 parameters: need at least 2"):
@@ -220,7 +220,7 @@ def test_cli_fit_prints_writes_and_plots(tmp_path, capsys) -> None:
     [
         ("freq,z_amplitude\n100,1e-5\n", [], "no frequency_hz column"),
         ("frequency_hz,z_amplitude\n100,nan\n", [], "column z_amplitude: non-finite value nan"),
-        ("frequency_hz,z_amplitude\n100,1e-5\n", [], "1 measured values"),
+        ("frequency_hz,z_amplitude\n100,1e-5\n", [], "1 measured value (1 frequency × 1 column) for 2 parameters"),
         ("frequency_hz,z_amplitude\n100,1e-5\n110,1e-5\n120,1e-5\n", ["--param", "springs.leaf.torsion"], "springs.leaf.torsion is not numeric"),
         ("frequency_hz,z_amplitude\n100,1e-5\n110,1e-5\n120,1e-5\n", ["--param", "bowl.colour"], "unknown key 'bowl.colour'; numeric keys:"),
     ],

@@ -124,6 +124,11 @@ class Design(Mapping[str, Value]):
         flat dotted keys are accepted too. Values no feeder has (a 50 m leaf, E = 206 Pa)
         raise a :class:`PlausibilityWarning`: most often a unit slip."""
         design = cls(_flatten(data))
+        # More [[springs.stack]] entries than stacks: the extra ones, when empty, leave
+        # no key behind to be refused (a non-empty one is), and would be lost unsaid.
+        stacks = data.get("springs", {}).get("stack") if isinstance(data.get("springs"), Mapping) else None
+        if isinstance(stacks, list) and len(stacks) > int(design["springs.count"]):
+            raise ValueError(f"springs.stack: {len(stacks)} entries, but springs.count = {design['springs.count']} (one entry per stack, in order)")
         _warn_if_implausible(design._values)
         return design
 
@@ -143,6 +148,8 @@ class Design(Mapping[str, Value]):
             text = path.read_text(encoding="utf-8")
         except OSError as e:
             raise ValueError(f"{path}: cannot read: {e.strerror}") from None
+        except UnicodeDecodeError as e:
+            raise ValueError(f"{path}: not a text file in UTF-8 (byte {e.start}: {e.reason})") from None
         return cls.from_toml_string(text, source=str(path))
 
     # -- access -------------------------------------------------------------------

@@ -506,6 +506,11 @@ class FitResult:
 # ---------------------------------------------------------------------- fit
 
 
+def _counted(n: int, one: str, many: str | None = None) -> str:
+    """``"1 column"``, ``"3 columns"``."""
+    return f"{n} {one if n == 1 else many or one + 's'}"
+
+
 def _residual_function(design: Design, sweep: Sweep, params: Sequence[_Parameter]):  # type: ignore[no-untyped-def]
     f = sweep.frequency_hz
     # Without stds an amplitude's residual is log(model / data), its relative error to
@@ -699,8 +704,9 @@ def fit(
     if m < len(params) or (m == len(params) and not weighted):
         need = "more than" if not weighted else "at least"
         raise ValueError(
-            f"{sweep.source}: {m} measured values ({len(sweep.frequency_hz)} frequencies × {len(sweep.columns)} columns) "
-            f"for {len(params)} parameters: need {need} {len(params)}" + ("" if weighted else " (or stds for every column)")
+            f"{sweep.source}: {_counted(m, 'measured value')} ({_counted(len(sweep.frequency_hz), 'frequency', 'frequencies')} × "
+            f"{_counted(len(sweep.columns), 'column')}) for {_counted(len(params), 'parameter')}: need {need} {len(params)}"
+            + ("" if weighted else " (or stds for every column)")
         )
     if 0 < len(sweep.stds) < len(sweep.columns):
         notes = ["some columns have stds and some not: those without are weighted by their relative error (phase: 1 rad), and all residuals share one noise scale"]

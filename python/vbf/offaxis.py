@@ -53,7 +53,8 @@ def _points(points: Any) -> int:
 def base_response(design: Design, frequency_hz: ArrayLike) -> dict[str, NDArray[Any]]:
     """For a design with a ``[base]``: per frequency (Hz) the force on the floor
     (``force_amplitude``, N; ``moment_amplitude``, N·m), the ``transmissibility`` (floor
-    force over drive force), the base's complex twist (``base_twist``, (..., 6)) and the
+    force over drive force; floor moment over drive torque for a pure torque, pitch
+    "inf"), the base's complex twist (``base_twist``, (..., 6)) and the
     floor wrench (``floor_wrench``, (..., 6))."""
     f = np.ascontiguousarray(frequency_hz, dtype=np.float64)
     return _core.base_response(_design(design), f)
@@ -190,7 +191,8 @@ def plot_transmissibility(design: Design, path: Union[str, Path], f_max_hz: floa
     f = np.unique(np.concatenate([np.geomspace(f_max / 2000, f_max, 2000), *[m * (1 + np.linspace(-0.02, 0.02, 201)) for m in all_hz]]))
     r = base_response(design, f)
     fig, ax = plt.subplots(figsize=(8, 4.5))
-    ax.loglog(f, r["transmissibility"], label="floor force / drive force")
+    torque = design["drive.pitch"] == "inf"  # then the core compares moments
+    ax.loglog(f, r["transmissibility"], label="floor moment / drive torque" if torque else "floor force / drive force")
     ax.axvline(design["drive.frequency_hz"], color="k", ls="--", lw=1, label=f"drive {design['drive.frequency_hz']:g} Hz")
     for i, m in enumerate(all_hz):
         ax.axvline(m, color="tab:red", ls=":", lw=0.8, label="modes" if i == 0 else None)

@@ -165,6 +165,10 @@ impl FullDesign {
             } else if let Some(j) = BASE_KEYS.iter().position(|k| *k == name) {
                 base[j] = Some(number(name, &value)?);
             } else if let Some(rest) = name.strip_prefix("tolerances.") {
+                if TOLERANCE_NAMES.contains(&rest) {
+                    // `radius = 2e-4`: a number where a distribution's table belongs.
+                    return Err(VbfError::model(format!("{name} is a distribution, not a number: {name} = {{ normal = σ }} or {{ uniform = half-width }}")));
+                }
                 let (what, kind) = rest.split_once('.').ok_or_else(|| unknown(name))?;
                 let t = TOLERANCE_NAMES.iter().position(|n| *n == what).ok_or_else(|| unknown(name))?;
                 let width = number(name, &value)?;
