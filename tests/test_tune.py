@@ -437,3 +437,15 @@ def test_sensitivities_of_one_key_given_as_a_string_and_keys_that_move_nothing()
     with pytest.raises(ValueError) as info:  # a wider search cannot help a key that moves nothing
         vbf.tune(DEFAULT, "drive.amplitude", margin=0.08)
     assert "does not move the working mode" in str(info.value) and "search wider" not in str(info.value)
+
+
+def test_a_sensitivity_at_a_sharp_resonance_is_right_within_its_error() -> None:
+    # At the max-area design the stroke peaks within a 2 % step of the leaf length: the
+    # extrapolation from there alone gave 3.894e-3 ± 6.3e-5 against 3.646e-3.
+    design = vbf.tune(DEFAULT, "bowl.radius_of_gyration", objective="max-area").design
+    row = vbf.sensitivities(design, keys=["springs.leaf.length"]).rows[0]
+    stroke = lambda length: vbf.analyze(design.replace(**{"springs.leaf.length": length})).track["semi_major"] * 2  # noqa: E731
+    h = 1e-6 * 0.15
+    central = (stroke(0.15 + h) - stroke(0.15 - h)) / (2 * h)
+    assert abs(row.stroke_derivative - central) <= max(row.stroke_error, 1e-6 * abs(central))
+    assert abs(row.stroke_derivative - central) < 1e-3 * abs(central)

@@ -1158,6 +1158,14 @@ def sensitivities(design: Design, *, sort: str = "frequency", mains: Optional[fl
                 skipped.append((key, "no valid neighbouring values"))
                 continue
             derivs, errors = _richardson(f, x, h0, sided)
+            # Again from a start 100 times nearer: a feature narrower than h0 (a sharp
+            # resonance) can mislead the first extrapolation into a wrong value with a
+            # small error (stroke by leaf length at a max-area design: 3.894e-3 ± 6.3e-5
+            # against 3.646e-3). Where the two disagree beyond their errors, the nearer
+            # start's value is kept, with the disagreement as its error.
+            near, near_errors = _richardson(f, x, h0 / 100, sided)
+            pairs = [(dn, max(en, abs(dn - d))) if abs(dn - d) > 2 * (e + en) else (d, e) for d, e, dn, en in zip(derivs, errors, near, near_errors)]
+            derivs, errors = (pairs[0][0], pairs[1][0]), (pairs[0][1], pairs[1][1])
             method = "Richardson central" if sided == 0 else f"Richardson one-sided ({'+' if sided > 0 else '-'})"
         e_f = x / base.mode_hz * derivs[0] if x != 0 else math.nan
         e_s = x / base.stroke * derivs[1] if x != 0 else math.nan
