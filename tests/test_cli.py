@@ -98,3 +98,12 @@ def test_off_axis_counts_are_checked(tmp_path, capsys) -> None:
     assert main(["tolerance", str(design), "--samples", "5", "--json"]) == 0
     text = capsys.readouterr().out
     assert "NaN" not in text and json.loads(text)["invalid"] == 5
+
+
+def test_no_incline_and_no_torque_has_no_largest_ellipse(capsys) -> None:
+    # β = 0 with a pure force: θz is never driven, every frequency's "ellipse" is a line
+    # (ab = 0 throughout), and a frequency of its maximum would be arbitrary (it was 0.93 Hz).
+    a = vbf.analyze(vbf.Design.default().replace(**{"springs.incline_deg": 0.0}))
+    assert a.track["semi_minor"] == 0.0 and a.resonance["frequency_hz"] != a.resonance["frequency_hz"]  # NaN
+    assert "largest ellipse (ab)          none: the track moves on a line at every frequency" in a.report()
+    assert json.loads(a.to_json())["resonance"]["frequency_hz"] is None

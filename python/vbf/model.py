@@ -275,7 +275,8 @@ class Analysis:
             "Resonance",
             f"  drive                   {f:10.2f} Hz, {res['side']} the nearest axial mode "
             f"({res['_nearest_mode_hz']:.2f} Hz), margin {100 * res['margin']:+.1f} %",
-            f"  largest ellipse (ab)    {res['frequency_hz']:10.2f} Hz",
+            f"  largest ellipse (ab)    {res['frequency_hz']:10.2f} Hz" if math.isfinite(res["frequency_hz"])
+            else "  largest ellipse (ab)          none: the track moves on a line at every frequency",
             "",
             f"Response at {f:g} Hz",
             f"  rotation θz             {r['theta_amplitude'] * 1e3:10.4f} mrad   phase {math.degrees(r['theta_phase']):8.2f}°",

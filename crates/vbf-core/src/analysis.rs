@@ -222,7 +222,9 @@ impl Analysis {
         let scalars = [
             self.xi, self.gamma, self.u, self.response.theta_amplitude,
             self.response.z_amplitude, self.track.semi_major, self.track.semi_minor, self.track.tilt,
-            self.resonance.frequency_hz, self.resonance.margin, self.hop.throw_number,
+            // NaN by design when no frequency has an ellipse (ab = 0 throughout).
+            if self.resonance.peak_axes_product == 0.0 { 0.0 } else { self.resonance.frequency_hz },
+            self.resonance.margin, self.hop.throw_number,
         ];
         let finite = scalars.iter().all(|v| v.is_finite())
             && self.all_hz.iter().chain(self.axial_hz.iter()).all(|v| v.is_finite())

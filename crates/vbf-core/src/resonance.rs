@@ -42,7 +42,8 @@ impl Side {
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Resonance {
-    /// The frequency of the global maximum of ab, Hz.
+    /// The frequency of the global maximum of ab, Hz; NaN when ab is 0 at every frequency
+    /// (the track moves on a line: no incline and a pure force, or a pure torque alone).
     pub frequency_hz: f64,
     /// ab at that frequency, m².
     pub peak_axes_product: f64,
@@ -172,7 +173,10 @@ fn refine_peak(model: &Model, grid: &[f64], values: &[(f64, f64)], i: usize) -> 
 /// the drive's side of and margin to the nearest axial mode.
 pub fn resonance(model: &Model, axial_hz: &[f64], drive_hz: f64) -> Result<Resonance> {
     let f_max = 2.0 * axial_hz.iter().fold(0.0_f64, |a, &b| a.max(b));
-    let (frequency_hz, peak_axes_product) = peak_frequency(model, f_max, axial_hz)?;
+    let (mut frequency_hz, peak_axes_product) = peak_frequency(model, f_max, axial_hz)?;
+    if peak_axes_product == 0.0 {
+        frequency_hz = f64::NAN; // every frequency's ellipse is a line: no maximum to report
+    }
     let nearest_mode_hz = nearest(axial_hz.iter().copied(), drive_hz);
     let side = if drive_hz < nearest_mode_hz { Side::Below } else { Side::Above };
     Ok(Resonance { frequency_hz, peak_axes_product, nearest_mode_hz, side, margin: nearest_mode_hz / drive_hz - 1.0 })
