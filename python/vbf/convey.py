@@ -249,11 +249,11 @@ def convey_design(design: Any, *, cycles: int = 1000, initial_phase_deg: float =
             initial_phase_deg=initial_phase_deg,
         )
     except ValueError as e:
-        if "peak acceleration" not in str(e):
-            raise
-        # The core names its own arguments: say which design values the motion comes from.
+        # The design's own values are checked already: what the core can still refuse is
+        # the track motion they make (a peak acceleration beyond 1e6 g), in the names of
+        # its arguments. Say which design values the motion comes from.
         raise ValueError(f"the track's motion at the drive (drive.amplitude = {_show(d['drive.amplitude'])}, "
-                         f"drive.frequency_hz = {_show(d['drive.frequency_hz'])}) is beyond any feeder: {e}") from None
+                         f"drive.frequency_hz = {_show(d['drive.frequency_hz'])}) cannot be simulated: {e}") from None
     v = float(r["mean_velocity"])
     return {
         "mean_velocity": v,

@@ -126,7 +126,8 @@ class Design(Mapping[str, Value]):
         design = cls(_flatten(data))
         # More [[springs.stack]] entries than stacks: the extra ones, when empty, leave
         # no key behind to be refused (a non-empty one is), and would be lost unsaid.
-        stacks = data.get("springs", {}).get("stack") if isinstance(data.get("springs"), Mapping) else None
+        springs = data.get("springs")
+        stacks = springs.get("stack") if isinstance(springs, Mapping) else None
         if isinstance(stacks, list) and len(stacks) > int(design["springs.count"]):
             raise ValueError(f"springs.stack: {len(stacks)} entries, but springs.count = {design['springs.count']} (one entry per stack, in order)")
         _warn_if_implausible(design._values)

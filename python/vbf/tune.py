@@ -394,9 +394,7 @@ def _scan(evaluate: _Evaluator, start: float, bounds: Optional[tuple[float, floa
             samples.append((x, evaluate(x)))
         except ValueError as e:
             samples.append((x, str(e)))
-    if bounds is not None:
-        limit = "the end of the search range"
-    elif evaluate.count:
+    if bounds is not None or evaluate.count:
         limit = "the end of the search range"
     elif start != 0:
         limit = f"the end of the search range ({10 ** -_DECADES:g}× to {10 ** _DECADES:g}× the current value)"
@@ -714,16 +712,17 @@ _Outcome = tuple[_State, tuple[float, float], int, bool, Optional[tuple[Neighbou
 def _unreachable(key: str, scan: _Scan, target: float) -> ValueError:
     margins = [s.margin for s in scan.states]
     lo, hi = min(margins), max(margins)
+    moves = hi - lo > 1e-12 * max(1.0, abs(hi))
     if len(margins) == 1:
         reach = f"the range holds one value, {key} = {_fmt(scan.states[0].value, key)}, with margin {100 * lo:+.4g} %"
-    elif hi - lo <= 1e-12 * max(1.0, abs(hi)):
+    elif not moves:
         reach = f"{key} does not move the working mode (margin {100 * lo:+.4g} % throughout)"
     else:
         reach = f"the working-mode margin ranges from {100 * lo:+.4g} % to {100 * hi:+.4g} %"
     hint = ""
     if key == "springs.leaf.thickness" and "springs.leaf.spacing" in scan.high.reason:
         hint += "; keep_gap (--keep-gap) moves the spacing with the thickness"
-    if hi - lo > 1e-12 * max(1.0, abs(hi)) and any(e.reason.startswith("the end of the search range") for e in (scan.low, scan.high)):
+    if moves and any(e.reason.startswith("the end of the search range") for e in (scan.low, scan.high)):
         hint += "; search wider with bounds=(low, high) (--range LOW:HIGH)"  # not for a key that moves nothing
     return ValueError(f"{key}: no value in {_range_text(key, scan)} gives margin {100 * target:+g} %: {reach}{hint}")
 
