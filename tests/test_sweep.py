@@ -8,6 +8,7 @@ import math
 import sys
 import warnings
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 import pytest
@@ -218,9 +219,11 @@ def test_sweep_into_given_arrays_equals_fresh_arrays():
         ([np.zeros(3)], TypeError, "out: expected a mapping"),
     ],
 )
-def test_sweep_into_bad_arrays_is_refused(out, error, message):
+@pytest.mark.parametrize("as_array", [False, True])  # a list takes the general path, an array the one-pass one
+def test_sweep_into_bad_arrays_is_refused(out, error, message, as_array):
+    mass = [10.0, 11.0, 12.0]
     with pytest.raises(error) as e:
-        vbf.sweep(BASE, {"bowl.mass": [10.0, 11.0, 12.0]}, outputs=["xi"], out=out)
+        vbf.sweep(BASE, {"bowl.mass": np.array(mass) if as_array else mass}, outputs=["xi"], out=out)
     assert message in str(e.value)
 
 
@@ -229,6 +232,59 @@ def test_sweep_into_an_array_that_is_also_an_input_is_refused():
     with pytest.raises(ValueError, match="shares memory with a parameter array"):
         vbf.sweep(BASE, {"bowl.mass": mass}, outputs=["xi"], out={"xi": mass, "valid": np.zeros(3, bool)})
     assert mass.tolist() == [10.0, 11.0, 12.0]
+
+
+def _unaligned(values):
+    raw = np.zeros(8 * len(values) + 1, np.uint8)
+    a = np.ndarray(len(values), np.float64, raw.data, offset=1)
+    a[:] = values
+    assert a.flags.c_contiguous and not a.flags.aligned
+    return a
+
+
+def test_the_one_pass_call_equals_the_general_path(monkeypatch):
+    """A dict of 1-D float64 arrays is checked and converted by the binding in one pass
+    (`sweep_points_common`); any other call declines to the general path. Both give the
+    same bits, with fresh outputs and into `out`."""
+    rng = np.random.default_rng(3)
+    n = 40
+    params = {
+        "springs.leaf.thickness": rng.uniform(0.002, 0.007, n),
+        "bowl.mass": rng.uniform(5.0, 30.0, n),
+        "drive.frequency_hz": rng.uniform(40.0, 120.0, n),
+        "springs.leaf.count": rng.integers(0, 6, n).astype(float),  # some below the minimum: invalid
+    }
+    slow = vbf.sweep(BASE, MappingProxyType(params))  # not a dict: the general path
+    assert 0 < slow["valid"].sum() < n
+    calls = []
+    general = S._core.sweep_points_into
+    monkeypatch.setattr(S._core, "sweep_points_into", lambda *a: calls.append(a) or general(*a))
+    fast = vbf.sweep(BASE, params)
+    out = {k: np.full_like(v, 7) for k, v in fast.items()}
+    into = vbf.sweep(BASE, params, out=out)
+    assert calls == []  # neither call took the general path
+    assert all(into[k] is out[k] for k in out)
+    for k in slow:
+        assert np.array_equal(fast[k], slow[k], equal_nan=True), k
+        assert np.array_equal(into[k], slow[k], equal_nan=True), k
+    # Calls the one-pass path declines, each equal to the general path's result.
+    m = params["bowl.mass"]
+    declined = {
+        "float32": dict(params, **{"bowl.mass": m.astype(np.float32)}),
+        "big-endian": dict(params, **{"bowl.mass": m.astype(">f8")}),
+        "strided": dict(params, **{"bowl.mass": np.repeat(m, 2)[::2]}),
+        "unaligned": dict(params, **{"bowl.mass": _unaligned(m)}),
+        "a constant": dict(params, **{"bowl.mass": np.array([12.0])}),
+        "a list": dict(params, **{"bowl.mass": m.tolist()}),
+        "2-D": {k: v.reshape(4, 10) for k, v in params.items()},
+    }
+    for why, p in declined.items():
+        calls.clear()
+        got = vbf.sweep(BASE, p)
+        assert len(calls) == 1, why
+        want = vbf.sweep(BASE, MappingProxyType(p))
+        for k in want:
+            assert np.array_equal(got[k], want[k], equal_nan=True), (why, k)
 
 
 @pytest.mark.parametrize(

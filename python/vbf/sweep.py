@@ -318,6 +318,10 @@ def sweep(
     >>> r["axial_low_hz"].round(1).tolist()
     [139.9, 154.0, 168.1]
     """
+    if type(params) is dict and isinstance(design, Design):
+        result = _common_call(design, params, outputs, out)
+        if result is not None:
+            return result
     base = _design(design)
     if not isinstance(params, Mapping):
         raise TypeError(f"params: expected a mapping of design keys to arrays, got {type(params).__name__}")
@@ -344,8 +348,9 @@ def sweep(
             keys.append(k)
             if a.shape != shape:
                 a = np.broadcast_to(a, shape)
-            if a.ndim != 1 or not a.flags.c_contiguous:  # the kernel reads flat, contiguous columns
-                a = np.ascontiguousarray(a).reshape(-1)
+            flags = a.flags
+            if a.ndim != 1 or not (flags.c_contiguous and flags.aligned):  # the kernel reads flat, contiguous, aligned columns
+                a = np.require(a, np.float64, ["C", "A"]).reshape(-1)
             columns.append(a)
     if out is not None:
         flat = _check_out(out, names, shape)
@@ -369,6 +374,40 @@ def sweep(
     result: dict[str, NDArray[Any]] = dict(zip(names, rows))
     result["valid"] = valid
     return result
+
+
+def _common_call(design: Design, params: dict[str, Any], outputs: Sequence[str] | None,
+                 out: Mapping[str, NDArray[Any]] | None) -> dict[str, NDArray[Any]] | None:
+    """:func:`sweep` for the common call, every parameter a 1-D float64 array of one
+    length and ``out`` (if given) of such arrays, checked and converted by the binding in
+    one pass (a call of 20 parameters and 14 outputs: 24 µs of checks in Python, ~5 µs
+    here and in the binding). None, having computed nothing, for any other call, which
+    the general path then checks and explains."""
+    first = next(iter(params.values()), None)
+    if type(first) is not np.ndarray or first.ndim != 1 or first.shape[0] == 0:
+        return None
+    n = first.shape[0]
+    if out is None:
+        names = _check_outputs(outputs)
+        if n * 8 * (len(params) + len(names) + 1) >= 2**30:  # the general path checks the memory
+            return None
+        block = _output_block(len(names), n)
+        rows = list(block)
+        valid = np.zeros(n, dtype=bool)
+        if not _core.sweep_points_common(design.to_flat(), params, names, rows, valid):
+            return None
+        _keep(block)
+        result: dict[str, NDArray[Any]] = dict(zip(names, rows))
+        result["valid"] = valid
+        return result
+    if type(out) is not dict:
+        return None
+    names = _check_outputs([name for name in out if name != "valid"] if outputs is None else outputs)
+    if len(out) != len(names) + 1 or "valid" not in out or not all(name in out for name in names):
+        return None  # an array missing or one too many: the general path names it
+    if not _core.sweep_points_common(design.to_flat(), params, names, [out[name] for name in names], out["valid"]):
+        return None
+    return {name: out[name] for name in [*names, "valid"]}
 
 
 # ---------------------------------------------------------------------------- grid plan

@@ -156,10 +156,9 @@ impl DesignValues {
             let i = key_index(name)?;
             given[i] = Some(Self::number(i, value)?);
         }
-        let table_given = |i: usize| {
-            let table = KEYS[i].name.rsplit_once('.').map(|(t, _)| t).unwrap_or("");
-            KEYS.iter().zip(given.iter()).any(|(k, g)| g.is_some() && k.name.rsplit_once('.').map(|(t, _)| t) == Some(table))
-        };
+        // Whether any key of key i's table is given (for the optional tables' keys).
+        let tables: [Option<&str>; N_KEYS] = std::array::from_fn(|i| KEYS[i].name.rsplit_once('.').map(|(t, _)| t));
+        let table_given = |i: usize| (0..N_KEYS).any(|j| given[j].is_some() && tables[j] == tables[i]);
         let mut values = [0.0; N_KEYS];
         for i in 0..N_KEYS {
             values[i] = match (given[i], KEYS[i].default) {

@@ -481,6 +481,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep::sweep_keys, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_grid_into, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_points_into, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_points_common, m)?)?;
     m.add_function(wrap_pyfunction!(convey::convey_batch, m)?)?;
     m.add_function(wrap_pyfunction!(convey::convey_trace, m)?)?;
     Ok(())

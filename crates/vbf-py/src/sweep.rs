@@ -1,6 +1,6 @@
 //! Bindings of `vbf_core::sweep`: array and error conversion only.
 
-use numpy::{PyReadonlyArray1, PyReadwriteArray1};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadwriteArray1, PyUntypedArray};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
@@ -12,10 +12,13 @@ use crate::{number, value_error};
 /// A flat `{dotted key: value}` dict as design values, unchecked: a sweep checks every
 /// point itself, so a fixed value out of range makes the points invalid, not an error.
 fn base_values(design: &Bound<'_, PyDict>) -> PyResult<DesignValues> {
-    let mut pairs: Vec<(String, Value)> = Vec::with_capacity(design.len());
-    for (k, v) in design.iter() {
-        let key: String = k.extract()?;
-        let value = if v.is_instance_of::<PyString>() { Value::Text(v.extract()?) } else { Value::Number(number(&key, &v)?) };
+    // The keys borrowed, not copied: every call of a sweep reads the whole design.
+    let items: Vec<(Bound<'_, PyString>, Bound<'_, PyAny>)> =
+        design.iter().map(|(k, v)| Ok((k.cast_into::<PyString>()?, v))).collect::<PyResult<_>>()?;
+    let mut pairs: Vec<(&str, Value)> = Vec::with_capacity(items.len());
+    for (key, v) in &items {
+        let key = key.to_str()?;
+        let value = if v.is_instance_of::<PyString>() { Value::Text(v.extract()?) } else { Value::Number(number(key, v)?) };
         pairs.push((key, value));
     }
     // The sweep kernels evaluate the paper's symmetric, fixed-base model; a design with
@@ -28,7 +31,7 @@ fn base_values(design: &Bound<'_, PyDict>) -> PyResult<DesignValues> {
         )));
     }
     pairs.retain(|(k, _)| !k.starts_with("tolerances."));
-    DesignValues::from_pairs(pairs.iter().map(|(k, v)| (k.as_str(), v.clone()))).map_err(value_error)
+    DesignValues::from_pairs(pairs).map_err(value_error)
 }
 
 fn key_indices(keys: &[String]) -> PyResult<Vec<usize>> {
@@ -87,6 +90,71 @@ pub fn sweep_points_into<'py>(
     let cols = keyed(&keys, &columns, "columns")?;
     let slots = given(&outputs, &mut out, &mut valid)?;
     py.detach(|| sweep::evaluate_points(&base, &cols, slots)).map_err(value_error)
+}
+
+/// [`sweep_points_into`] for the common call, checked and converted in one pass: every
+/// parameter (`params`: dotted key → array) a 1-D, contiguous float64 `numpy.ndarray`
+/// (not a subclass: a masked array's hidden values must not be swept) of one length n,
+/// every output array (`out`, one per name in `outputs`) a 1-D contiguous float64 array
+/// of length n, `valid` a bool array of length n, none of them overlapping. Returns
+/// false, having computed nothing, for any other call; `vbf.sweep` then takes its general
+/// path, whose checks name what is wrong. The design's errors are raised as there.
+///
+/// Why: converting each array here costs ~0.2 µs, where checking it in Python first cost
+/// ~0.6 µs; a call of 20 parameters and 14 outputs spent 24 µs in those checks, as long
+/// as the kernel takes for 1300 points (docs/sweeps.md).
+#[pyfunction]
+pub fn sweep_points_common<'py>(
+    py: Python<'py>,
+    design: &Bound<'py, PyDict>,
+    params: &Bound<'py, PyDict>,
+    outputs: &Bound<'py, PyList>,
+    out: &Bound<'py, PyList>,
+    valid: &Bound<'py, PyAny>,
+) -> PyResult<bool> {
+    let mut columns = Vec::with_capacity(params.len());
+    for (key, value) in params.iter() {
+        let Some(index) = key.cast::<PyString>().ok().and_then(|k| k.to_str().ok()).and_then(|k| key_index(k).ok()) else {
+            return Ok(false);
+        };
+        if !sweep::is_sweepable(index) || !value.is_exact_instance_of::<PyUntypedArray>() {
+            return Ok(false);
+        }
+        let Some(array) = value.cast::<PyArray1<f64>>().ok().and_then(|a| a.try_readonly().ok()) else { return Ok(false) };
+        columns.push((index, array));
+    }
+    if outputs.len() != out.len() {
+        return Ok(false);
+    }
+    let mut arrays = Vec::with_capacity(out.len());
+    for (name, array) in outputs.iter().zip(out.iter()) {
+        let Some(index) = name.cast::<PyString>().ok().and_then(|k| k.to_str().ok()).and_then(|k| sweep::output_index(k).ok()) else {
+            return Ok(false);
+        };
+        let Some(array) = array.cast::<PyArray1<f64>>().ok().and_then(|a| a.try_readwrite().ok()) else { return Ok(false) };
+        arrays.push((index, array));
+    }
+    let Some(mut valid) = valid.cast::<PyArray1<bool>>().ok().and_then(|a| a.try_readwrite().ok()) else { return Ok(false) };
+    let Ok(valid) = valid.as_slice_mut() else { return Ok(false) };
+    let n = valid.len();
+    let mut cols = Vec::with_capacity(columns.len());
+    for (index, array) in &columns {
+        match array.as_slice() {
+            Ok(values) if values.len() == n => cols.push((*index, values)),
+            _ => return Ok(false),
+        }
+    }
+    let mut slots = Outputs::none();
+    for (index, array) in arrays.iter_mut() {
+        match array.as_slice_mut() {
+            Ok(values) if values.len() == n && slots.values[*index].is_none() => slots.values[*index] = Some(values),
+            _ => return Ok(false),
+        }
+    }
+    slots.valid = Some(valid);
+    let base = base_values(design)?;
+    py.detach(|| sweep::evaluate_points(&base, &cols, slots)).map_err(value_error)?;
+    Ok(true)
 }
 
 /// The outputs over the outer product of `axes` (C order), flat, into given arrays:
