@@ -105,6 +105,20 @@ def test_sweep_equals_analyze_per_point(points, torsion):
         assert_matches({k: result[k][i] for k in OUTPUTS}, analyze_outputs(base.replace(**p)), base.replace(**p))
 
 
+@pytest.mark.parametrize("amplitude", [1e-200, 1e-150, 1e-75, 1e85, 1e150])
+def test_any_drive_amplitude_equals_analyze(amplitude):
+    """The response is linear in the drive: amplitudes, the ellipse and the throw number
+    scale with it whatever its size (their squares and fourth powers, formed unscaled,
+    had underflowed below 1e-72 N, wrong but valid, and overflowed above 1e84 N,
+    invalid)."""
+    design = BASE.replace(**{"drive.amplitude": amplitude})
+    result = vbf.sweep(BASE, {"drive.amplitude": np.array([amplitude, 200.0])})
+    assert result["valid"].all()
+    assert_matches({k: result[k][0] for k in OUTPUTS}, analyze_outputs(design), design)
+    for name in ("theta_amplitude", "z_amplitude", "semi_major", "semi_minor", "throw_number"):
+        assert result[name][0] / amplitude == pytest.approx(result[name][1] / 200.0, rel=1e-13), name
+
+
 def test_default_design_and_broadcasting():
     r = vbf.sweep(BASE, {})
     assert r["semi_major"].shape == ()

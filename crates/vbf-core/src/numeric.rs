@@ -1,4 +1,17 @@
-//! Small numerical tools: a bracketed root finder, the nearest of some values.
+//! Small numerical tools: a bracketed root finder, the nearest of some values, scaling
+//! by a power of two.
+
+/// (2⁻ᵏ, 2ᵏ) with 2ᵏ ≤ m < 2ᵏ⁺¹ (k clamped to ±1022, where both are normal numbers).
+/// Values up to m scaled by 2⁻ᵏ lie below 4 (below 2 but for m ≥ 2¹⁰²³), so their squares and fourth powers neither
+/// overflow nor underflow (unless some are 10¹⁵⁰ times smaller than m). Scaling by a
+/// power of two is exact: what is computed from the scaled values has the bits it would
+/// have had without scaling wherever that did not overflow or underflow. No division or
+/// branch, so the sweep kernels vectorise it (as integer operations).
+#[inline(always)]
+pub fn power_of_two_scale(m: f64) -> (f64, f64) {
+    let biased = ((m.to_bits() >> 52) & 0x7ff).clamp(1, 2045);
+    (f64::from_bits((2046 - biased) << 52), f64::from_bits(biased << 52))
+}
 
 /// Brent's method: a root of `f` in `[a, b]` given `f(a)`, `f(b)` of opposite signs
 /// (R. P. Brent, *Algorithms for Minimization without Derivatives*, 1973, ch. 4).
@@ -79,6 +92,22 @@ pub fn nearest(values: impl IntoIterator<Item = f64>, target: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn power_of_two_scales_are_exact_and_bring_values_near_one() {
+        for m in [1.0, 3.7e200, 2.2e-250, 1e-300, f64::MAX, f64::MIN_POSITIVE] {
+            let (s, unscale) = power_of_two_scale(m);
+            assert!(s.is_normal() && unscale.is_normal() && s * unscale == 1.0, "{m}");
+            let top = if m >= 2f64.powi(1023) { 4.0 } else { 2.0 };
+            assert!((1.0..top).contains(&(m * s)), "{m}: scaled to {}", m * s);
+            assert_eq!(m * s * unscale, m);
+        }
+        // Zero, subnormal numbers and non-finite ones: normal scales all the same.
+        for m in [0.0, 5e-324, 1e-310, f64::INFINITY, f64::NAN] {
+            let (s, unscale) = power_of_two_scale(m);
+            assert!(s.is_normal() && unscale.is_normal() && s * unscale == 1.0, "{m}");
+        }
+    }
 
     #[test]
     fn finds_roots_to_round_off() {

@@ -30,16 +30,18 @@
 //! free of library calls (the elementary functions are the polynomial ones of
 //! [`fastmath`]), so the compiler vectorises it; the block code is compiled for AVX2
 //! and AVX-512 as well and chosen at run time. Nothing is allocated per point. A grid
-//! evaluates the axial system — ξ, γ, u (the leaf's torsion series, the incline's sine
-//! and cosine, the checks of the spring keys), the inertia and the natural frequencies
-//! — once per combination of its spring and bowl-inertia axes, never per frequency or
-//! drive value; the track angle's trigonometry once per value of its axis.
+//! evaluates the spring pack — ξ, γ, u (the leaf's torsion series, the incline's sine
+//! and cosine, the checks of the spring keys) — once per combination of its spring
+//! axes, the inertia and the natural frequencies once per combination of those and the
+//! bowl-inertia axes, never per frequency or drive value; the track angle's
+//! trigonometry once per value of its axis.
 
 // The kernels index several lane arrays with one lane index: the form the vectoriser wants.
 #![allow(clippy::needless_range_loop)]
 
 use crate::design::{index, Design, DesignValues, Kind, DEFAULT_VALUES, KEYS, N_KEYS};
 use crate::error::{Result, VbfError};
+use crate::numeric::power_of_two_scale;
 use crate::response::AxialSystem;
 use crate::track::STANDARD_GRAVITY;
 use rayon::prelude::*;
@@ -450,37 +452,69 @@ struct AxialRow {
     ok: bool,
 }
 
+/// The spring pack of one combination of the spring axes: ξ, γ, u and whether the
+/// spring keys are valid.
+#[derive(Debug, Clone, Copy, Default)]
+struct SpringRow {
+    xi: f64,
+    gamma: f64,
+    u: f64,
+    ok: bool,
+}
+
+/// For each axis of `positions`, its length and its stride among the spring axes
+/// (None for an inertia axis), and the number of spring packs.
+fn spring_strides(axes: &[(usize, &[f64])], positions: &[usize]) -> (Vec<usize>, Vec<Option<usize>>, usize) {
+    let lens: Vec<usize> = positions.iter().map(|&p| axes[p].1.len()).collect();
+    let mut strides = vec![None; positions.len()];
+    let mut stride = 1;
+    for (q, &p) in positions.iter().enumerate().rev() {
+        if is_spring_key(axes[p].0) {
+            strides[q] = Some(stride);
+            stride *= lens[q];
+        }
+    }
+    (lens, strides, stride)
+}
+
 impl AxialTable {
+    /// The spring packs once per combination of the spring axes (not again for every
+    /// mass or inertia value), then the axial system per combination of all of them.
     fn new(base: &DesignValues, axes: &[(usize, &[f64])], torsion: Torsion, fixed_ok: bool) -> AxialTable {
         let positions: Vec<usize> = (0..axes.len()).filter(|&p| is_axial_key(axes[p].0)).collect();
-        let lens: Vec<usize> = positions.iter().map(|&p| axes[p].1.len()).collect();
+        let (lens, strides, packs) = spring_strides(axes, &positions);
+        let features = Features::detect();
+        let mut springs = vec![SpringRow::default(); packs];
+        let spring_axes: Vec<(usize, usize)> = (0..positions.len()).filter(|&q| strides[q].is_some()).map(|q| (positions[q], lens[q])).collect();
+        run_jobs(springs.chunks_mut(JOB).collect(), |j, rows| {
+            features.run(SpringTableJob { base, axes, spring_axes: &spring_axes, torsion, fixed_ok, start: j * JOB, rows });
+        });
         // At most the grid's size, which the caller has allocated outputs for.
         let size: usize = lens.iter().product();
         let mut rows = vec![AxialRow::default(); size];
-        let features = Features::detect();
         run_jobs(rows.chunks_mut(JOB).collect(), |j, rows| {
-            features.run(TableJob { base, axes, positions: &positions, lens: &lens, torsion, fixed_ok, start: j * JOB, rows });
+            features.run(TableJob { base, axes, positions: &positions, lens: &lens, strides: &strides, springs: &springs, start: j * JOB, rows });
         });
         AxialTable { positions, rows }
     }
 }
 
-/// Rows `start..start + rows.len()` of an axial table.
-struct TableJob<'j> {
+/// Rows `start..start + rows.len()` of the spring packs over `spring_axes` (position in
+/// `axes`, length), C order.
+struct SpringTableJob<'j> {
     base: &'j DesignValues,
     axes: &'j [(usize, &'j [f64])],
-    positions: &'j [usize],
-    lens: &'j [usize],
+    spring_axes: &'j [(usize, usize)],
     torsion: Torsion,
     fixed_ok: bool,
     start: usize,
-    rows: &'j mut [AxialRow],
+    rows: &'j mut [SpringRow],
 }
 
-impl Job for TableJob<'_> {
+impl Job for SpringTableJob<'_> {
     #[inline(always)]
     fn run(self) {
-        let TableJob { base, axes, positions, lens, torsion, fixed_ok, start, rows } = self;
+        let SpringTableJob { base, axes, spring_axes, torsion, fixed_ok, start, rows } = self;
         let mut keys: [Lane; N_KEYS] = std::array::from_fn(|k| [base.0[k]; LANES]);
         let mut done = 0;
         while done < rows.len() {
@@ -488,13 +522,60 @@ impl Job for TableJob<'_> {
             for lane in 0..m {
                 // The combination's multi-index, last axis fastest.
                 let mut rest = start + done + lane;
-                for (q, &p) in positions.iter().enumerate().rev() {
+                for &(p, len) in spring_axes.iter().rev() {
                     let (k, a) = axes[p];
-                    keys[k][lane] = a[rest % lens[q]];
-                    rest /= lens[q];
+                    keys[k][lane] = a[rest % len];
+                    rest /= len;
                 }
             }
-            let a = axial_block(&keys, torsion, fixed_ok);
+            let s = spring_block(&keys, torsion, fixed_ok);
+            for lane in 0..m {
+                rows[done + lane] = SpringRow { xi: s.xi[lane], gamma: s.gamma[lane], u: s.u[lane], ok: s.ok[lane] };
+            }
+            done += m;
+        }
+    }
+}
+
+/// Rows `start..start + rows.len()` of an axial table, from its spring packs.
+struct TableJob<'j> {
+    base: &'j DesignValues,
+    axes: &'j [(usize, &'j [f64])],
+    positions: &'j [usize],
+    lens: &'j [usize],
+    strides: &'j [Option<usize>],
+    springs: &'j [SpringRow],
+    start: usize,
+    rows: &'j mut [AxialRow],
+}
+
+impl Job for TableJob<'_> {
+    #[inline(always)]
+    fn run(self) {
+        let TableJob { base, axes, positions, lens, strides, springs, start, rows } = self;
+        let mut keys: [Lane; N_KEYS] = std::array::from_fn(|k| [base.0[k]; LANES]);
+        let mut s = SpringBlock::default();
+        let mut done = 0;
+        while done < rows.len() {
+            let m = LANES.min(rows.len() - done);
+            for lane in 0..m {
+                // The combination's multi-index, last axis fastest: the spring axes
+                // pick the spring pack, the inertia axes their keys.
+                let mut rest = start + done + lane;
+                let mut pack = 0;
+                for (q, &p) in positions.iter().enumerate().rev() {
+                    let (k, a) = axes[p];
+                    let i = rest % lens[q];
+                    rest /= lens[q];
+                    match strides[q] {
+                        Some(stride) => pack += i * stride,
+                        None => keys[k][lane] = a[i],
+                    }
+                }
+                let r = springs[pack];
+                (s.xi[lane], s.gamma[lane], s.u[lane], s.ok[lane]) = (r.xi, r.gamma, r.u, r.ok);
+            }
+            let a = axial_from_springs(&s, &keys);
             for lane in 0..m {
                 rows[done + lane] = AxialRow {
                     xi: a.xi[lane],
@@ -688,6 +769,7 @@ impl Torsion {
     }
 }
 
+#[derive(Default)]
 struct SpringBlock {
     xi: Lane,
     gamma: Lane,
@@ -779,8 +861,13 @@ struct AxialBlock {
 
 #[inline(always)]
 fn axial_block(keys: &[Lane; N_KEYS], torsion: Torsion, fixed_ok: bool) -> AxialBlock {
+    axial_from_springs(&spring_block(keys, torsion, fixed_ok), keys)
+}
+
+/// [`axial_block`] from the spring packs, the bowl's inertia keys from `keys`.
+#[inline(always)]
+fn axial_from_springs(s: &SpringBlock, keys: &[Lane; N_KEYS]) -> AxialBlock {
     use index::*;
-    let s = spring_block(keys, torsion, fixed_ok);
     let mut a = AxialBlock::default();
     for j in 0..LANES {
         let (xi, gamma, u) = (s.xi[j], s.gamma[j], s.u[j]);
@@ -876,16 +963,22 @@ fn response_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> Resul
         let z_i = (q_i * det_r - q_r * det_i) * inv_norm;
 
         // The phase of a zero amplitude (θz with p = 0 and β = 0) is reported as 0.
-        let theta_amplitude = (th_r * th_r + th_i * th_i).sqrt();
+        // Sums of squares are formed of values scaled near 1 (see `scaled_by_power_of_two`).
+        let (s, unscale) = power_of_two_scale(th_r.abs().max(th_i.abs()));
+        let theta_amplitude = ((th_r * s) * (th_r * s) + (th_i * s) * (th_i * s)).sqrt() * unscale;
         let theta_phase = if theta_amplitude == 0.0 { 0.0 } else { fastmath::atan2(th_i, th_r) };
-        let z_amplitude = (z_r * z_r + z_i * z_i).sqrt();
+        let (s, unscale) = power_of_two_scale(z_r.abs().max(z_i.abs()));
+        let z_amplitude = ((z_r * s) * (z_r * s) + (z_i * s) * (z_i * s)).sqrt() * unscale;
         let z_phase = if z_amplitude == 0.0 { 0.0 } else { fastmath::atan2(z_i, z_r) };
         let mut phase_difference = z_phase - theta_phase;
         phase_difference = if phase_difference > PI { phase_difference - 2.0 * PI } else { phase_difference };
         phase_difference = if phase_difference <= -PI { phase_difference + 2.0 * PI } else { phase_difference };
 
-        // The track point moves by (dy, dz) = (R θz, z).
+        // The track point moves by (dy, dz) = (R θz, z); the ellipse is traced from them
+        // scaled near 1 (its second moments are fourth powers of the displacement).
         let (dy_r, dy_i) = (radius * th_r, radius * th_i);
+        let (s, unscale) = power_of_two_scale(dy_r.abs().max(dy_i.abs()).max(z_r.abs()).max(z_i.abs()));
+        let (dy_r, dy_i, z_r, z_i) = (dy_r * s, dy_i * s, z_r * s, z_i * s);
         let syy = dy_r * dy_r + dy_i * dy_i;
         let szz = z_r * z_r + z_i * z_i;
         let syz = dy_r * z_r + dy_i * z_i;
@@ -893,7 +986,8 @@ fn response_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> Resul
         let half_difference = 0.5 * (syy - szz);
         let semi_major = (mean + (half_difference * half_difference + syz * syz).sqrt()).sqrt();
         let product = (dy_r * z_i - dy_i * z_r).abs();
-        let semi_minor = (product / semi_major).min(semi_major);
+        let semi_minor = (product / semi_major).min(semi_major) * unscale;
+        let semi_major = semi_major * unscale;
         let mut tilt = 0.5 * fastmath::atan2(2.0 * syz, syy - szz);
         tilt = if tilt <= -std::f64::consts::FRAC_PI_2 { tilt + PI } else { tilt };
         let moving = semi_major > 0.0;
@@ -902,7 +996,7 @@ fn response_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> Resul
 
         // Throw number: the normal n = (−sin θt, cos θt) of the track.
         let (n_r, n_i) = (z_r * t.ct[j] - dy_r * t.st[j], z_i * t.ct[j] - dy_i * t.st[j]);
-        let normal_amplitude = (n_r * n_r + n_i * n_i).sqrt();
+        let normal_amplitude = (n_r * n_r + n_i * n_i).sqrt() * unscale;
         let throw_number = normal_amplitude * omega * omega * t.inv_gct[j];
 
         let values = [

@@ -6,6 +6,7 @@
 //! (eq. 43). In the (y, z) plane `Re(D e^{iωt}) = P (cos ωt, sin ωt)ᵀ` with the real
 //! matrix `P = [Re D, −Im D]`: an ellipse whose semi-axes are the singular values of P.
 
+use crate::numeric::power_of_two_scale;
 use crate::response::C64;
 use nalgebra::{Vector3, Vector6};
 
@@ -50,6 +51,13 @@ impl Ellipse {
     /// difference `mean − √…` would cancel).
     #[inline]
     pub fn from_displacement(dy: C64, dz: C64) -> Ellipse {
+        // Traced from the displacement scaled near 1: its second moments are fourth powers.
+        let (s, unscale) = power_of_two_scale(dy.re.abs().max(dy.im.abs()).max(dz.re.abs()).max(dz.im.abs()));
+        let e = Self::from_scaled_displacement(dy * s, dz * s);
+        Ellipse { semi_major: e.semi_major * unscale, semi_minor: e.semi_minor * unscale, area: e.area * unscale * unscale, ..e }
+    }
+
+    fn from_scaled_displacement(dy: C64, dz: C64) -> Ellipse {
         let syy = dy.norm_sqr();
         let szz = dz.norm_sqr();
         let syz = (dy * dz.conj()).re;
@@ -101,6 +109,17 @@ pub fn hop(dy: C64, dz: C64, track_angle: f64, omega: f64) -> Hop {
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+
+    #[test]
+    fn any_size_of_motion_has_its_ellipse() {
+        // The second moments are fourth powers: 1e-90 m and 1e90 m had under- and overflowed.
+        let (dy, dz) = (C64::new(1.3e-4, -0.4e-4), C64::new(0.2e-4, 0.9e-4));
+        let e = Ellipse::from_displacement(dy, dz);
+        for scale in [2f64.powi(-300), 2f64.powi(-1000), 2f64.powi(300), 2f64.powi(900)] {
+            let s = Ellipse::from_displacement(dy * scale, dz * scale);
+            assert_eq!((s.semi_major, s.semi_minor, s.tilt, s.axis_ratio), (e.semi_major * scale, e.semi_minor * scale, e.tilt, e.axis_ratio), "{scale}");
+        }
+    }
 
     #[test]
     fn no_motion_is_a_point_and_nan_stays_nan() {
