@@ -6,7 +6,9 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 import warnings
+from fractions import Fraction
 from pathlib import Path
 from types import MappingProxyType
 
@@ -328,6 +330,33 @@ def test_non_physical_points_are_nan_and_invalid(key, bad):
         BASE.replace(**{key: bad})  # the design checks reject it too
 
 
+def test_keys_no_output_depends_on_decide_validity_only():
+    """Every numeric key of the design file can be swept: the [part] table's and the
+    track's height too, which no output of the symmetric model depends on. Their values
+    decide only whether a point is valid, as the design's checks (vbf.why_invalid) do; the
+    outputs are those of the design without them, per point, in a grid, and as constants."""
+    part = BASE.replace(**{"part.mu_static": 0.4, "part.mu_kinetic": 0.3, "part.length": 0.02})
+    assert {"bowl.track_height", "part.mu_static", "part.gap"} <= set(PARAMETERS)
+    plain = vbf.sweep(BASE, {"drive.frequency_hz": [90.0, 100.0]})
+    mu_k, height = [0.2, 0.45, -0.1, math.nan], [0.0, 0.05, math.inf]
+    grid = vbf.grid(part, {"part.mu_kinetic": mu_k, "drive.frequency_hz": [90.0, 100.0], "bowl.track_height": height})
+    k, f, h = np.meshgrid(mu_k, [90.0, 100.0], height, indexing="ij")
+    points = vbf.sweep(part, {"part.mu_kinetic": k, "drive.frequency_hz": f, "bowl.track_height": h})
+    for i, j, m in np.ndindex(k.shape):
+        why = vbf.why_invalid(part, {"part.mu_kinetic": mu_k[i], "bowl.track_height": height[m]})
+        assert bool(points["valid"][i, j, m]) == (why is None) == bool(grid["valid"][i, j, m]), (i, j, m, why)
+        for name in OUTPUTS:
+            want = plain[name][j] if why is None else math.nan
+            assert np.array_equal(points[name][i, j, m], want, equal_nan=True), name
+            assert np.array_equal(grid[name].values[i, j, m], want, equal_nan=True), name
+    assert points["valid"].sum() == 2 * 2  # μk 0.2 (0.45 > μs; −0.1; NaN) at two finite heights
+    # A [part] key alone is an incomplete table: every point invalid, given as a constant too.
+    for given in ({"part.mu_static": 0.3}, {"part.mu_static": [0.3], "bowl.mass": [10.0, 12.0]}):
+        r = vbf.sweep(BASE, given)
+        assert not r["valid"].any() and np.isnan(r["semi_major"]).all()
+    assert vbf.why_invalid(BASE, {"part.mu_static": 0.3}) == "part.mu_kinetic is required but missing"
+
+
 def test_a_non_physical_constant_makes_every_point_invalid():
     r = vbf.sweep(BASE, {"drive.frequency_hz": [90.0, 100.0], "bowl.mass": -1.0})
     assert not r["valid"].any() and np.isnan(r["semi_major"]).all()
@@ -385,10 +414,8 @@ def test_bad_input_is_refused_before_any_work(tmp_path):
         vbf.sweep(BASE, {"bowl.colour": [1.0]})
     with pytest.raises(ValueError, match="a choice, not a number"):
         vbf.sweep(BASE, {"springs.leaf.torsion": [0.0]})
-    with pytest.raises(ValueError, match=r"\[part\] table"):
-        vbf.grid(BASE, {"part.mu_static": [0.3]})
-    with pytest.raises(ValueError, match=r"'bowl\.track_height' \(the track's height moves it only through rocking"):
-        vbf.sweep(BASE, {"bowl.track_height": [0.0, 0.1]})
+    with pytest.raises(ValueError, match=r"unknown parameter 'base\.mass' \(sweeps evaluate the symmetric, fixed-base model"):
+        vbf.grid(BASE, {"base.mass": [30.0]})
     with pytest.raises(ValueError, match=r"bowl\.mass has shape \(3,\), drive\.frequency_hz has shape \(4,\)"):
         vbf.sweep(BASE, {"bowl.mass": [1.0, 2.0, 3.0], "drive.frequency_hz": [1.0, 2.0, 3.0, 4.0]})
     for bad in (["a", "b"], [True, False], [1 + 2j], [object()]):
@@ -548,6 +575,23 @@ def test_dask_engine_equals_local(tmp_path, in_memory, cluster):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d.zarr"]
 
 
+def test_a_dask_run_stopped_cancels_its_tasks_and_keeps_its_chunks(tmp_path, in_memory, cluster):
+    store = tmp_path / "d.zarr"
+    with pytest.raises(KeyboardInterrupt) as stopped:
+        vbf.grid(BASE, AXES, chunk=9, engine="dask", client=cluster, store=store, progress=interrupt_after(1))
+    assert stopped.traceback  # which holds the run's futures: uncancelled, their tasks would stay on the caller's cluster
+
+    def tasks():
+        return cluster.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks))
+
+    for _ in range(200):
+        if tasks() == 0:
+            break
+        time.sleep(0.05)
+    assert tasks() == 0, "the stopped run's tasks are still on the cluster"
+    assert_same(vbf.grid(BASE, AXES, chunk=9, engine="dask", client=cluster, store=store, resume=True), in_memory)
+
+
 def test_why_invalid_gives_the_design_checks_reason_or_says_the_outputs_are_not_finite():
     assert vbf.why_invalid(BASE, {"drive.damping": 0.0}) == "drive.damping = 0: must be > 0"
     assert vbf.why_invalid(BASE, {"springs.leaf.count": 2.5}) == "springs.leaf.count = 2.5: must be an integer ≥ 1"
@@ -586,6 +630,12 @@ def test_summary_keeps_the_grids_first_invalid_point_in_any_chunk_order():
     valid_only = S._plan(BASE, {"drive.frequency_hz": [50.0]}, None, None)
     block = S._evaluate(valid_only.base, valid_only.keys, valid_only.sub_axes((slice(0, 1),)), valid_only.outputs)
     assert objective.partial(block, {"drive.frequency_hz": np.array([50.0])}, valid_only.base, (slice(0, 1),)).first_invalid is None
+
+
+def test_a_spec_file_with_a_byte_order_mark_reads(tmp_path):
+    spec = tmp_path / "spec.toml"  # as some Windows editors save UTF-8
+    spec.write_bytes(b"\xef\xbb\xbf" + b'design = "default"\n[axes]\n"bowl.mass" = [10.0, 12.0]\n')
+    assert S.load_spec(spec)["axes"]["bowl.mass"].tolist() == [10.0, 12.0]
 
 
 def test_spec_axes_are_the_numbers_as_typed(tmp_path):
@@ -707,6 +757,9 @@ def test_cli_interrupt_and_resume(spec, tmp_path, capsys, monkeypatch):
         ([], SPEC.replace("[2, 3, 4]", "{begin = 2, end = 4, n = 3}"), "axes.springs.leaf.count: expected a list of numbers or {start"),
         ([], SPEC + '\n[axes.springs.leaf]\ncount = [5]\n', "axes.springs.leaf.count is given twice"),
         ([], SPEC.replace("num = 11 }", 'num = 11, log = "yes" }'), "axes.drive.frequency_hz.log = 'yes': must be true or false"),
+        # A misspelt key given as a range is named as typed (not 'drive.frequncy_hz.start'), quoted or nested.
+        ([], SPEC.replace('"drive.frequency_hz" = {', '"drive.frequncy_hz" = {'), "unknown parameter 'drive.frequncy_hz' (did you mean 'drive.frequency_hz'?)"),
+        ([], SPEC.replace('"drive.frequency_hz" = {', '[axes.drive]\nfrequncy_hz = {'), "unknown parameter 'drive.frequncy_hz' (did you mean 'drive.frequency_hz'?)"),
         ([], SPEC.replace("chunk = 40", 'chunk = { "drive.frequency_hz" = 2 }'), "chunk = {'drive.frequency_hz': 2}: must be a number of points"),
         (["--where", "tilt_deg=40:10"], SPEC, "where tilt_deg in [40, 10] is empty (low above high)"),
     ],
@@ -783,3 +836,204 @@ def test_csv_axis_values_read_back_as_themselves(tmp_path):
     assert main(["sweep", str(spec), "-o", str(out)]) == 0
     column = [line.split(",")[0] for line in out.read_text().splitlines()[1:]]
     assert column == ["-0", "0", "0.01"] and math.copysign(1.0, float(column[0])) == -1.0
+
+
+# ---------------------------------------------------------------------------- never half-written output
+
+EVALUATE = S._evaluate
+
+
+def fail_at(monkeypatch, chunk, error):
+    """Makes the chunk-th evaluation of a run (from 1) raise ``error``; the evaluations
+    so far are counted in the list returned."""
+    calls = []
+
+    def evaluate(*args):
+        calls.append(1)
+        if len(calls) == chunk:
+            raise error
+        return EVALUATE(*args)
+
+    monkeypatch.setattr(S, "_evaluate", evaluate)
+    return calls
+
+
+def test_a_bad_progress_is_refused_before_the_store_is_made(spec, tmp_path):
+    message = r"progress: expected a bool or a callable\(done, total\), got 'yes'"
+    for suffix in (".zarr", ".nc"):
+        with pytest.raises(TypeError, match=message):
+            vbf.grid(BASE, AXES, store=tmp_path / f"g{suffix}", progress="yes")
+    for suffix in (".zarr", ".nc", ".csv"):  # the command's path
+        with pytest.raises(TypeError, match=message):
+            S._run_spec(S.load_spec(spec), tmp_path / f"o{suffix}", False, S.parse_objective(), progress="yes")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["feeder.toml", "spec.toml"]
+
+
+@pytest.mark.parametrize("suffix", [".nc", ".csv"])
+def test_any_error_during_a_run_closes_and_removes_a_netcdf_or_csv_output(spec, tmp_path, capsys, monkeypatch, suffix):
+    # They cannot be resumed: any error, not only Ctrl-C, leaves nothing, its file closed.
+    writers = []
+    base_class = S._NetcdfWriter if suffix == ".nc" else S._CsvWriter
+
+    class Recorded(base_class):
+        def __init__(self, *args):
+            super().__init__(*args)
+            writers.append(self)
+
+    monkeypatch.setattr(S, base_class.__name__, Recorded)
+    fail_at(monkeypatch, 2, OSError(28, "No space left on device"))
+    assert main(["sweep", str(spec), "-o", str(tmp_path / f"out{suffix}")]) == 2
+    assert capsys.readouterr().err == "vbf: error: [Errno 28] No space left on device\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["feeder.toml", "spec.toml"]
+    assert len(writers) == 1 and (not writers[0].nc.isopen() if suffix == ".nc" else writers[0].file.closed)
+    if suffix == ".nc":
+        fail_at(monkeypatch, 3, RuntimeError("a bug"))
+        with pytest.raises(RuntimeError, match="a bug"):
+            vbf.grid(BASE, AXES, chunk=20, store=tmp_path / "g.nc")
+        assert not writers[1].nc.isopen()
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["feeder.toml", "spec.toml"]
+
+
+def test_a_zarr_run_stopped_before_its_first_chunk_leaves_nothing_after_it_keeps_them_to_resume(spec, tmp_path, capsys, monkeypatch, in_memory):
+    out = tmp_path / "out.zarr"
+    for error in (KeyboardInterrupt, OSError(28, "No space left on device")):
+        fail_at(monkeypatch, 1, error)  # the store made, no chunk finished
+        assert main(["sweep", str(spec), "-o", str(out)]) == (130 if error is KeyboardInterrupt else 2)
+        assert capsys.readouterr().err == ("vbf: interrupted; nothing written\n" if error is KeyboardInterrupt
+                                           else "vbf: error: [Errno 28] No space left on device\n")
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["feeder.toml", "spec.toml"]
+    # After two of six chunks (any error, as after Ctrl-C): the finished ones are kept to resume.
+    store = tmp_path / "g.zarr"
+    fail_at(monkeypatch, 3, RuntimeError("a worker lost"))
+    with pytest.raises(RuntimeError, match="a worker lost"):
+        vbf.grid(BASE, AXES, chunk=27, store=store)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["feeder.toml", "g.zarr.partial", "g.zarr.partial.log", "spec.toml"]
+    calls = fail_at(monkeypatch, None, None)
+    assert_same(vbf.grid(BASE, AXES, chunk=27, store=store, resume=True), in_memory)
+    assert len(calls) == 6 - 2
+    fail_at(monkeypatch, 1, RuntimeError("a bug"))  # before the first chunk: nothing, in the API too
+    with pytest.raises(RuntimeError, match="a bug"):
+        vbf.grid(BASE, AXES, chunk=27, store=tmp_path / "h.zarr")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["feeder.toml", "g.zarr", "spec.toml"]
+
+
+ON_FEET = Path(__file__).resolve().parents[1] / "examples" / "designs" / "on-feet.toml"
+UNSWEPT = (": sweeps evaluate the symmetric, fixed-base model; remove the [[springs.stack]] and [base] tables "
+           "(use vbf.analyze or vbf tolerance for those designs)")
+
+
+def test_a_design_with_stacks_or_a_base_is_refused_before_any_work(tmp_path, capsys, monkeypatch):
+    design = vbf.Design.from_toml(ON_FEET)
+
+    def evaluate(*args):
+        raise AssertionError("a chunk was evaluated (and the output created) before the design was refused")
+
+    monkeypatch.setattr(S, "_evaluate", evaluate)
+    spec = tmp_path / "spec.toml"
+    spec.write_text(f'design = "{ON_FEET.as_posix()}"\n[axes]\n"bowl.mass" = [10.0, 11.0]\n')
+    for out in ("out.zarr", "out.nc", "out.csv"):
+        assert main(["sweep", str(spec), "-o", str(tmp_path / out)]) == 2
+        assert capsys.readouterr().err == f"vbf: error: springs.stack[2].leaf.thickness{UNSWEPT}\n"
+    with pytest.raises(ValueError) as e:
+        vbf.grid(design, {"bowl.mass": [10.0, 11.0]}, store=tmp_path / "api.nc")
+    assert str(e.value) == f"springs.stack[2].leaf.thickness{UNSWEPT}"
+    # vbf.sweep the same, on the general path and the one-pass one; why_invalid too.
+    for call in (lambda: vbf.sweep(design, {"bowl.mass": [10.0, 11.0]}), lambda: vbf.sweep(design, {"bowl.mass": np.array([10.0, 11.0])}),
+                 lambda: vbf.why_invalid(design, {"bowl.mass": 10.0})):
+        with pytest.raises(ValueError) as e:
+            call()
+        assert str(e.value) == f"springs.stack[2].leaf.thickness{UNSWEPT}"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.toml"]
+    # A [base] alone is refused too; [tolerances] do not change the nominal design, and are set aside.
+    tables = design.to_dict()
+    del tables["springs"]["stack"]
+    with pytest.raises(ValueError, match=r"^base\.mass: sweeps evaluate the symmetric, fixed-base model"):
+        vbf.grid(vbf.Design.from_dict(tables), {"bowl.mass": [10.0, 11.0]}, store=tmp_path / "api.nc")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.toml"]
+    del tables["base"]
+    monkeypatch.undo()
+    with_tolerances = vbf.Design.from_dict(tables)
+    assert any(k.startswith("tolerances.") for k in with_tolerances.to_flat())
+    del tables["tolerances"]
+    got, want = (vbf.sweep(d, {"bowl.mass": [10.0, 11.0]}) for d in (with_tolerances, vbf.Design.from_dict(tables)))
+    assert got["valid"].all() and all(np.array_equal(got[k], want[k]) for k in want)
+
+
+def test_cli_names_the_sweep_extra_for_a_missing_module(spec, tmp_path, capsys, monkeypatch):
+    with monkeypatch.context() as m:
+        m.setitem(sys.modules, "dask", None)  # as if not installed
+        assert main(["sweep", str(spec), "-o", str(tmp_path / "out.zarr")]) == 2
+        assert capsys.readouterr().err == "vbf: error: dask is needed for vbf sweep to write Zarr (.zarr): pip install 'vbf[sweep]'\n"
+        assert main(["sweep", str(spec), "-o", str(tmp_path / "out.csv")]) == 0  # which needs no dask
+        capsys.readouterr()
+    with monkeypatch.context() as m:
+        m.setitem(sys.modules, "distributed", None)
+        for extra, why in ((["--engine", "dask"], "with --engine dask"), (["--scheduler", "tcp://127.0.0.1:1"], "with --scheduler")):
+            assert main(["sweep", str(spec), "-o", str(tmp_path / "d.zarr"), *extra]) == 2
+            assert capsys.readouterr().err == f"vbf: error: distributed is needed for vbf sweep {why}: pip install 'vbf[sweep]'\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["feeder.toml", "out.csv", "spec.toml"]
+    # Past the checks, the hint names the missing module's extra, else the command's own.
+    for name, hint in (("dask.array", "dask is needed for vbf sweep: pip install 'vbf[sweep]'"),
+                       ("matplotlib.pyplot", "matplotlib is needed for vbf sweep: pip install 'vbf[plot]'"),
+                       ("toolz", "toolz is needed for vbf sweep: pip install 'vbf[sweep]'")):
+        def missing(args, name=name):
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+
+        monkeypatch.setattr(vbf.cli, "_cmd_sweep", missing)
+        assert main(["sweep", str(spec), "-o", str(tmp_path / "out.zarr")]) == 2
+        assert capsys.readouterr().err == f"vbf: error: {hint}\n"
+
+
+def test_cli_checks_everything_before_connecting_to_a_scheduler(spec, tmp_path, capsys, monkeypatch):
+    distributed = pytest.importorskip("distributed")
+    attempts = []
+
+    def unreachable(address, *args, **kwargs):  # Client(address): its connect timeout, at once
+        attempts.append(address)
+        raise OSError(f"Timed out trying to connect to {address} after 30 s")
+
+    monkeypatch.setattr(distributed, "Client", unreachable)
+    address = "tcp://127.0.0.1:1"
+    for text, out, message in [
+        (SPEC.replace("outputs = [", 'outputs = ["stroke", '), "out.zarr", "unknown output 'stroke'"),
+        (SPEC.replace('"tilt_deg", ', ""), "out.zarr", "the objective needs the outputs ['tilt_deg']"),
+        (SPEC, "nodir/out.zarr", "no such directory"),
+        (SPEC, "out.nc", "engine='dask' writes to a Zarr store"),
+    ]:
+        spec.write_text(text)
+        assert main(["sweep", str(spec), "-o", str(tmp_path / out), "--scheduler", address]) == 2
+        assert message in capsys.readouterr().err
+    assert attempts == []
+    # A good spec: connected to only then; a failure to connect leaves nothing.
+    spec.write_text(SPEC)
+    assert main(["sweep", str(spec), "-o", str(tmp_path / "out.zarr"), "--scheduler", address]) == 2
+    assert capsys.readouterr().err == f"vbf: error: Timed out trying to connect to {address} after 30 s\n"
+    assert attempts == [address]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["feeder.toml", "spec.toml"]
+
+
+def test_cli_runs_on_a_scheduler(spec, tmp_path, capsys, cluster):
+    out = tmp_path / "out.zarr"
+    assert main(["sweep", str(spec), "-o", str(out), "--scheduler", cluster.scheduler.address]) == 0
+    assert "165 points (33 invalid)" in capsys.readouterr().out
+    assert xr.open_zarr(out)["valid"].values.sum() == 165 - 33
+    assert len(cluster.scheduler_info()["workers"]) == 2  # the command's connection closed, the cluster left running
+
+
+def test_integers_beyond_int64_are_numbers():
+    # numpy keeps 2**64 (beyond int64 and uint64) as a Python object: a number all the same.
+    r = vbf.sweep(BASE, {"springs.leaf.count": [2**64, 3]})
+    want = vbf.sweep(BASE, {"springs.leaf.count": [float(2**64), 3.0]})
+    assert r["valid"].tolist() == [False, True] and all(np.array_equal(r[k], want[k], equal_nan=True) for k in want)
+    assert vbf.why_invalid(BASE, {"springs.leaf.count": 2**64}).startswith("springs.leaf.count = 1.8446744073709552e19: ")
+    # Beyond float64's range, ±inf: an invalid point, as any non-finite value.
+    r = vbf.sweep(BASE, {"bowl.mass": [10**400, -(10**400), 12, Fraction(23, 2), np.float32(11.0)]})
+    assert r["valid"].tolist() == [False, False, True, True, True]
+    ds = vbf.grid(BASE, {"springs.leaf.count": [2**64, 3]}, outputs=["axial_low_hz"])
+    assert ds["springs.leaf.count"].values.tolist() == [float(2**64), 3.0] and ds["valid"].values.tolist() == [False, True]
+    # Objects that are not real numbers are refused as before.
+    for bad in ([2**64, "3"], [2**64, None], [2**64, 1j], [2**64, True], np.array([1.0, np.bool_(True)], dtype=object)):
+        with pytest.raises(TypeError, match=r"^bowl\.mass: expected a numeric array, got Python objects \(dtype object\)$"):
+            vbf.sweep(BASE, {"bowl.mass": bad})
+        with pytest.raises(TypeError, match=r"^bowl\.mass: expected a numeric array, got Python objects"):
+            vbf.grid(BASE, {"bowl.mass": bad})

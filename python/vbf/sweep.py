@@ -23,9 +23,12 @@ See docs/sweeps.md.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import itertools
 import json
 import math
+import numbers
 import os
 import shutil
 import sys
@@ -50,6 +53,9 @@ _OUTPUT_INFO: dict[str, dict[str, str]] = {o["name"]: o for o in _core.sweep_out
 OUTPUTS: tuple[str, ...] = tuple(_OUTPUT_INFO)
 #: The design keys a sweep can vary: every numeric key of the design file.
 PARAMETERS: tuple[str, ...] = tuple(_core.sweep_keys())
+#: The parameters no output depends on (the ``[part]`` table, the track's height): their
+#: values only decide whether a point is valid, checked per point.
+_PASSIVE = frozenset(_core.sweep_passive_keys())
 _PARAMETER_SET = frozenset(PARAMETERS)
 _KEY_INFO = {k["name"]: k for k in KEYS}
 _FLOAT64, _BOOL = np.dtype(np.float64), np.dtype(bool)
@@ -64,24 +70,35 @@ Progress = Union[bool, Callable[[int, int], None], None]
 # ---------------------------------------------------------------------------- checks
 
 
+#: Key prefixes of the tables the sweeps' symmetric, fixed-base model has no place for.
+_UNSWEPT_TABLES = ("springs.stack[", "base.")
+
+
 def _design(design: Design) -> dict[str, Any]:
     if not isinstance(design, Design):
         raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
-    return design.to_flat()
+    flat = design.to_flat()
+    # Refused here, before any work: the binding refuses them too, but only when the
+    # first chunk runs, after a grid's store has been created. The message is the
+    # binding's. Runs on every call, hence map over the keys (1.5 µs for a default
+    # design); tolerances.* keys are fine (the binding sets them aside).
+    if any(map(str.startswith, flat, itertools.repeat(_UNSWEPT_TABLES))):
+        key = next(k for k in flat if k.startswith(_UNSWEPT_TABLES))
+        raise ValueError(f"{key}: sweeps evaluate the symmetric, fixed-base model; remove the [[springs.stack]] and [base] tables "
+                         "(use vbf.analyze or vbf tolerance for those designs)")
+    return flat
 
 
 def _check_parameter(name: Any) -> str:
     if not isinstance(name, str):
         raise TypeError(f"parameter names must be dotted design keys (strings), got {name!r}")
     if name not in _PARAMETER_SET:
-        why = ""
         if name == "springs.leaf.torsion":
             why = " (a choice, not a number: set it on the design)"
-        elif name == "bowl.track_height":
-            why = " (the track's height moves it only through rocking, which the sweeps' symmetric model has none of: every output is the same at every height)"
-        elif name in _KEY_INFO:
-            why = " (the [part] table does not enter the sweep's outputs)"
-        why = why or _did_you_mean(name, PARAMETERS)
+        elif name.startswith(("base.", "springs.stack[", "tolerances.")):
+            why = " (sweeps evaluate the symmetric, fixed-base model, without [base], [[springs.stack]] or [tolerances] tables)"
+        else:
+            why = _did_you_mean(name, PARAMETERS)
         raise ValueError(f"unknown parameter {name!r}{why}; valid parameters: {', '.join(PARAMETERS)}")
     return name
 
@@ -109,10 +126,34 @@ def _numeric(name: str, value: ArrayLike) -> NDArray[np.float64]:
         a = np.asarray(value)
     except (ValueError, TypeError) as e:
         raise TypeError(f"{name}: expected a numeric array: {e}") from None
+    if a.dtype.kind == "O" and all(_is_real(x) for x in a.flat):
+        return _float_objects(a)
     if a.dtype.kind not in "iuf":
         what = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "bytes", "O": "Python objects"}.get(a.dtype.kind, f"dtype {a.dtype}")
         raise TypeError(f"{name}: expected a numeric array, got {what} (dtype {a.dtype})")
     return a.astype(np.float64, copy=False)
+
+
+def _is_real(x: Any) -> bool:
+    """A real number (Python's, numpy's, a Fraction), not a bool: one that numpy kept
+    as a Python object, as it keeps an integer beyond int64 and uint64 (2**64)."""
+    return isinstance(x, numbers.Real) and not isinstance(x, bool)
+
+
+def _float_objects(a: NDArray[Any]) -> NDArray[np.float64]:
+    """An object array of real numbers as float64: each rounded to the nearest, those
+    beyond float64's range (10**400) to ±inf, which the sweep marks invalid as it does
+    any non-finite value, rather than refuse the call."""
+    try:
+        return a.astype(np.float64)
+    except OverflowError:
+        out = np.empty(a.shape, dtype=np.float64)
+        for i, x in enumerate(a.flat):
+            try:
+                out.flat[i] = float(x)
+            except OverflowError:
+                out.flat[i] = math.inf if x > 0 else -math.inf
+        return out
 
 
 def _broadcast_shape(arrays: Mapping[str, NDArray[np.float64]]) -> tuple[int, ...]:
@@ -342,8 +383,11 @@ def sweep(
                         "sweep fewer points at a time, or a grid streamed to a store (vbf.grid(..., store='grid.zarr'))")
     keys, columns = [], []
     for k, a in arrays.items():
-        if a.size == 1:
-            base[k] = float(a.reshape(-1)[0])  # a constant: no column; checked per point all the same
+        if a.size == 1 and k not in _PASSIVE:
+            # A constant: no column; checked per point all the same. (Not a passive key:
+            # in the design, a [part] key alone would be an incomplete table, an error,
+            # where the kernel checks it per point as invalid.)
+            base[k] = float(a.reshape(-1)[0])
         else:
             keys.append(k)
             if a.shape != shape:
@@ -609,6 +653,14 @@ def _partial(path: Path) -> Path:
     return path.with_name(path.name + ".partial")
 
 
+def _remove(path: Path) -> None:
+    """Removes the file or directory at ``path``, if there is one."""
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    else:
+        path.unlink(missing_ok=True)
+
+
 def _replace(tmp: Path, path: Path) -> None:
     """Moves the finished ``tmp`` onto ``path``, replacing what was there."""
     if path.is_dir() and not path.is_symlink():
@@ -638,6 +690,7 @@ class _ZarrWriter:
         self.done: set[tuple[int, ...]] = set()
         self.resumed = False
         self._stored: Any = None  # the store as read back by `read`
+        self._log: Any = None  # the open log, once the store is there
         if resume and self.tmp.exists():
             try:
                 attrs = xr.open_zarr(self.tmp, consolidated=False).attrs
@@ -655,8 +708,7 @@ class _ZarrWriter:
                         self.done.add(tuple(int(p) for p in parts))
             self.resumed = True
         else:
-            if self.tmp.exists():
-                shutil.rmtree(self.tmp) if self.tmp.is_dir() else self.tmp.unlink()
+            _remove(self.tmp)
             self.log.unlink(missing_ok=True)
             data_vars = {
                 name: (plan.keys, da.empty(plan.shape, chunks=plan.chunks, dtype=bool if name == "valid" else np.float64), _variable_attrs(name))
@@ -664,8 +716,13 @@ class _ZarrWriter:
             }
             template = xr.Dataset(data_vars, coords=_coords(plan), attrs=_dataset_attrs(plan))
             encoding = {name: {"chunks": plan.chunks} for name in data_vars}
-            template.to_zarr(self.tmp, compute=False, mode="w", encoding=encoding, consolidated=False)
-        self._log = open(self.log, "a", encoding="ascii")
+        try:
+            if not self.resumed:
+                template.to_zarr(self.tmp, compute=False, mode="w", encoding=encoding, consolidated=False)
+            self._log = open(self.log, "a", encoding="ascii")
+        except BaseException:
+            self.abort()  # a fresh store half made (a full disk, Ctrl-C) is removed
+            raise
 
     def write(self, cid: tuple[int, ...], slices: tuple[slice, ...], block: Mapping[str, NDArray[Any]]) -> None:
         _write_zarr_region(str(self.tmp), self.plan.keys, slices, block)
@@ -703,7 +760,14 @@ class _ZarrWriter:
         return xr.open_zarr(self.path, consolidated=True)
 
     def abort(self) -> None:
-        self._log.close()
+        """After an error or an interrupt: a store with finished chunks is kept for
+        ``resume`` (docs/sweeps.md), one without (stopped before its first chunk) removed
+        with its log, so that it leaves nothing behind. Never touches ``PATH``."""
+        if self._log is not None:
+            self._log.close()
+        if not self.done:
+            _remove(self.tmp)
+            self.log.unlink(missing_ok=True)
 
 
 class _NetcdfWriter:
@@ -716,17 +780,21 @@ class _NetcdfWriter:
         self.plan, self.path, self.tmp = plan, path, _partial(path)
         self.done: set[tuple[int, ...]] = set()
         self.nc = netCDF4.Dataset(self.tmp, "w", format="NETCDF4")
-        for k, a in plan.axes.items():
-            self.nc.createDimension(k, len(a))
-            v = self.nc.createVariable(k, "f8", (k,))
-            v[:] = a
-            v.setncatts(_coord_attrs(k))
-        for name in plan.outputs:
-            v = self.nc.createVariable(name, "f8", plan.keys, chunksizes=plan.chunks, fill_value=np.nan)
-            v.setncatts(_variable_attrs(name))
-        v = self.nc.createVariable("valid", "i1", plan.keys, chunksizes=plan.chunks)
-        v.setncatts({**_variable_attrs("valid"), "dtype": "bool"})
-        self.nc.setncatts(_dataset_attrs(plan))
+        try:
+            for k, a in plan.axes.items():
+                self.nc.createDimension(k, len(a))
+                v = self.nc.createVariable(k, "f8", (k,))
+                v[:] = a
+                v.setncatts(_coord_attrs(k))
+            for name in plan.outputs:
+                v = self.nc.createVariable(name, "f8", plan.keys, chunksizes=plan.chunks, fill_value=np.nan)
+                v.setncatts(_variable_attrs(name))
+            v = self.nc.createVariable("valid", "i1", plan.keys, chunksizes=plan.chunks)
+            v.setncatts({**_variable_attrs("valid"), "dtype": "bool"})
+            self.nc.setncatts(_dataset_attrs(plan))
+        except BaseException:
+            self.abort()
+            raise
 
     def write(self, cid: tuple[int, ...], slices: tuple[slice, ...], block: Mapping[str, NDArray[Any]]) -> None:
         for name, arr in block.items():
@@ -741,7 +809,13 @@ class _NetcdfWriter:
         return xr.open_dataset(self.path)
 
     def abort(self) -> None:
-        self.nc.close()
+        """After an error or an interrupt: the file closed and removed (a NetCDF run
+        cannot be resumed). Never touches ``PATH``; harmless after :meth:`finish`."""
+        try:
+            if self.nc.isopen():
+                self.nc.close()
+        finally:
+            self.tmp.unlink(missing_ok=True)
 
 
 class _CsvWriter:
@@ -761,7 +835,11 @@ class _CsvWriter:
         self.labels = [np.array(["-0" if x == 0 and math.copysign(1.0, x) < 0 else _show(x) for x in a.tolist()], dtype=object)
                        for a in plan.axes.values()]
         self.file = open(self.tmp, "w", encoding="utf-8", newline="")
-        self.file.write(",".join([*plan.keys, *plan.outputs, "valid"]) + "\n")
+        try:
+            self.file.write(",".join([*plan.keys, *plan.outputs, "valid"]) + "\n")
+        except BaseException:
+            self.abort()
+            raise
 
     def write(self, cid: tuple[int, ...], slices: tuple[slice, ...], block: Mapping[str, NDArray[Any]]) -> None:
         index = [i.reshape(-1) for i in np.meshgrid(*[np.arange(s.start, s.stop) for s in slices], indexing="ij")]
@@ -780,7 +858,12 @@ class _CsvWriter:
         _replace(self.tmp, self.path)
 
     def abort(self) -> None:
-        self.file.close()
+        """After an error or an interrupt: the file closed and removed (a CSV run cannot
+        be resumed). Never touches ``PATH``; harmless after :meth:`finish`."""
+        try:
+            self.file.close()
+        finally:
+            self.tmp.unlink(missing_ok=True)
 
 
 def _writer(plan: _Plan, store: Union[str, os.PathLike[str], None], resume: bool, csv: bool = False) -> Any:
@@ -882,9 +965,9 @@ def _client(engine: Any, client: Any) -> tuple[Any, Callable[[], None]]:
 
 
 def _run(plan: _Plan, writer: Any, engine: Any = None, client: Any = None, progress: Progress = None, objective: Any = None) -> Any:
-    """Evaluates every chunk not yet done into ``writer``; returns (writer.finish(), summary)."""
-    report = _progress(progress, plan.size)
-    summary = objective.summary() if objective is not None else None
+    """Evaluates every chunk not yet done into ``writer``; returns (writer.finish(), summary).
+    Whatever goes wrong from here on (an error, an interrupt, a bad ``progress``),
+    ``writer.abort()`` closes its files and removes what cannot be resumed."""
     done_points = 0
 
     def advance(slices: tuple[slice, ...]) -> None:
@@ -895,6 +978,8 @@ def _run(plan: _Plan, writer: Any, engine: Any = None, client: Any = None, progr
 
     local = engine in (None, "local")
     try:
+        report = _progress(progress, plan.size)
+        summary = objective.summary() if objective is not None else None
         pending = []
         for cid, slices in plan.chunk_list():
             if cid in writer.done:
@@ -920,24 +1005,31 @@ def _run(plan: _Plan, writer: Any, engine: Any = None, client: Any = None, progr
             from distributed import as_completed
 
             c, close = _client(engine, client)
+            futures = []
             try:
                 by_id = dict(pending)
-                futures = [
-                    c.submit(_dask_task, plan.base, plan.keys, plan.sub_axes(s), plan.outputs, str(writer.tmp), s, cid, objective, pure=False)
-                    for cid, s in pending
-                ]
+                for cid, s in pending:
+                    futures.append(c.submit(_dask_task, plan.base, plan.keys, plan.sub_axes(s), plan.outputs, str(writer.tmp), s, cid, objective, pure=False))
                 for fut in as_completed(futures):
                     cid, part = fut.result()
                     writer.mark_done(cid)
                     if summary is not None:
                         summary.merge(part)
                     advance(by_id[cid])
+            except BaseException:
+                # On a client of the caller's, which is not closed here, the queued tasks
+                # would go on writing into a store the run has stopped with (and may have
+                # removed). Best effort: the connection may be what failed, and the
+                # original error is the one to report.
+                with contextlib.suppress(Exception):
+                    c.cancel(futures)
+                raise
             finally:
                 close()
+        return writer.finish(), summary
     except BaseException:
         writer.abort()
         raise
-    return writer.finish(), summary
 
 
 def _check_engine(engine: Any, store: Any) -> None:
@@ -992,7 +1084,9 @@ def grid(
         needs a Zarr ``store``), or a ``dask.distributed.Client``
     :param store: None (in memory), or a ``.zarr`` or ``.nc`` path to stream the chunks
         to; memory then stays near one chunk whatever the grid's size. The store is
-        written as ``PATH.partial`` and renamed when complete.
+        written as ``PATH.partial`` and renamed when complete. A run stopped by an error
+        or an interrupt removes a NetCDF one, and a Zarr one unless it holds finished
+        chunks (kept for ``resume``).
     :param resume: continue an interrupted Zarr store (``PATH.partial``) without
         recomputing its finished chunks
     :return: data variables per output (with ``units``), coordinates per axis; read
@@ -1005,8 +1099,9 @@ def grid(
     """
     plan = _plan(design, axes, outputs, chunk)
     _check_engine(engine, store)
+    report = _progress(progress, plan.size)  # checked before the writer creates the store
     writer = _writer(plan, store, resume)
-    dataset, _ = _run(plan, writer, engine=engine, client=client, progress=progress)
+    dataset, _ = _run(plan, writer, engine=engine, client=client, progress=report)
     return dataset
 
 
@@ -1161,9 +1256,13 @@ def _as_typed(values: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.array([float(f"{x:.15g}") for x in values], dtype=np.float64)
 
 
+#: The keys of an axis given as a range, ``{start = …, stop = …, num = …[, log = true]}``.
+_RANGE_KEYS = frozenset({"start", "stop", "num", "log"})
+
+
 def _axis_from_spec(key: str, value: Any) -> NDArray[np.float64]:
     if isinstance(value, Mapping):
-        unknown = set(value) - {"start", "stop", "num", "log"}
+        unknown = set(value) - _RANGE_KEYS
         if unknown or not {"start", "stop", "num"} <= set(value):
             raise ValueError(f"axes.{key}: expected a list of numbers or {{start = …, stop = …, num = …[, log = true]}}, got {dict(value)!r}")
         start, stop, num = value["start"], value["stop"], value["num"]
@@ -1259,13 +1358,10 @@ def load_spec(path: Union[str, os.PathLike[str]]) -> dict[str, Any]:
     or inline ``[design.*]`` tables), ``[axes]``, and optionally ``outputs``, ``chunk`` and
     ``[objective]``. Returns ``design``, ``axes``, ``outputs``, ``chunk``, ``objective``
     (the ``[objective]`` table). Every error is a ValueError or TypeError naming the entry."""
-    from .design import tomllib
+    from .design import _read_text, tomllib
 
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise ValueError(f"{path}: cannot read: {e.strerror}") from None
+    text = _read_text(path)  # as a design file: errors named, a byte-order mark dropped
     try:
         spec = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -1307,11 +1403,13 @@ def load_spec(path: Union[str, os.PathLike[str]]) -> dict[str, Any]:
 def _flat_axes(table: Mapping[str, Any], prefix: str = "") -> Iterator[tuple[str, Any]]:
     """``[axes]`` entries as dotted keys: quoted (``"bowl.mass" = …``) or nested tables
     (``[axes.bowl]``, ``bowl.mass = …``). A design key's value is its axis, whatever it
-    holds (a table there must be a range, and `_axis_from_spec` says so); a table under
-    any other name is a level of nesting."""
+    holds (a table there must be a range, and `_axis_from_spec` says so); so is a table
+    of range keys only under any other name (``"bowl.mas" = {start = …}``, misspelt:
+    its name is refused with a did-you-mean, not ``bowl.mas.start``, as no design key
+    ends in a range key); any other table is a level of nesting."""
     for k, v in table.items():
         name = prefix + k
-        if isinstance(v, Mapping) and name not in _KEY_INFO:
+        if isinstance(v, Mapping) and name not in _KEY_INFO and not (v and _RANGE_KEYS.issuperset(v)):
             if not v:
                 raise ValueError(f"axes.{name}: an empty table, and not a design key: give axes as \"{name}.KEY\" = [values]")
             yield from _flat_axes(v, name + ".")
@@ -1320,10 +1418,15 @@ def _flat_axes(table: Mapping[str, Any], prefix: str = "") -> Iterator[tuple[str
 
 
 def _run_spec(spec: Mapping[str, Any], out: Union[str, os.PathLike[str]], resume: bool, objective: Objective,
-              chunk: Any = None, engine: Any = None, client: Any = None, progress: Progress = None) -> tuple[_Plan, Summary, Objective]:
+              chunk: Any = None, engine: Any = None, client: Any = None, progress: Progress = None,
+              scheduler: str | None = None) -> tuple[_Plan, Summary, Objective]:
     """The ``vbf sweep`` command's work: checks everything, then streams the grid to
     ``out`` (.zarr, .nc or .csv) and returns the plan, the summary and the objective
-    ranked by (the default one dropped when the spec's outputs leave its output out)."""
+    ranked by (the default one dropped when the spec's outputs leave its output out).
+    ``scheduler``: the address of a dask.distributed scheduler to run the chunks on,
+    connected to only once everything else is checked and the store made."""
+    if scheduler is not None:
+        engine = "dask"
     plan = _plan(spec["design"], spec["axes"], spec["outputs"], chunk if chunk is not None else spec["chunk"])
     if objective.implicit and objective.output not in plan.outputs:
         objective = objective.without_ranking()  # outputs chosen without the default's
@@ -1332,6 +1435,22 @@ def _run_spec(spec: Mapping[str, Any], out: Union[str, os.PathLike[str]], resume
         raise ValueError(f"the objective needs the outputs {sorted(missing)}, which the spec leaves out: "
                          "add them to its outputs (or leave outputs out for all)")
     _check_engine(engine, out)
+    report = _progress(progress, plan.size)  # checked before the writer creates the store
     writer = _writer(plan, out, resume, csv=True)
-    _, summary = _run(plan, writer, engine=engine, client=client, progress=progress, objective=objective)
+    connected = None
+    if scheduler is not None:
+        # Only now: connecting can take its whole timeout (30 s), which a mistake in the
+        # spec or the output should not have to wait for; a failure removes the new store.
+        try:
+            from distributed import Client
+
+            client = connected = Client(scheduler)
+        except BaseException:
+            writer.abort()
+            raise
+    try:
+        _, summary = _run(plan, writer, engine=engine, client=client, progress=report, objective=objective)
+    finally:
+        if connected is not None:
+            connected.close()
     return plan, summary, objective

@@ -39,7 +39,7 @@
 // The kernels index several lane arrays with one lane index: the form the vectoriser wants.
 #![allow(clippy::needless_range_loop)]
 
-use crate::design::{index, Design, DesignValues, Kind, DEFAULT_VALUES, KEYS, N_KEYS};
+use crate::design::{index, Design, DesignValues, Kind, Value, DEFAULT_VALUES, KEYS, N_KEYS};
 use crate::error::{Result, VbfError};
 use crate::numeric::power_of_two_scale;
 use crate::response::AxialSystem;
@@ -83,15 +83,18 @@ pub fn output_index(name: &str) -> Result<usize> {
     })
 }
 
-/// Whether a key can vary in a sweep: every numeric key except those no output of the
-/// symmetric, fixed-base model depends on: the optional `[part]` table and the track's
-/// height (which moves the track only through rocking, which that model has none of).
-/// `springs.leaf.torsion` is a choice, not a number.
+/// Whether a key can vary in a sweep: every numeric key (not the choice
+/// `springs.leaf.torsion`).
 pub fn is_sweepable(key: usize) -> bool {
-    key < N_KEYS
-        && key != index::TRACK_HEIGHT
-        && !matches!(KEYS[key].kind, Kind::Choice(_))
-        && !matches!(KEYS[key].default, crate::design::Default::Optional(_))
+    key < N_KEYS && !matches!(KEYS[key].kind, Kind::Choice(_))
+}
+
+/// Whether no output of a sweep depends on the key: the optional `[part]` table, which
+/// only part motion uses, and the track's height, which moves the track only through
+/// rocking, which the symmetric model has none of. Swept, such a key only decides
+/// whether a point is valid (checked per point as the design file's checks do).
+pub fn is_passive(key: usize) -> bool {
+    key == index::TRACK_HEIGHT || matches!(KEYS[key].default, crate::design::Default::Optional(_))
 }
 
 /// The names of the keys a sweep can vary, in file order.
@@ -173,15 +176,50 @@ fn check_keys(what: &str, keys: impl Iterator<Item = usize>) -> Result<()> {
     Ok(())
 }
 
-/// Whether the keys a sweep cannot vary (the torsion choice and the `[part]` table)
-/// are valid: [`Design::from_values`] on them with every sweepable key at the
-/// (valid) built-in default.
-fn fixed_keys_valid(base: &DesignValues) -> bool {
+/// Whether the keys the kernels do not evaluate are valid: the torsion choice, and the
+/// passive keys ([`is_passive`]) unless some of them vary (then checked per point):
+/// [`Design::from_values`] on them with every other key at the (valid) built-in default.
+fn fixed_keys_valid(base: &DesignValues, passive_vary: bool) -> bool {
     let mut v = DEFAULT_VALUES;
-    for i in (0..N_KEYS).filter(|&i| !is_sweepable(i)) {
+    for i in (0..N_KEYS).filter(|&i| !is_sweepable(i) || (is_passive(i) && !passive_vary)) {
         v.0[i] = base.0[i];
     }
     Design::from_values(&v).is_ok()
+}
+
+/// Whether the passive keys of a point are valid: those of `base` with the point's
+/// `values` (key, value) over them, read as a design file's would be (the `[part]`
+/// table's defaults filled in once it is given, [`DesignValues::from_pairs`]) and
+/// checked ([`Design::from_values`]); a non-finite value is invalid. About 1 µs: only
+/// sweeps of these keys pay it, which no output depends on.
+fn passive_valid(base: &DesignValues, values: impl Iterator<Item = (usize, f64)>) -> bool {
+    let mut given: [Option<f64>; N_KEYS] = std::array::from_fn(|i| Some(base.0[i]).filter(|v| is_passive(i) && !v.is_nan()));
+    for (k, v) in values {
+        if !v.is_finite() {
+            return false;
+        }
+        given[k] = Some(v);
+    }
+    let pairs = (0..N_KEYS).filter(|&i| !matches!(KEYS[i].kind, Kind::Choice(_))).filter_map(|i| {
+        let value = if is_passive(i) { given[i]? } else { DEFAULT_VALUES.0[i] };
+        Some((KEYS[i].name, Value::Number(value)))
+    });
+    DesignValues::from_pairs(pairs).and_then(|v| Design::from_values(&v)).is_ok()
+}
+
+/// Marks the points `start..start + len` of a job invalid (NaN outputs, `valid` false)
+/// where `invalid(point)` says so.
+fn mark_invalid(out: &mut Outputs<'_>, start: usize, len: usize, invalid: impl Fn(usize) -> bool) {
+    for i in 0..len {
+        if invalid(start + i) {
+            for slot in out.values.iter_mut().flatten() {
+                slot[i] = f64::NAN;
+            }
+            if let Some(v) = &mut out.valid {
+                v[i] = false;
+            }
+        }
+    }
 }
 
 // ------------------------------------------------------------------ per point kernel
@@ -196,8 +234,12 @@ pub fn evaluate_points(base: &DesignValues, columns: &[(usize, &[f64])], out: Ou
             return Err(VbfError::shape(KEYS[k].name, format!("has {} points, the outputs {n}", c.len())));
         }
     }
+    // The passive keys enter no output: the kernel does not read them, and they are
+    // checked per point afterwards.
+    let (passive, columns): (Vec<_>, Vec<_>) = columns.iter().partition(|c| is_passive(c.0));
+    let columns = columns.as_slice();
     let torsion = Torsion::of(base);
-    let fixed_ok = fixed_keys_valid(base);
+    let fixed_ok = fixed_keys_valid(base, !passive.is_empty());
     let job = points_per_job(n);
     let jobs = out.split(n, job);
     let features = Features::detect();
@@ -205,6 +247,9 @@ pub fn evaluate_points(base: &DesignValues, columns: &[(usize, &[f64])], out: Ou
         let start = j * job;
         let len = job.min(n - start);
         features.run(PointsJob { base, columns, torsion, fixed_ok, start, len, out: &mut out });
+        if !passive.is_empty() {
+            mark_invalid(&mut out, start, len, |i| !passive_valid(base, passive.iter().map(|&(k, c)| (k, c[i]))));
+        }
     });
     Ok(())
 }
@@ -419,7 +464,8 @@ pub fn evaluate_grid(base: &DesignValues, axes: &[(usize, &[f64])], out: Outputs
         Some(_) => {}
     }
     let torsion = Torsion::of(base);
-    let fixed_ok = fixed_keys_valid(base);
+    let passive = PassiveTable::new(base, axes);
+    let fixed_ok = fixed_keys_valid(base, passive.is_some());
     let table = AxialTable::new(base, axes, torsion, fixed_ok);
     let plan = GridPlan::new(base, axes, &table);
     let features = Features::detect();
@@ -428,8 +474,65 @@ pub fn evaluate_grid(base: &DesignValues, axes: &[(usize, &[f64])], out: Outputs
         let start = j * JOB;
         let len = JOB.min(n - start);
         features.run(GridJob { base, plan: &plan, table: &table, start, len, out: &mut out });
+        if let Some(passive) = &passive {
+            mark_invalid(&mut out, start, len, |i| !passive.valid(i));
+        }
     });
     Ok(())
+}
+
+/// The validity of every combination of a grid's passive axes ([`is_passive`]), C order.
+struct PassiveTable {
+    /// Per axis of the grid, its length and its stride among the passive axes (0 for others).
+    axes: Vec<(usize, usize)>,
+    valid: Vec<bool>,
+}
+
+impl PassiveTable {
+    /// None when no axis is passive.
+    fn new(base: &DesignValues, axes: &[(usize, &[f64])]) -> Option<PassiveTable> {
+        let positions: Vec<usize> = (0..axes.len()).filter(|&p| is_passive(axes[p].0)).collect();
+        if positions.is_empty() {
+            return None;
+        }
+        let combinations: usize = positions.iter().map(|&p| axes[p].1.len()).product();
+        let valid = (0..combinations)
+            .map(|c| {
+                let mut rest = c;
+                let values: Vec<(usize, f64)> = positions
+                    .iter()
+                    .rev()
+                    .map(|&p| {
+                        let (k, a) = axes[p];
+                        let v = a[rest % a.len()];
+                        rest /= a.len();
+                        (k, v)
+                    })
+                    .collect();
+                passive_valid(base, values.into_iter())
+            })
+            .collect();
+        let mut strides = vec![(1, 0); axes.len()];
+        let mut stride = 1;
+        for p in (0..axes.len()).rev() {
+            let len = axes[p].1.len();
+            strides[p] = (len, if positions.contains(&p) { stride } else { 0 });
+            if positions.contains(&p) {
+                stride *= len;
+            }
+        }
+        Some(PassiveTable { axes: strides, valid })
+    }
+
+    /// Whether the grid's point `i` (C order) has valid passive keys.
+    fn valid(&self, mut i: usize) -> bool {
+        let mut c = 0;
+        for &(len, stride) in self.axes.iter().rev() {
+            c += (i % len) * stride;
+            i /= len;
+        }
+        self.valid[c]
+    }
 }
 
 /// The axial system for every combination of the grid's spring and inertia axes, C order.
@@ -1516,6 +1619,62 @@ mod tests {
     }
 
     #[test]
+    fn passive_keys_decide_validity_only() {
+        use index::*;
+        // A base with a [part] table; the part keys and the track height swept past their
+        // bounds, in a grid and per point (grid_vs_points: bitwise equal), against the
+        // design's own checks; no output depends on them.
+        let axes_values: Vec<(usize, Vec<f64>)> = vec![
+            (PART_MU_KINETIC, vec![0.2, 0.45, -0.1, f64::NAN]),
+            (FREQUENCY_HZ, vec![80.0, 95.0, 100.0]),
+            (PART_RESTITUTION, vec![0.0, 0.3, 1.0]),
+            (TRACK_HEIGHT, vec![0.0, 0.05, f64::INFINITY]),
+        ];
+        let axes: Vec<(usize, &[f64])> = axes_values.iter().map(|(k, a)| (*k, &a[..])).collect();
+        let n: usize = axes.iter().map(|a| a.1.len()).product();
+        let mut base = DEFAULT_VALUES;
+        for (k, v) in [(PART_MU_STATIC, 0.4), (PART_MU_KINETIC, 0.3), (PART_RESTITUTION, 0.2), (PART_LENGTH, 0.02), (PART_GAP, 0.0)] {
+            base.0[k] = v;
+        }
+        let mut grid: Vec<Vec<f64>> = vec![vec![0.0; n]; N_OUTPUTS];
+        let mut grid_valid = vec![false; n];
+        evaluate_grid(&base, &axes, all_outputs(&mut grid, &mut grid_valid)).unwrap();
+        let mut still: Vec<Vec<f64>> = vec![vec![0.0; 3]; N_OUTPUTS];
+        let mut still_valid = vec![false; 3];
+        evaluate_grid(&base, &axes[1..2], all_outputs(&mut still, &mut still_valid)).unwrap();
+        let mut columns: Vec<(usize, Vec<f64>)> = axes.iter().map(|&(k, _)| (k, Vec::with_capacity(n))).collect();
+        for p in 0..n {
+            let mut rest = p;
+            for (q, &(_, a)) in axes.iter().enumerate().rev() {
+                columns[q].1.push(a[rest % a.len()]);
+                rest /= a.len();
+            }
+        }
+        let cols: Vec<(usize, &[f64])> = columns.iter().map(|(k, c)| (*k, &c[..])).collect();
+        let mut points: Vec<Vec<f64>> = vec![vec![0.0; n]; N_OUTPUTS];
+        let mut points_valid = vec![false; n];
+        evaluate_points(&base, &cols, all_outputs(&mut points, &mut points_valid)).unwrap();
+        assert_eq!(grid_valid, points_valid);
+        let mut valid = 0;
+        for p in 0..n {
+            let mut v = base;
+            for (k, c) in &columns {
+                v.0[*k] = c[p];
+            }
+            let expected = Design::from_values(&v).is_ok();
+            assert_eq!(points_valid[p], expected, "{p}: {:?}", Design::from_values(&v).err());
+            let f = (p / 9) % 3; // the frequency's index
+            for o in 0..N_OUTPUTS {
+                let want = if expected { still[o][f] } else { f64::NAN };
+                assert_eq!(points[o][p].to_bits(), want.to_bits(), "{} at {p}", OUTPUTS[o].name);
+                assert_eq!(grid[o][p].to_bits(), want.to_bits(), "{} at {p}", OUTPUTS[o].name);
+            }
+            valid += usize::from(expected);
+        }
+        assert_eq!(valid, 3 * 2 * 2); // μk 0.2 (0.45 > μs), every frequency, restitution 0 and 0.3, two heights
+    }
+
+    #[test]
     fn grid_fast_path_equals_points() {
         use index::*;
         let freq: Vec<f64> = (0..53).map(|i| 60.0 + 1.3 * i as f64).collect();
@@ -1662,10 +1821,23 @@ mod tests {
             outs
         };
         let baseline = run(Features::Baseline);
-        let best = run(Features::detect());
-        for o in 0..N_OUTPUTS {
-            for p in 0..64 {
-                assert_eq!(baseline[o][p].to_bits(), best[o][p].to_bits(), "{}", OUTPUTS[o].name);
+        // Every instruction set this processor has, not only the widest.
+        let mut others = vec![];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
+                others.push(Features::Avx2);
+            }
+            if is_x86_feature_detected!("avx512f") && is_x86_feature_detected!("avx512dq") && is_x86_feature_detected!("avx512vl") {
+                others.push(Features::Avx512);
+            }
+        }
+        for f in others {
+            let got = run(f);
+            for o in 0..N_OUTPUTS {
+                for p in 0..64 {
+                    assert_eq!(baseline[o][p].to_bits(), got[o][p].to_bits(), "{} with {f:?}", OUTPUTS[o].name);
+                }
             }
         }
     }

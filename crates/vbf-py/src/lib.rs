@@ -479,6 +479,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     offaxis::register(m)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_outputs, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_keys, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_passive_keys, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_grid_into, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_points_into, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_points_common, m)?)?;

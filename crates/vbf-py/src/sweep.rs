@@ -71,6 +71,12 @@ pub fn sweep_keys() -> Vec<&'static str> {
     sweep::sweepable_keys()
 }
 
+/// The sweepable keys no output depends on (their values only decide validity).
+#[pyfunction]
+pub fn sweep_passive_keys() -> Vec<&'static str> {
+    sweep::sweepable_keys().into_iter().filter(|k| key_index(k).is_ok_and(sweep::is_passive)).collect()
+}
+
 /// The outputs of n designs into given arrays: `columns[i]` holds the values of
 /// `keys[i]` (file units, contiguous float64 of length n), the other keys are those of
 /// `design`; `out[i]` (contiguous float64, one per name in `outputs`) and `valid`
