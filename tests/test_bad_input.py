@@ -304,3 +304,50 @@ def test_the_low_level_functions_take_what_numpy_and_xarray_hand_over() -> None:
     vbf.solve_modes(vbf.inertia(DEFAULT).astype(np.float32), k32)
     with pytest.raises(ValueError, match="stiffness: not symmetric"):
         vbf.solve_modes(vbf.inertia(DEFAULT), k32.astype(float))  # the same asymmetry in float64 is not round-off
+
+
+def test_a_design_file_with_a_byte_order_mark_reads(tmp_path) -> None:
+    # Notepad's UTF-8 starts with a byte-order mark: "invalid TOML: Invalid statement (at
+    # line 1, column 1)" had refused a file with nothing wrong in it.
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + DEFAULT.to_toml().encode("utf-8"))
+    assert vbf.Design.from_toml(path) == DEFAULT
+    # Bytes that are not UTF-8 after the mark are counted in the file, mark included.
+    path.write_bytes(b"\xef\xbb\xbf[bowl]\xff")
+    with pytest.raises(ValueError, match=r"not a text file in UTF-8 \(byte 9: invalid start byte\)$"):
+        vbf.Design.from_toml(path)
+
+
+def test_a_damping_ratio_given_for_the_loss_coefficient_warns(tmp_path, capsys) -> None:
+    # drive.damping is ν (s, C = νK); ζ = 0.02 typed for it makes the damping ratio at the
+    # 110.71 Hz working mode νω/2 = 6.96, and had been accepted without a word.
+    import warnings
+
+    from vbf.cli import main
+    from vbf.design import PlausibilityWarning
+
+    text = DEFAULT.to_toml().replace("damping = 6e-05", "damping = 0.02")
+    assert "damping = 0.02" in text
+    omega = 2 * math.pi * vbf.analyze(DEFAULT).resonance["_nearest_mode_hz"]
+    assert f"{2 * 0.02 / omega:.4g}" == "5.75e-05"
+    with pytest.warns(PlausibilityWarning) as record:
+        vbf.Design.from_toml_string(text)
+    assert [str(w.message) for w in record] == [
+        "drive.damping = 0.02 s is implausible for a bowl feeder: it is ν (C = νK), a damping ratio νω/2 = 6.96 at the working mode "
+        "(110.71 Hz); did you give the damping ratio ζ? ν = 2ζ/ω = 5.75e-05 s for ζ = 0.02"
+    ]
+    # On the command line: one line, like the other slips.
+    path = tmp_path / "zeta.toml"
+    path.write_text(text)
+    assert main(["analyze", str(path)]) == 0
+    err = capsys.readouterr().err
+    assert err.startswith("vbf: warning: drive.damping = 0.02 s is implausible") and err.count("\n") == 1
+    # After a unit slip (a 50 m leaf width: the working mode at 78 kHz) the damping ratio
+    # is wrong too: that slip is the one warned of, not the right ν.
+    with pytest.warns(PlausibilityWarning) as record:
+        vbf.Design.from_toml_string(DEFAULT.to_toml().replace("width = 0.05", "width = 50.0"))
+    assert [str(w.message).split(" =")[0] for w in record] == ["springs.leaf.width"]
+    # A feeder's own damping, even ten times the default's (ζ ≈ 0.2), does not warn.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        vbf.Design.from_toml_string(DEFAULT.to_toml().replace("damping = 6e-05", "damping = 6e-04"))

@@ -89,9 +89,9 @@ def test_figures_go_where_the_message_says_and_bad_paths_are_refused_first(tmp_p
 def test_off_axis_counts_are_checked(tmp_path, capsys) -> None:
     design = tmp_path / "d.toml"
     design.write_text(vbf.Design.default().replace(**{"tolerances.leaf_thickness.uniform": 1.0}).to_toml())
-    for argv in (["tolerance", str(design), "--samples", "5", "--points", "2"], ["around", "--points", "-3"]):
+    for argv, value in ((["tolerance", str(design), "--samples", "5", "--points", "2"], "2"), (["around", "--points", "-3"], "-3")):
         assert main(argv) == 2
-        assert capsys.readouterr().err.startswith("vbf: error: points = ")
+        assert capsys.readouterr().err.startswith(f"vbf: error: --points {value}: must be an integer in [4, 1000000]")
     assert main(["feed", "examples/designs/puzzles.toml", "--map", str(tmp_path / "m.png"), "--resolution", "5000"]) == 2
     assert "--resolution 5000: must be an integer in [4, 1000]" in capsys.readouterr().err
     # Leaves thicker than they are wide in every sample: NaN statistics, written as null.
@@ -117,3 +117,42 @@ def test_a_warning_on_the_command_line_is_one_line_of_its_message(tmp_path) -> N
     assert r.returncode == 0
     warning = [line for line in r.stderr.splitlines() if line]
     assert len(warning) == 1 and warning[0].startswith("vbf: warning: ") and "implausible" in warning[0] and ".py:" not in r.stderr
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["tolerance", "{tol}", "--samples", "0"], "--samples 0: must be an integer in [1, 100000000]"),
+        (["tolerance", "{tol}", "--seed", "-1"], "--seed -1: must be an integer in [0, 2**64)"),
+        (["tolerance", "{tol}", "--points", "2"], "--points 2: must be an integer in [4, 1000000]"),
+        (["around", "--points", "2"], "--points 2: must be an integer in [4, 1000000]"),
+        (["around", "--fraction", "2"], "--fraction 2: must be in [0, 1]"),
+        (["feed", "examples/designs/puzzles.toml", "--cycles", "0"], "--cycles 0: must be an integer in [1, 1000000]"),
+        (["feed", "examples/designs/puzzles.toml", "--resolution", "1"], "--resolution 1: must be an integer in [4, 1000]"),
+        (["tune", "--param", "bowl.mass", "--margin", "nan"], "--margin nan: must be a finite number > -1"),
+        (["tune", "--param", "springs.leaf.count", "--range", "1e9:2e9"], "--range '1e9:2e9': more than 10000 whole numbers: narrow them"),
+        (["tune", "--param", "springs.leaf.count", "--range=4.2:4.8"], "--range '4.2:4.8': no whole number between them"),
+        (["tune", "--param", "bowl.mass", "--range=-inf:5"], "--range '-inf:5': must be finite with low < high"),
+        (["tune", "--leaves", "1:100000000"], "--leaves '1:100000000': more than 10000 whole numbers: narrow them"),
+    ],
+)
+def test_a_bad_option_is_named_as_typed(tmp_path, capsys, argv: list[str], message: str) -> None:
+    # The messages had named the Python parameter ("samples = 0: …"), not the option.
+    tol = tmp_path / "tol.toml"
+    tol.write_text(vbf.Design.default().replace(**{"tolerances.radius.normal": 2e-4}).to_toml())
+    assert main([a.replace("{tol}", str(tol)) for a in argv]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"vbf: error: {message}") and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("command", [["tune", "--param", "springs.leaf.thickness"], ["fit", "examples/designs/puzzles.toml", "{csv}"]])
+def test_an_output_that_cannot_be_written_is_refused_before_the_work(tmp_path, capsys, command: list[str]) -> None:
+    # After the work, "[Errno 2] No such file or directory" had been all, the report lost.
+    pytest.importorskip("scipy")
+    csv = tmp_path / "sweep.csv"
+    csv.write_text("frequency_hz,theta_amplitude\n95,3.8e-4\n100,5e-4\n105,7e-4\n")
+    argv = [a.replace("{csv}", str(csv)) for a in command]
+    for output, message in [(tmp_path / "no" / "x.toml", f"no such directory {str(tmp_path / 'no')!r}"), (tmp_path, "is a directory, not a file name")]:
+        assert main([*argv, "-o", str(output)]) == 2
+        captured = capsys.readouterr()
+        assert captured.err == f"vbf: error: -o {output}: {message}\n" and captured.out == ""

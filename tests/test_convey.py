@@ -435,3 +435,62 @@ def test_convey_design_names_a_bad_option_not_the_drive() -> None:
 def test_convey_design_takes_a_0d_array_as_its_phase() -> None:
     d = vbf.Design.from_toml("examples/designs/puzzles.toml")
     assert vbf.convey_design(d, initial_phase_deg=np.array(30.0)) == vbf.convey_design(d, initial_phase_deg=30.0)
+
+
+def test_the_feed_of_an_asymmetric_design_says_it_is_at_azimuth_0(tmp_path, capsys):
+    # One stack at 10°: Γ is 0.810 at azimuth 0° and up to 2.04 around the bowl. The feed,
+    # simulated with the track motion at 0°, is a slide there, while the Parts section
+    # says parts hop elsewhere: without the azimuth it had read as a contradiction.
+    d = vbf.Design.from_toml(PUZZLES).replace(**{"drive.frequency_hz": 100.0, "springs.stack[0].incline_deg": 10.0})
+    report = vbf.analyze(d).report()
+    feed = report[report.index("\nFeed"):]
+    assert feed.startswith("\nFeed at azimuth 0° (part μs 0.3, μk 0.25")
+    assert "  throw number Γ               0.810  at azimuth 0°, 0.810 to 2.038 around the track: the feed differs elsewhere" in feed
+    path = tmp_path / "one-stack-at-10deg.toml"
+    path.write_text(d.to_toml())
+    assert main(["feed", str(path)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == "at azimuth 0° only (Γ 0.810 to 2.038 around the track: the feed differs elsewhere)"
+    assert out[-1].startswith("throw number            0.810  (at azimuth 0°; A_n/g_n;")
+    # A symmetric design has one track motion all round: no azimuth to name.
+    assert "azimuth" not in vbf.analyze(vbf.Design.from_toml(PUZZLES)).report()
+    assert main(["feed", str(PUZZLES)]) == 0
+    assert "azimuth" not in capsys.readouterr().out
+
+
+def test_an_empty_part_table_is_said_to_be_empty(tmp_path, capsys):
+    # The design keeps no trace of a [part] without keys: "the design has no [part]
+    # table" had contradicted the file.
+    path = tmp_path / "empty-part.toml"
+    path.write_text(vbf.Design.default().to_toml() + "\n[part]\n")
+    assert main(["feed", str(path)]) == 2
+    assert capsys.readouterr().err == ("vbf: error: [part]: the table is empty: part.mu_static, part.mu_kinetic and part.length (m) are "
+                                       "required (part.restitution and part.gap default to 0; remove the table for no part)\n")
+    with pytest.raises(ValueError, match=r"\[part\]: the table is empty"):  # vbf analyze, and Python, as well
+        vbf.Design.from_toml(path)
+
+
+def test_feed_map_options_reach_the_curve_beside_the_map(tmp_path, capsys, monkeypatch):
+    # --resolution and --cycles had not reached the curve against amplitude (600
+    # amplitudes of max(cycles, 600) whatever was asked), though --cycles's help says
+    # it applies to each case of --map. The default drawing stays as it was.
+    import vbf.plot_convey
+
+    calls = []
+    monkeypatch.setattr(vbf.plot_convey, "plot_feed_map", lambda design, path, **kw: calls.append(kw))
+    png = str(tmp_path / "map.png")
+    for extra in ([], ["--resolution", "900", "--cycles", "50"], ["--resolution", "8", "--cycles", "2000"]):
+        assert main(["feed", str(PUZZLES), "--map", png, *extra]) == 0
+    assert [(c["resolution"], c["cycles"], c["curve_points"], c["curve_cycles"]) for c in calls] == [
+        ((81, 60), 1000, 600, 1000), ((900, 675), 50, 900, 50), ((8, 6), 2000, 600, 2000)]
+    capsys.readouterr()
+    # The curve draws what it is given: its amplitudes, each simulated within its budget.
+    monkeypatch.undo()
+    drawn = vbf.plot_convey.plot_feed_map(vbf.Design.from_toml(PUZZLES), tmp_path / "small.png", resolution=(4, 4), cycles=30,
+                                          curve_points=7, curve_cycles=40)
+    assert drawn["sweep"]["amplitude"].shape == (7,) and np.all(drawn["sweep"]["cycles"] <= 40)
+
+
+def test_a_bad_cycles_option_is_named_as_typed(capsys):
+    assert main(["feed", str(PUZZLES), "--cycles", "0"]) == 2
+    assert capsys.readouterr().err == "vbf: error: --cycles 0: must be an integer in [1, 1000000]\n"

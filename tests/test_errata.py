@@ -831,7 +831,8 @@ def test_eq52_contact_condition(throw):
 @pytest.mark.parametrize("throw", [0.5, 0.99, 1.01, 2.0])
 def test_eq53_hop_threshold(throw):
     """(53): parts hop iff b > g cos α/ω² -- the core's verdict; the printed bound
-    m0 g cos α/ω² (a few grams) says they hop whenever b exceeds ~0.3 µm."""
+    m0 g cos α/ω² (a few grams) says they hop whenever b exceeds ~0.09 µm at this
+    90 Hz design (~0.3 µm at 50 Hz)."""
     d, res = hop_design(throw)
     b, alpha, w = res["hop"]["normal_amplitude"], math.radians(float(get(d, "bowl.track_angle_deg"))), omega(d)
     assert res["hop"]["hops"] == (b > P.eq53(alpha, w))

@@ -300,3 +300,19 @@ def test_a_bad_byte_after_a_byte_order_mark_is_located(tmp_path) -> None:
     at = text.index(b"\xff")
     with pytest.raises(ValueError, match=f"byte {at}:"):
         vbf.fit(vbf.Design.default(), path)
+
+
+@pytest.mark.parametrize(("sep", "by", "decimals"), [(";", "semicolons", " (and the decimals with points, not commas)"), ("\t", "tabs", "")])
+def test_a_csv_not_separated_by_commas_says_so(tmp_path, sep: str, by: str, decimals: str) -> None:
+    # A spreadsheet's export with semicolons (a locale with decimal commas) or tabs had read
+    # as one column "frequency_hz;theta_amplitude" whose values were "not a number".
+    path = tmp_path / "sweep.csv"
+    header = sep.join(["frequency_hz", "theta_amplitude"])
+    path.write_text(f"# exported\n{header}\n95.0{sep}0.00038\n100.0{sep}0.00050\n")
+    with pytest.raises(ValueError) as info:
+        load_sweep(path)
+    assert str(info.value) == (f"{path}, line 2: the header {header!r} has no commas: its columns are separated by {by}; "
+                               f"separate them by commas{decimals}")
+    # A header with commas is the CSV's own, whatever its cells hold.
+    path.write_text("frequency_hz,theta_amplitude\n95.0,0.00038\n100.0,0.00050\n")
+    assert load_sweep(path).size == 2

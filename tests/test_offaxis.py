@@ -326,8 +326,15 @@ def test_report_on_a_base_names_every_axial_mode_and_the_working_one() -> None:
     working = a.resonance["_nearest_mode_hz"]
     assert working == pytest.approx(127.35, abs=0.01) and lines[4].split()[:4] == ["working", "mode", f"{working:.2f}", "Hz"]
     assert lines[5].startswith("  all twelve modes ")
-    fixed = vbf.analyze(DEFAULT).report().splitlines()
-    assert fixed[3].startswith("  axial (working) modes ") and fixed[4].startswith("  all six modes ")
+    # On a fixed base the working mode is named the same way: "axial (working) modes"
+    # had called both axial modes working, the margin is taken from one.
+    a = vbf.analyze(DEFAULT)
+    fixed = a.report().splitlines()
+    assert fixed[3] == "  axial modes                 110.71 Hz     2657.69 Hz"
+    assert fixed[4] == "  working mode                110.71 Hz (the axial mode nearest the drive)"
+    assert a.resonance["_nearest_mode_hz"] == pytest.approx(110.71, abs=0.005) and fixed[5].startswith("  all six modes ")
+    above = vbf.analyze(DEFAULT.replace(**{"drive.frequency_hz": 2500.0})).report().splitlines()
+    assert above[4] == "  working mode               2657.69 Hz (the axial mode nearest the drive)"
 
 
 def test_cli_tolerance_without_tolerances_says_so(tmp_path, capsys) -> None:
@@ -478,3 +485,10 @@ def test_on_stiff_feet_the_working_mode_stays_near_the_drive(stiffness_along: fl
     a = vbf.analyze(design)
     assert a.resonance["_nearest_mode_hz"] < 200.0 and abs(a.resonance["margin"]) < 0.6
     assert a.resonance["margin"] == pytest.approx(ref.analyze(design.to_dict())["resonance"]["margin"], rel=1e-9)
+
+
+def test_tolerance_report_lines_end_without_a_blank() -> None:
+    # The unitless "throw number spread" row had ended in a space.
+    d = DEFAULT.replace(**{"tolerances.radius.normal": 2e-4})
+    lines = offaxis.tolerance(d, samples=20, seed=1).report().splitlines()
+    assert lines[-1].startswith("  throw number spread ") and all(line == line.rstrip() for line in lines)

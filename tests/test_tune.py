@@ -405,9 +405,9 @@ def test_cli_subprocess_exit_code() -> None:
 
 def test_ranges_too_wide_or_empty_are_refused_and_edges_say_what_they_are() -> None:
     # A count range of 10⁹ whole numbers had exhausted memory; 400 decades overflowed.
-    for key, bounds, message in [("springs.leaf.count", (1e9, 2e9), "hold more than 10000 whole numbers"),
-                                 ("springs.leaf.length", (1e-200, 1e200), "span more than 30 decades"),
-                                 ("springs.leaf.count", (4.2, 4.8), "hold no whole number")]:
+    for key, bounds, message in [("springs.leaf.count", (1e9, 2e9), "more than 10000 whole numbers: narrow them"),
+                                 ("springs.leaf.length", (1e-200, 1e200), "more than 30 decades apart: narrow them"),
+                                 ("springs.leaf.count", (4.2, 4.8), "no whole number between them")]:
         with pytest.raises(ValueError, match=message):
             vbf.tune(DEFAULT, key, margin=0.08, bounds=bounds)
     with pytest.raises(ValueError, match=r"below 2: the least value springs\.count allows; above 30: the end of the search range"):
@@ -462,3 +462,60 @@ def test_a_sensitivity_misled_only_from_afar_keeps_its_small_error() -> None:
     central = (8 * (stroke(x + h) - stroke(x - h)) - (stroke(x + 2 * h) - stroke(x - 2 * h))) / (12 * h)
     assert abs(row.stroke_derivative - central) < 1e-6 * abs(central)
     assert row.stroke_error < 1e-6 * abs(row.stroke_derivative)
+
+
+def test_a_range_reaching_far_into_refused_values_finds_what_it_holds() -> None:
+    # A thickness from -1 m: 64 of the 65 samples of the linear scan were refused, the one
+    # left could bracket nothing, and the error said so; from -0.1 m or 0 the same range of
+    # valid values gave the solution. The valid part's ends are bisected and it alone is
+    # scanned: the same result however far the range reaches past them.
+    key = "springs.leaf.thickness"
+    results = [vbf.tune(DEFAULT, key, margin=0.08, bounds=(lo, 0.0044)) for lo in (-100.0, -1.0, -0.1, 0.0)]
+    assert {r.value for r in results} == {results[0].value} and {r.bracket for r in results} == {results[0].bracket}
+    assert results[0].value == pytest.approx(0.0038995780585, rel=1e-10) and abs(results[0].margin - 0.08) < 1e-9
+    # The refused end is quoted at a round value (0), not at the scan's sample (-0.0112937…).
+    with pytest.raises(ValueError) as info:
+        vbf.tune(DEFAULT, key, margin=0.5, bounds=(-1.0, 0.0044))
+    assert f"(below 6.875e-05 m: {key} = 0: must be > 0; above 0.0044 m: the end of the search range)" in str(info.value)
+    assert "margin ranges from -89.55 % to +21.84 %" in str(info.value)
+    # Refused at both ends, each bisected to a round value: the incline's (-90°, 90°).
+    with pytest.raises(ValueError) as info:
+        vbf.tune(DEFAULT, "springs.incline_deg", margin=0.5, bounds=(-100.0, 100.0))
+    assert "no value in [-90 deg, 90 deg] (below -90 deg: springs.incline_deg = -90.01: must be in (-90, 90) degrees; " \
+           "above 90 deg: springs.incline_deg = 90.01: must be in (-90, 90) degrees)" in str(info.value)
+    r = vbf.tune(DEFAULT, "springs.incline_deg", margin=0.08, bounds=(-100.0, 100.0))
+    assert r.value == pytest.approx(18.632452, abs=1e-6) and len(r.other_solutions) == 3
+
+
+def test_a_margin_below_the_drive_is_said_so() -> None:
+    # "margin -5 % above the drive" had said the opposite of what it meant.
+    r = vbf.tune(DEFAULT, "springs.leaf.thickness", margin=-0.05)
+    assert r.report().splitlines()[0] == "vbf tune: springs.leaf.thickness for margin -5 %, the working mode 5 % below the drive (100 Hz)"
+    assert vbf.tune(DEFAULT, "springs.leaf.thickness", margin=0.08).report().startswith("vbf tune: springs.leaf.thickness for margin +8 % above the drive")
+
+
+def test_cli_a_margin_typed_in_percent_is_warned_of(capsys) -> None:
+    # --margin 8 had tuned to +800 % without a word.
+    assert main(["tune", "--param", "springs.leaf.length", "--margin", "1.5"]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == ("vbf: warning: --margin 1.5 puts the working mode 150 % above the drive (the margin is a fraction: 0.08 is 8 %); "
+                            "did you mean 0.015?\n")
+    assert "for margin +150 % above the drive" in captured.out
+    assert main(["tune", "--param", "springs.leaf.thickness", "--margin", "-8"]) == 2
+    assert capsys.readouterr().err == "vbf: error: --margin -8: must be a finite number > -1 (f_mode / f_drive - 1, a fraction: 0.08 is 8 %; did you mean -0.08?)\n"
+    assert main(["tune", "--param", "springs.leaf.thickness", "--margin", "0.08"]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_cli_tune_keeps_its_report_when_the_file_cannot_be_written(tmp_path, capsys, monkeypatch) -> None:
+    import pathlib
+
+    def refuse(self, *args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(pathlib.Path, "write_text", refuse)
+    out = tmp_path / "tuned.toml"
+    assert main(["tune", "--param", "springs.leaf.thickness", "-o", str(out)]) == 2
+    captured = capsys.readouterr()
+    assert "tuned   springs.leaf.thickness = 0.00389957805851 m" in captured.out
+    assert captured.err == f"vbf: error: -o {out}: cannot write: Permission denied\n"

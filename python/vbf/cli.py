@@ -10,7 +10,8 @@ import argparse
 import math
 import sys
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -26,10 +27,24 @@ def _load(path: str | None) -> Design:
     return Design.default() if path is None else Design.from_toml(path)
 
 
-def _figure_path(path: str | None) -> str | None:
+def _output_path(path: str | None, option: str) -> Path | None:
+    """Where ``option`` (-o, --plot) will write, checked before any work: a directory
+    that does not exist, or a path that is one, would otherwise fail after it, with only
+    "[Errno 2] No such file or directory" and the report of that work lost."""
+    if path is None:
+        return None
+    p = Path(path)
+    if p.is_dir():
+        raise UsageError(f"{option} {path}: is a directory, not a file name")
+    if not p.parent.is_dir():
+        raise UsageError(f"{option} {path}: no such directory {str(p.parent)!r}")
+    return p
+
+
+def _figure_path(path: str | None, option: str = "--plot") -> str | None:
     """Where a figure will be written: ``path``, or ``path.png`` when it has no extension
-    (as matplotlib writes it). Checked before any work: a format matplotlib cannot
-    write, or a directory that does not exist, would otherwise fail after it."""
+    (as matplotlib writes it). Checked before any work (:func:`_output_path`), and a
+    format matplotlib cannot write too."""
     if path is None:
         return None
     p = Path(path)
@@ -39,10 +54,34 @@ def _figure_path(path: str | None) -> str | None:
 
     formats = Figure().canvas.get_supported_filetypes()
     if p.suffix[1:].lower() not in formats:
-        raise UsageError(f"{path}: matplotlib cannot write {p.suffix!r} figures; use one of {', '.join('.' + f for f in sorted(formats))}")
-    if not p.parent.is_dir():
-        raise UsageError(f"{path}: no such directory {str(p.parent)!r}")
+        raise UsageError(f"{option} {path}: matplotlib cannot write {p.suffix!r} figures; use one of {', '.join('.' + f for f in sorted(formats))}")
+    _output_path(str(p), option)
     return str(p)
+
+
+def _write(path: Path, text: str, option: str) -> None:
+    """Write an output file checked by :func:`_output_path`; what can still fail (no
+    permission, a full disk) is named by the option."""
+    try:
+        path.write_text(text, encoding="utf-8")
+    except OSError as e:
+        raise UsageError(f"{option} {path}: cannot write: {e.strerror or e}") from None
+
+
+@contextmanager
+def _options(**flags: str) -> Iterator[None]:
+    """The library names a bad argument as Python does (``samples = 0: must be …``); on
+    the command line it is an option, named as typed (``--samples 0: must be …``).
+    ``flags`` maps the library's names to the options; its range checks stay the one
+    place the ranges are written."""
+    try:
+        yield
+    except ValueError as e:
+        text = str(e)
+        for name, flag in flags.items():
+            if text.startswith(f"{name} = "):
+                raise UsageError(f"{flag} {text[len(name) + 3:]}") from None
+        raise
 
 
 def _cmd_analyze(args: argparse.Namespace) -> int:
@@ -69,42 +108,49 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
+    import importlib
     import time
     from pathlib import Path
 
-    try:
-        import netCDF4  # noqa: F401
-        import xarray  # noqa: F401
-        import zarr  # noqa: F401
-    except ImportError as e:
-        raise UsageError(f"{e.name} is needed for vbf sweep: pip install 'vbf[sweep]'") from None
-    from .sweep import _check_engine, _partial, _run_spec, load_spec, parse_objective, why_invalid
+    out = Path(args.output)
+    # Every package this run will import, checked before any work: one that the writer
+    # or the engine imports later would fail after the output is created.
+    needed = {"netCDF4": "", "xarray": "", "zarr": ""}
+    if out.suffix.lower() == ".zarr":
+        needed["dask"] = " to write Zarr (.zarr)"  # the store is laid out with dask.array, and read back lazily
+    if args.scheduler:
+        needed["distributed"] = " with --scheduler"
+    elif args.engine == "dask":
+        needed["distributed"] = " with --engine dask"
+    for module, why in needed.items():
+        try:
+            importlib.import_module(module)
+        except ImportError:
+            raise UsageError(f"{module} is needed for vbf sweep{why}: pip install 'vbf[sweep]'") from None
+    from .sweep import _partial, _run_spec, load_spec, parse_objective, why_invalid
 
     spec = load_spec(args.spec)
     objective = parse_objective(args.objective, args.where, args.top, spec["objective"])
-    out = Path(args.output)
     if args.resume and out.suffix.lower() != ".zarr":
         raise UsageError(f"--resume needs a Zarr output (.zarr), not {out}")
-    engine, client = args.engine, None
-    if args.scheduler:
-        from distributed import Client
-
-        _check_engine("dask", out)  # before connecting, which can take its timeout
-        engine, client = "dask", Client(args.scheduler)
     start = time.perf_counter()
     try:
-        plan, summary, objective = _run_spec(spec, out, args.resume, objective, chunk=args.chunk, engine=engine, client=client, progress=sys.stderr.isatty())
+        # With --scheduler, _run_spec connects only after checking the spec and the
+        # output: connecting can take its 30 s timeout.
+        plan, summary, objective = _run_spec(spec, out, args.resume, objective, chunk=args.chunk, engine=args.engine,
+                                             progress=sys.stderr.isatty(), scheduler=args.scheduler)
     except KeyboardInterrupt:
+        # The writer has removed what cannot be resumed: a Zarr store is kept only when
+        # it holds finished chunks.
         partial = _partial(out)
         if out.suffix.lower() == ".zarr" and partial.exists():
             print(f"vbf: interrupted; the finished chunks are in {partial}: run again with --resume to continue", file=sys.stderr)
         else:
+            # An interrupt between a file's creation and its writer's guard is the one
+            # that could leave it.
             partial.unlink(missing_ok=True)
             print("vbf: interrupted; nothing written", file=sys.stderr)
         return 130
-    finally:
-        if client is not None:
-            client.close()
     elapsed = time.perf_counter() - start
     print(f"vbf sweep: {summary.total} points ({summary.invalid} invalid) over {' × '.join(f'{k} ({n})' for k, n in zip(plan.keys, plan.shape))}")
     if summary.first_invalid is not None:
@@ -145,7 +191,8 @@ def _cmd_tolerance(args: argparse.Namespace) -> int:
             f"{args.design}: no tolerance to draw from: add a [tolerances] table, e.g. "
             "leaf_thickness = { normal = 2.0e-5 } (m, standard deviation); docs/off-axis.md lists the keys"
         )
-    study = tolerance(design, samples=args.samples, seed=args.seed, points=args.points)
+    with _options(samples="--samples", seed="--seed", points="--points"):
+        study = tolerance(design, samples=args.samples, seed=args.seed, points=args.points)
     print(_json(study.summary()) if args.json else study.report())
     return 0
 
@@ -155,7 +202,8 @@ def _cmd_around(args: argparse.Namespace) -> int:
 
     figure = _figure_path(args.plot)
     design = _load(args.design)
-    c = circumference(design, args.points, args.fraction)
+    with _options(points="--points", fraction="--fraction"):
+        c = circumference(design, args.points, args.fraction)
     if args.json:
         print(_json(c))
     else:
@@ -197,16 +245,24 @@ def _cmd_transmission(args: argparse.Namespace) -> int:
 
 
 def _cmd_feed(args: argparse.Namespace) -> int:
-    from .convey import convey_design
+    from .convey import azimuth_note, convey_design
+    from .model import analyze
 
-    figure = _figure_path(args.map)
-    design = _load(args.design)
+    figure = _figure_path(args.map, "--map")
+    design = _load(args.design)  # an empty [part] is refused as it is read
     if not 4 <= args.resolution <= 1000:
         raise UsageError(f"--resolution {args.resolution}: must be an integer in [4, 1000]")
-    r = convey_design(design, cycles=args.cycles)
+    analysis = analyze(design)
+    with _options(cycles="--cycles"):
+        r = convey_design(analysis, cycles=args.cycles)
     if args.json:
         print(_json(r))
     else:
+        note = azimuth_note(analysis.circumference)
+        if note:
+            # The track motion is taken at azimuth 0°; on an asymmetric bowl the feed
+            # elsewhere differs (analyze's Parts section gives Γ around the track).
+            print(f"at azimuth 0° only (Γ {note})")
         mu_k, tan_t = design["part.mu_kinetic"], abs(math.tan(math.radians(r["track_angle_deg"])))
         if r["regime"] == "runaway":
             print("feed velocity            none: the part slides down the slope ever faster (no steady state)")
@@ -220,15 +276,17 @@ def _cmd_feed(args: argparse.Namespace) -> int:
         print(f"regime             {r['regime']:>10}")
         print(f"sliding            {100 * r['slide_fraction']:9.1f} % of the time (backward {100 * r['backward_fraction']:.1f} %)")
         print(f"in flight          {100 * r['flight_fraction']:9.1f} % of the time")
-        print(f"throw number       {r['throw_number']:10.3f}  (A_n/g_n; track motion a_t {r['tangential_amplitude'] * 1e3:.4f} mm, "
+        print(f"throw number       {r['throw_number']:10.3f}  ({'at azimuth 0°; ' if note else ''}A_n/g_n; track motion a_t {r['tangential_amplitude'] * 1e3:.4f} mm, "
               f"a_n {r['normal_amplitude'] * 1e3:.4f} mm, δ {r['phase_deg']:.2f}°)")
     if figure:
-        from .plot_convey import plot_feed_map
+        from .plot_convey import CURVE_POINTS, plot_feed_map
 
         n = args.resolution
-        # The map's cases get the same cycle budget as the feed above (slow-settling
-        # slides need more than the map's own default of 400).
-        plot_feed_map(design, figure, axes=args.map_axes, resolution=(n, max(4, (3 * n) // 4)), cycles=args.cycles)
+        # The map's cases and the curve's get the same cycle budget as the feed above
+        # (slow-settling slides need more than the map's own default of 400); the curve
+        # has N amplitudes, at least CURVE_POINTS (why: there), as --resolution's help says.
+        plot_feed_map(design, figure, axes=args.map_axes, resolution=(n, max(4, (3 * n) // 4)), cycles=args.cycles,
+                      curve_points=max(n, CURVE_POINTS), curve_cycles=args.cycles)
         if not args.json:
             print(f"\nmap written to {figure}")
     return 0
@@ -266,10 +324,24 @@ def _span(text: str, option: str, integer: bool = False) -> tuple[float, float]:
     return lo, hi
 
 
-def _cmd_tune(args: argparse.Namespace) -> int:
-    from pathlib import Path
+def _margin(margin: float | None) -> float | None:
+    """--margin M, checked; a percentage typed for the fraction (8 for 0.08) warned of,
+    which would otherwise tune to +800 % without a word."""
+    if margin is None:
+        return None
+    meant = f"; did you mean {margin / 100:g}?" if math.isfinite(margin) and abs(margin) >= 1 else ""
+    if not (math.isfinite(margin) and margin > -1):
+        raise UsageError(f"--margin {margin:g}: must be a finite number > -1 (f_mode / f_drive - 1, a fraction: 0.08 is 8 %{meant})")
+    if meant:
+        side = "above" if margin > 0 else "below"
+        warnings.warn(f"--margin {margin:g} puts the working mode {100 * abs(margin):g} % {side} the drive (the margin is a fraction: 0.08 is 8 %){meant}", stacklevel=2)
+    return margin
 
-    from .tune import leaf_table, sensitivities, tune
+
+def _cmd_tune(args: argparse.Namespace) -> int:
+    import re
+
+    from .tune import _MAX_COUNTS, leaf_table, sensitivities, tune
 
     if args.param is None and args.leaves is None and not args.sensitivities:
         raise UsageError("give --param KEY to tune (or --leaves, --sensitivities)")
@@ -277,27 +349,40 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         raise UsageError("-o/--output needs --param KEY")
     if args.mains is not None and args.param == "drive.frequency_hz":
         raise UsageError("--mains sets drive.frequency_hz: tune another key")
+    output = _output_path(args.output, "-o")
+    margin = _margin(args.margin)
     design = _mains(args, _load(args.design))
-    target = None if args.max_area else (0.08 if args.margin is None else args.margin)
+    target = None if args.max_area else (0.08 if margin is None else margin)
     sections = []
     if args.leaves is not None:
         counts = None
         if args.leaves:
             lo, hi = _span(args.leaves, "--leaves", integer=True)
+            # A row is an analysis (2 ms): as for --range, a count range is kept to seconds.
+            if hi - lo + 1 > _MAX_COUNTS:
+                raise UsageError(f"--leaves {args.leaves!r}: more than {_MAX_COUNTS} whole numbers: narrow them")
             counts = range(int(lo), int(hi) + 1)
         sections.append(leaf_table(design, counts, margin=target).report())
     if args.sensitivities:
         sections.append(sensitivities(design).report())
+    result = None
     if args.param is not None:
         bounds = _span(args.range, "--range") if args.range else None
         objective = "max-area" if args.max_area else "margin"
-        result = tune(design, args.param, margin=target, objective=objective, bounds=bounds, keep_gap=args.keep_gap)
-        text = result.report()
-        if args.output:
-            Path(args.output).write_text(result.design.to_toml(), encoding="utf-8")
-            text += f"\n\ntuned design written to {args.output}"
-        sections.append(text)
+        try:
+            result = tune(design, args.param, margin=target, objective=objective, bounds=bounds, keep_gap=args.keep_gap)
+        except ValueError as e:
+            # tune names its bounds "KEY: bounds = (LOW, HIGH)": here they are --range.
+            text, n = re.subn(rf"^{re.escape(args.param)}: bounds = \([^)]*\): ", f"--range {args.range!r}: ", str(e))
+            if n:
+                raise UsageError(text) from None
+            raise
+        sections.append(result.report())
     print("\n\n".join(sections))
+    if result is not None and output is not None:
+        # After the report, which a file that cannot be written after all does not lose.
+        _write(output, result.design.to_toml(), "-o")
+        print(f"\ntuned design written to {args.output}")
     return 0
 
 
@@ -309,8 +394,6 @@ def _cmd_sensitivities(args: argparse.Namespace) -> int:
 
 
 def _cmd_fit(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
     try:
         import scipy.optimize  # noqa: F401
     except ImportError:
@@ -318,11 +401,12 @@ def _cmd_fit(args: argparse.Namespace) -> int:
     from .fit import DEFAULT_PARAMETERS, fit
 
     figure = _figure_path(args.plot)
+    output = _output_path(args.output, "-o")
     design = _load(args.design)
     result = fit(design, args.data, parameters=args.param or DEFAULT_PARAMETERS)
     print(result.report())
-    if args.output:
-        Path(args.output).write_text(result.design.to_toml(), encoding="utf-8")
+    if output is not None:
+        _write(output, result.design.to_toml(), "-o")
         print(f"\nfitted design written to {args.output}")
     if figure:
         result.plot(figure)
@@ -383,7 +467,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("design", nargs="?", metavar="DESIGN.toml", help="design file with a [part] table")
     p.add_argument("--map", metavar="FILE.png", help="draw the feed over drive amplitude × frequency, and against amplitude")
     p.add_argument("--map-axes", choices=["drive", "throw"], default="drive", help="map over drive amplitude × frequency (default) or throw number × vibration angle")
-    p.add_argument("--resolution", type=int, default=81, metavar="N", help="map points along the amplitude axis (default 81)")
+    p.add_argument("--resolution", type=int, default=81, metavar="N", help="map points along the amplitude axis (default 81); the curve beside it has N amplitudes, at least 600")
     p.add_argument("--cycles", type=int, default=1000, metavar="N", help="cycle budget of the simulation, and of each case of --map (default 1000)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(run=_cmd_feed)
@@ -422,6 +506,10 @@ def _show_warning(message: Warning | str, category: type[Warning], filename: str
     print(f"vbf: warning: {message}", file=sys.stderr)
 
 
+#: The extra of pyproject.toml that installs each optional module.
+_EXTRAS = {"matplotlib": "plot", "scipy": "fit", "xarray": "sweep", "zarr": "sweep", "netCDF4": "sweep", "dask": "sweep", "distributed": "sweep"}
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -439,7 +527,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"vbf: error: {e}", file=sys.stderr)
         return 2
     except ImportError as e:
-        print(f"vbf: error: {e.name or e} is needed for this command: pip install 'vbf[plot]'", file=sys.stderr)
+        module = (e.name or "").split(".")[0]
+        # The extra that installs the missing module (pyproject.toml's optional
+        # dependencies), else the command's own: `vbf sweep` without dask is not helped
+        # by matplotlib.
+        extra = _EXTRAS.get(module) or {"sweep": "sweep", "fit": "fit"}.get(args.command, "plot")
+        print(f"vbf: error: {module or e} is needed for vbf {args.command}: pip install 'vbf[{extra}]'", file=sys.stderr)
         return 2
 
 

@@ -287,14 +287,28 @@ def feed_section(analysis: Any) -> dict[str, Any] | None:
     return {k: r[k] for k in keys}
 
 
-def feed_report(feed: dict[str, Any], design: Design) -> list[str]:
-    """Lines of the ``vbf analyze`` report for the feed section."""
+def azimuth_note(circumference: dict[str, Any] | None) -> str:
+    """For a design whose track moves differently around the bowl (``circumference`` of
+    its analysis: unequal stacks or a base), how far Γ ranges around the track, after
+    "at azimuth 0°, ": the feed is simulated with the track motion there, and differs
+    elsewhere (a slide at 0° beside a Parts section saying parts hop had read as a
+    contradiction). "" for a symmetric design."""
+    if circumference is None:
+        return ""
+    return f"{circumference['throw_min']:.3f} to {circumference['throw_max']:.3f} around the track: the feed differs elsewhere"
+
+
+def feed_report(feed: dict[str, Any], design: Design, circumference: dict[str, Any] | None = None) -> list[str]:
+    """Lines of the ``vbf analyze`` report for the feed section; ``circumference`` is
+    the analysis's (None for a symmetric design), for :func:`azimuth_note`."""
     p = part_of(design)
+    where = " at azimuth 0°" if circumference is not None else ""
     if "error" in feed:
-        return ["", f"Feed (part μs {p['mu_static']:g}, μk {p['mu_kinetic']:g}): not simulated: {feed['error']}"]
+        return ["", f"Feed{where} (part μs {p['mu_static']:g}, μk {p['mu_kinetic']:g}): not simulated: {feed['error']}"]
+    note = azimuth_note(circumference)
     return [
         "",
-        f"Feed (part μs {p['mu_static']:g}, μk {p['mu_kinetic']:g}, e {p['restitution']:g}, "
+        f"Feed{where} (part μs {p['mu_static']:g}, μk {p['mu_kinetic']:g}, e {p['restitution']:g}, "
         f"length {p['length'] * 1e3:g} mm, gap {p['gap'] * 1e3:g} mm)",
         *(["  feed velocity                 none: the part slides down the slope ever faster (μk < |tan θt|)"] if feed["regime"] == "runaway" else [
             f"  feed velocity           {feed['velocity_mm_s']:10.3f} mm/s ({'up' if feed['velocity_mm_s'] >= 0 else 'DOWN'} the track)",
@@ -303,4 +317,5 @@ def feed_report(feed: dict[str, Any], design: Design) -> list[str]:
         f"  regime                  {feed['regime']:>10}",
         f"  sliding / in flight     {100 * feed['slide_fraction']:9.1f} % / {100 * feed['flight_fraction']:.1f} % of the time"
         f" (backward {100 * feed['backward_fraction']:.1f} %)",
+        *([f"  throw number Γ          {circumference['throw_number'][0]:10.3f}  at azimuth 0°, {note}"] if note and circumference is not None else []),
     ]

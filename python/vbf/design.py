@@ -80,9 +80,11 @@ def _python_value(value: Any) -> Any:
     return value
 
 
-def _read_text(path: Path, encoding: str = "utf-8", hint: str = "") -> str:
+def _read_text(path: Path, encoding: str = "utf-8-sig", hint: str = "") -> str:
     """The text of ``path``; a ValueError naming the file when it cannot be read or is
-    not UTF-8 (``hint`` added to that message)."""
+    not UTF-8 (``hint`` added to that message). A leading byte-order mark is dropped
+    (utf-8-sig): editors on Windows may start a UTF-8 file with one, and TOML, which
+    does not allow it, had called the file's first line an "Invalid statement"."""
     try:
         return path.read_text(encoding=encoding)
     except OSError as e:
@@ -147,6 +149,10 @@ class Design(Mapping[str, Value]):
         # would be analysed on a fixed base without a word.
         if isinstance(data.get("base"), Mapping) and not any(k.startswith("base.") for k in flat):
             raise ValueError("[base]: the table is empty: base.mass is required but missing (remove the table for a fixed base)")
+        # So would an empty [part] leave the analysis without its feed rate, unsaid.
+        if isinstance(data.get("part"), Mapping) and not any(k.startswith("part.") for k in flat):
+            raise ValueError("[part]: the table is empty: part.mu_static, part.mu_kinetic and part.length (m) are required "
+                             "(part.restitution and part.gap default to 0; remove the table for no part)")
         design = cls(flat)
         # More [[springs.stack]] entries than stacks: the extra ones, when empty, leave
         # no key behind to be refused (a non-empty one is), and would be lost unsaid.
@@ -282,18 +288,50 @@ _IMPLAUSIBLE = {"m": (lambda v: abs(v) > 5.0, 1e-3, "mm"), "Pa": (lambda v: 0 < 
 def _warn_if_implausible(values: Mapping[str, Any]) -> None:
     import warnings
 
+    slips = 0
     for key, value in values.items():
         if isinstance(value, str) or key.endswith((".count", "_deg", "_hz")) or key.startswith("tolerances."):
             continue
         rule = _IMPLAUSIBLE.get(_unit(key))
         if rule and rule[0](float(value)):
             test, factor, typed = rule
+            slips += 1
             warnings.warn(
                 f"{key} = {value:g} {_unit(key)} is implausible for a bowl feeder; did you give {typed}? "
                 f"({value:g} {typed} = {value * factor:g} {_unit(key)})",
                 PlausibilityWarning,
                 stacklevel=3,
             )
+    # After a unit slip the working mode is wrong too (a 50 m leaf width puts it at 78 kHz),
+    # and the damping ratio with it: a second warning would blame the right ν.
+    if not slips:
+        _warn_if_damping_ratio(values)
+
+
+#: A bowl feeder's damping ratio is a few per cent; above this, at the working mode, the
+#: value given as ν is almost surely the damping ratio ζ (0.02 makes ζ ≈ 7 at 110 Hz).
+_MAX_DAMPING_RATIO = 0.3
+
+
+def _warn_if_damping_ratio(values: Mapping[str, Any]) -> None:
+    """drive.damping is ν (s, C = νK), whose damping ratio at a mode of angular frequency
+    ω is ζ = νω/2; the working mode is the analysis's (on a base not the lowest axial mode)."""
+    import warnings
+
+    nu = float(values["drive.damping"])
+    try:
+        hz = float(_core.analyze(dict(values), 4, 0.5)["resonance"]["_nearest_mode_hz"])
+    except (ValueError, TypeError, KeyError):  # a design the model cannot analyse says so when analysed
+        return
+    omega = 2.0 * math.pi * hz
+    zeta = 0.5 * nu * omega
+    if math.isfinite(zeta) and zeta > _MAX_DAMPING_RATIO:
+        warnings.warn(
+            f"drive.damping = {nu:g} s is implausible for a bowl feeder: it is ν (C = νK), a damping ratio νω/2 = {zeta:.3g} "
+            f"at the working mode ({hz:.2f} Hz); did you give the damping ratio ζ? ν = 2ζ/ω = {2.0 * nu / omega:.4g} s for ζ = {nu:g}",
+            PlausibilityWarning,
+            stacklevel=4,
+        )
 
 
 def _html_table(rows: list[tuple[str, str, str]], caption: str) -> str:

@@ -116,6 +116,12 @@ def _read_csv(path: Path) -> tuple[dict[str, list[float]], dict[str, list[int]]]
         if not row or all(not cell.strip() for cell in row) or row[0].lstrip().startswith("#"):
             continue
         if header is None:
+            if len(row) == 1 and (";" in row[0] or "\t" in row[0]):
+                # A spreadsheet's export in a locale with decimal commas, or a TSV: one
+                # column named "frequency_hz;theta_amplitude;…" that no value fits.
+                by, points = ("semicolons", " (and the decimals with points, not commas)") if ";" in row[0] else ("tabs", "")
+                raise ValueError(f"{path}, line {number}: the header {row[0].strip()!r} has no commas: its columns are separated by {by}; "
+                                 f"separate them by commas{points}")
             header = [cell.strip() for cell in row]
             if len(set(header)) != len(header):
                 duplicate = next(h for h in header if header.count(h) > 1)

@@ -288,14 +288,19 @@ class Analysis:
         return _json_text(self.to_dict(), indent=indent)
 
     def _mode_lines(self) -> list[str]:
-        """The report's natural frequencies. On a base, the axial modes are four (two of
-        bowl and base bouncing together on the feet as well): all are listed, and the
-        working one (the nearest to the drive among the half with the largest share of
-        their potential energy in the springs, which the margin is taken from) is named."""
+        """The report's natural frequencies: the axial modes, and the working one, which
+        the margin is taken from, named (on a fixed base the axial mode nearest the drive;
+        "axial (working) modes" had called both axial modes working). On a base the axial
+        modes are four (two of bowl and base bouncing together on the feet as well), and
+        the working one is the nearest to the drive among the half with the largest share
+        of their potential energy in the springs."""
         m = self.modes
         axial, every = list(m["axial_hz"]), list(m["all_hz"])
         if len(axial) == 2:
-            lines = [f"  axial (working) modes   {axial[0]:10.2f} Hz  {axial[1]:10.2f} Hz"]
+            lines = [
+                f"  axial modes             {axial[0]:10.2f} Hz  {axial[1]:10.2f} Hz",
+                f"  working mode            {self.resonance['_nearest_mode_hz']:10.2f} Hz (the axial mode nearest the drive)",
+            ]
         else:
             lines = [
                 "  axial modes             " + "  ".join(f"{x:.2f}" for x in axial) + " Hz",
@@ -380,7 +385,7 @@ class Analysis:
         if self.feed is not None:
             from .convey import feed_report
 
-            lines += feed_report(self.feed, d)
+            lines += feed_report(self.feed, d, self.circumference)
         return "\n".join(lines)
 
     def __repr__(self) -> str:

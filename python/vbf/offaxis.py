@@ -102,7 +102,7 @@ class ToleranceStudy:
     def report(self) -> str:
         s = self.summary()
         row = lambda name, d, scale=1.0, unit="": (  # noqa: E731
-            f"  {name:<28} {d['mean'] * scale:10.4g} ± {d['std'] * scale:<9.3g} [{d['p05'] * scale:.4g}, {d['p95'] * scale:.4g}] {unit}"
+            f"  {name:<28} {d['mean'] * scale:10.4g} ± {d['std'] * scale:<9.3g} [{d['p05'] * scale:.4g}, {d['p95'] * scale:.4g}] {unit}".rstrip()
         )
         lines = [f"Tolerance study: {s['samples']} samples, seed {s['seed']}, {s['invalid']} not physical", "  quantity                     mean ± std      [5 %, 95 %]"]
         for i, d in enumerate(s["frequencies_hz"]):

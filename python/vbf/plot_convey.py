@@ -94,9 +94,20 @@ def feed_map(design: Design, *, axes: str = "drive", resolution: tuple[int, int]
     return {"x": x, "y": y, "mean_velocity": r["mean_velocity"], "regime_code": _code(r["regime"]), "labels": labels, "axes": axes}
 
 
-def plot_feed_map(design: Design, path: Union[str, Path], *, axes: str = "drive", resolution: tuple[int, int] = (81, 61), cycles: int = 400) -> dict[str, Any]:
+#: Drive amplitudes of the curve beside the map, at the least: its regime bands and the
+#: spans where more drive gives less feed are a point wide, and 600 cases take about a
+#: tenth of the time of the default map's 81 × 60 (0.03 s against 0.37 s).
+CURVE_POINTS = 600
+
+
+def plot_feed_map(design: Design, path: Union[str, Path], *, axes: str = "drive", resolution: tuple[int, int] = (81, 61), cycles: int = 400,
+                  curve_points: int = CURVE_POINTS, curve_cycles: int | None = None) -> dict[str, Any]:
     """Draws the feed map and the velocity against amplitude at the design's frequency
-    to ``path``; returns the data drawn."""
+    to ``path``; returns the data drawn.
+
+    The map has ``resolution`` (amplitudes or angles, frequencies or throw numbers)
+    cases of ``cycles``; the curve ``curve_points`` amplitudes of ``curve_cycles`` (by
+    default max(``cycles``, 600): slow-settling slides need more than the map's 400)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -106,7 +117,8 @@ def plot_feed_map(design: Design, path: Union[str, Path], *, axes: str = "drive"
 
     m = feed_map(design, axes=axes, resolution=resolution, cycles=cycles)
     a0 = float(design["drive.amplitude"])
-    sweep = amplitude_sweep(design, np.linspace(8 * a0 / 600, 8 * a0, 600), cycles=max(cycles, 600))
+    n = int(curve_points)
+    sweep = amplitude_sweep(design, np.linspace(8 * a0 / n, 8 * a0, n), cycles=max(cycles, 600) if curve_cycles is None else curve_cycles)
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(13, 5.2), gridspec_kw={"width_ratios": [1.25, 1]})
 
     v = m["mean_velocity"] * 1e3

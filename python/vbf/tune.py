@@ -291,10 +291,12 @@ def _brent_max(f: Callable[[float], float], a: float, b: float, x: float, fx: fl
 
 @dataclass
 class _Edge:
-    """An end of the searched range: the last valid value and why it ends there."""
+    """An end of the searched range: the last valid value and why it ends there;
+    ``open``: the valid values reach to a refused 0 (a thickness > 0), with no last one."""
 
     value: float
     reason: str
+    open: bool = False
 
 
 @dataclass
@@ -342,11 +344,30 @@ def _grid(key: str, start: float, bounds: Optional[tuple[float, float]], zero_va
 
 
 def _edge(evaluate: _Evaluator, good: float, bad: float, reason: str) -> tuple[Optional[_State], _Edge]:
-    """Bisect (geometrically) between a valid and an invalid value of the same sign for
-    the last valid one, to ~1e-12 relative."""
+    """Bisect between a valid and an invalid value for the last valid one, to ~1e-12:
+    geometrically between values of one sign (relative), linearly from a valid 0
+    (absolute, of their distance). Across 0, 0 is tried first: where the check is of the
+    sign, the edge is there. Valid values reaching down to 0 itself refused (a thickness
+    must be > 0) have no last one: the edge stays at ``good``, said at 0."""
     state = None
-    while abs(good - bad) > 1e-12 * abs(good):
-        mid = math.copysign(math.sqrt(good * bad), good)
+    if bad == 0.0 or (good != 0.0 and (good > 0) != (bad > 0)):
+        if bad != 0.0:
+            try:
+                state = evaluate(0.0)
+                good = 0.0
+            except ValueError as e:
+                bad, reason = 0.0, str(e)
+        if bad == 0.0:
+            tiny = 1e-12 * good
+            try:
+                evaluate(tiny)
+                return None, _Edge(good, reason, open=True)
+            except ValueError as e:
+                bad, reason = tiny, str(e)
+    linear = good == 0.0
+    distance = abs(good - bad)
+    while abs(good - bad) > 1e-12 * (distance if linear else abs(good)):
+        mid = 0.5 * (good + bad) if linear else math.copysign(math.sqrt(good * bad), good)
         if mid in (good, bad):
             break
         try:
@@ -378,6 +399,17 @@ def _past(x: float, good: float, digits: int) -> float:
     return float(f"{n * step:.{digits}g}")
 
 
+def _sample(evaluate: _Evaluator, grid: list[float]) -> list[tuple[float, Union[_State, str]]]:
+    """The state at each value of the grid, or why the design refuses it."""
+    samples: list[tuple[float, Union[_State, str]]] = []
+    for x in grid:
+        try:
+            samples.append((x, evaluate(x)))
+        except ValueError as e:
+            samples.append((x, str(e)))
+    return samples
+
+
 def _scan(evaluate: _Evaluator, start: float, bounds: Optional[tuple[float, float]]) -> _Scan:
     key = evaluate.key
     zero_valid = False
@@ -388,12 +420,31 @@ def _scan(evaluate: _Evaluator, start: float, bounds: Optional[tuple[float, floa
         except ValueError:
             pass
     grid = _grid(key, start, bounds, zero_valid)
-    samples: list[tuple[float, Union[_State, str]]] = []
-    for x in grid:
-        try:
-            samples.append((x, evaluate(x)))
-        except ValueError as e:
-            samples.append((x, str(e)))
+    samples = _sample(evaluate, grid)
+    # The ends of a user's range that the design refuses, found by bisection: (low, high).
+    given: list[Optional[_Edge]] = [None, None]
+    valid = [i for i, (_, s) in enumerate(samples) if isinstance(s, _State)]
+    if bounds is not None and not evaluate.count and valid and (valid[0] > 0 or valid[-1] < len(samples) - 1):
+        # A range reaching far into values the design refuses leaves the valid part few
+        # samples (--range=-1:0.0044 for a thickness left it one, and no bracket of the
+        # margin's root), and the result depends on how far the range reaches. The valid
+        # part's ends by bisection, then a scan of it alone: the same samples whatever
+        # lies beyond them (a thickness from -1 m as from 0).
+        lo, hi = bounds
+        if valid[0] > 0:
+            i = valid[0]
+            _, edge = _edge(evaluate, grid[i], grid[i - 1], str(samples[i - 1][1]))
+            # Valid down to a refused 0: scan from 0, as a range from 0 does.
+            lo, given[0] = (0.0, None) if edge.open else (edge.value, edge)
+        if valid[-1] < len(samples) - 1:
+            i = valid[-1]
+            _, edge = _edge(evaluate, grid[i], grid[i + 1], str(samples[i + 1][1]))
+            hi, given[1] = (0.0, None) if edge.open else (edge.value, edge)
+        if lo < hi and (lo, hi) != tuple(bounds):
+            grid = _grid(key, start, (lo, hi))
+            samples = _sample(evaluate, grid)
+        else:
+            given = [None, None]
     if bounds is not None or evaluate.count:
         limit = "the end of the search range"
     elif start != 0:
@@ -417,13 +468,13 @@ def _scan(evaluate: _Evaluator, start: float, bounds: Optional[tuple[float, floa
         for end, outside, place in ((i, i - 1, 0), (j, j + 1, len(run))):
             x = samples[end][0]
             if not 0 <= outside < len(samples):
-                ends.append(_Edge(x, least if outside < 0 else limit))
+                ends.append(given[0 if outside < 0 else 1] or _Edge(x, least if outside < 0 else limit))
                 continue
             bad, reason = samples[outside][0], str(samples[outside][1])
-            if x == 0.0 or bad == 0.0 or (x > 0) != (bad > 0):
+            if bounds is None and (x == 0.0 or bad == 0.0 or (x > 0) != (bad > 0)):
                 # Across 0: the default grid has a gap between ±(1/10 of the scale) and
-                # 0, so the search ends here; a user's linear grid ends at the checks.
-                ends.append(_Edge(x, reason if bounds is not None else limit))
+                # 0, so the search ends here; a user's grid is bisected to the checks.
+                ends.append(_Edge(x, limit))
                 continue
             if evaluate.count:
                 ends.append(_Edge(x, reason))
@@ -535,7 +586,14 @@ class TuneResult:
 
     def report(self) -> str:
         key = self.parameter
-        goal = f"margin {100 * self.target:+g} % above the drive" if self.objective == "margin" else "maximal track area at the drive"
+        if self.objective != "margin":
+            goal = "maximal track area at the drive"
+        elif self.target is not None and self.target < 0:  # the mode below the drive: not "-5 % above"
+            goal = f"margin {100 * self.target:+g} %, the working mode {-100 * self.target:g} % below the drive"
+        elif self.target == 0:
+            goal = "margin 0, the working mode at the drive"
+        else:
+            goal = f"margin {100 * (self.target or 0.0):+g} % above the drive"
         lines = [f"vbf tune: {key} for {goal} ({self.drive_hz:g} Hz)", ""]
         lines.append(f"  start   {key} = {_fmt(self.start_value, key)}: margin {100 * self.start_margin:+.4f} %, track area {self.start_area * 1e12:.6g} µm²")
         if self.neighbours is not None:
@@ -698,11 +756,11 @@ def _check_bounds(key: str, bounds: Any) -> tuple[float, float]:
     # to seconds (and its list in memory: a count range of 10⁹ had exhausted it).
     if _KEY_BY_NAME[key]["kind"] == "count":
         if math.floor(hi) - math.ceil(lo) + 1 > _MAX_COUNTS:
-            raise ValueError(f"{key}: bounds = ({lo:g}, {hi:g}) hold more than {_MAX_COUNTS} whole numbers: narrow them")
+            raise ValueError(f"{key}: bounds = ({lo:g}, {hi:g}): more than {_MAX_COUNTS} whole numbers: narrow them")
         if math.floor(hi) < math.ceil(lo):
-            raise ValueError(f"{key}: bounds = ({lo:g}, {hi:g}) hold no whole number")
+            raise ValueError(f"{key}: bounds = ({lo:g}, {hi:g}): no whole number between them")
     elif lo > 0 and math.log10(hi) - math.log10(lo) > _MAX_DECADES:
-        raise ValueError(f"{key}: bounds = ({lo:g}, {hi:g}) span more than {_MAX_DECADES} decades: narrow them")
+        raise ValueError(f"{key}: bounds = ({lo:g}, {hi:g}): more than {_MAX_DECADES} decades apart: narrow them")
     return lo, hi
 
 
