@@ -595,9 +595,11 @@ def test_a_dask_run_stopped_cancels_its_tasks_and_keeps_its_chunks(tmp_path, in_
 def test_why_invalid_gives_the_design_checks_reason_or_says_the_outputs_are_not_finite():
     assert vbf.why_invalid(BASE, {"drive.damping": 0.0}) == "drive.damping = 0: must be > 0"
     assert vbf.why_invalid(BASE, {"springs.leaf.count": 2.5}) == "springs.leaf.count = 2.5: must be an integer ≥ 1"
-    # Every value in range, but an amplitude whose throw number overflows: the sweep marks it invalid too.
-    assert vbf.why_invalid(BASE, {"drive.amplitude": 1e308}) == "every value is in range, but its outputs are not all finite numbers"
-    assert vbf.sweep(BASE, {"drive.amplitude": [1e308, 200.0]})["valid"].tolist() == [False, True]
+    # Every value in range, but a throw number that overflows (Γ → A/(m g) far above the
+    # modes: 1e308 N on a gram): the sweep marks it invalid too.
+    huge = {"drive.amplitude": 1e308, "bowl.mass": 1e-3, "drive.frequency_hz": 1e4}
+    assert vbf.why_invalid(BASE, huge) == "every value is in range, but its outputs are not all finite numbers"
+    assert vbf.sweep(BASE, {k: [v, 200.0 if k == "drive.amplitude" else BASE[k]] for k, v in huge.items()})["valid"].tolist() == [False, True]
     # A valid point has no reason; values as a sweep's arrays hold them are numbers.
     assert vbf.why_invalid(BASE, {"drive.amplitude": 200.0}) is None
     counts = np.array([3, 4])

@@ -9,7 +9,8 @@
 /// branch, so the sweep kernels vectorise it (as integer operations).
 #[inline(always)]
 pub fn power_of_two_scale(m: f64) -> (f64, f64) {
-    let biased = ((m.to_bits() >> 52) & 0x7ff).clamp(1, 2045);
+    // m ≥ 0 (or NaN, then anything will do): the bits above the mantissa are the exponent.
+    let biased = (m.abs().to_bits() >> 52).clamp(1, 2045);
     (f64::from_bits((2046 - biased) << 52), f64::from_bits(biased << 52))
 }
 

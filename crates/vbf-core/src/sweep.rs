@@ -41,7 +41,6 @@
 
 use crate::design::{index, Design, DesignValues, Kind, Value, DEFAULT_VALUES, KEYS, N_KEYS};
 use crate::error::{Result, VbfError};
-use crate::numeric::power_of_two_scale;
 use crate::response::AxialSystem;
 use crate::track::STANDARD_GRAVITY;
 use rayon::prelude::*;
@@ -1050,8 +1049,14 @@ fn response_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> Resul
         let wn = omega * nu;
         let w2 = omega * omega;
         let infinite = pitch == f64::INFINITY;
-        let f1 = if infinite { amplitude } else { pitch * amplitude };
-        let f2 = if infinite { 0.0 } else { amplitude };
+        // The response per unit drive (the model is linear), scaled by the amplitude at
+        // the end: displacements per newton (~1/K) keep the squares of the amplitudes and
+        // the ellipse's fourth powers far from overflow and underflow whatever the drive
+        // (drives of 1e-75 N and 1e85 N, squared as they were, had given wrong values and
+        // none). Cheaper than scaling the motion itself, which lengthened the chain
+        // each point waits on (the grid kernel ran 9 % slower on one thread).
+        let f1 = if infinite { 1.0 } else { pitch };
+        let f2 = if infinite { 0.0 } else { 1.0 };
         let (z11r, z11i) = (xi - w2 * n11, wn * xi);
         let (z12r, z12i) = (gamma, wn * gamma);
         let (z22r, z22i) = (u - w2 * m, wn * u);
@@ -1065,23 +1070,18 @@ fn response_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> Resul
         let z_r = (q_r * det_r + q_i * det_i) * inv_norm;
         let z_i = (q_i * det_r - q_r * det_i) * inv_norm;
 
+        // The track point moves by (dy, dz) = (R θz, z).
+        let (dy_r, dy_i) = (radius * th_r, radius * th_i);
+
         // The phase of a zero amplitude (θz with p = 0 and β = 0) is reported as 0.
-        // Sums of squares are formed of values scaled near 1 (see `scaled_by_power_of_two`).
-        let (s, unscale) = power_of_two_scale(th_r.abs().max(th_i.abs()));
-        let theta_amplitude = ((th_r * s) * (th_r * s) + (th_i * s) * (th_i * s)).sqrt() * unscale;
+        let theta_amplitude = (th_r * th_r + th_i * th_i).sqrt() * amplitude;
         let theta_phase = if theta_amplitude == 0.0 { 0.0 } else { fastmath::atan2(th_i, th_r) };
-        let (s, unscale) = power_of_two_scale(z_r.abs().max(z_i.abs()));
-        let z_amplitude = ((z_r * s) * (z_r * s) + (z_i * s) * (z_i * s)).sqrt() * unscale;
+        let z_amplitude = (z_r * z_r + z_i * z_i).sqrt() * amplitude;
         let z_phase = if z_amplitude == 0.0 { 0.0 } else { fastmath::atan2(z_i, z_r) };
         let mut phase_difference = z_phase - theta_phase;
         phase_difference = if phase_difference > PI { phase_difference - 2.0 * PI } else { phase_difference };
         phase_difference = if phase_difference <= -PI { phase_difference + 2.0 * PI } else { phase_difference };
 
-        // The track point moves by (dy, dz) = (R θz, z); the ellipse is traced from them
-        // scaled near 1 (its second moments are fourth powers of the displacement).
-        let (dy_r, dy_i) = (radius * th_r, radius * th_i);
-        let (s, unscale) = power_of_two_scale(dy_r.abs().max(dy_i.abs()).max(z_r.abs()).max(z_i.abs()));
-        let (dy_r, dy_i, z_r, z_i) = (dy_r * s, dy_i * s, z_r * s, z_i * s);
         let syy = dy_r * dy_r + dy_i * dy_i;
         let szz = z_r * z_r + z_i * z_i;
         let syz = dy_r * z_r + dy_i * z_i;
@@ -1089,8 +1089,8 @@ fn response_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> Resul
         let half_difference = 0.5 * (syy - szz);
         let semi_major = (mean + (half_difference * half_difference + syz * syz).sqrt()).sqrt();
         let product = (dy_r * z_i - dy_i * z_r).abs();
-        let semi_minor = (product / semi_major).min(semi_major) * unscale;
-        let semi_major = semi_major * unscale;
+        let semi_minor = (product / semi_major).min(semi_major) * amplitude;
+        let semi_major = semi_major * amplitude;
         let mut tilt = 0.5 * fastmath::atan2(2.0 * syz, syy - szz);
         tilt = if tilt <= -std::f64::consts::FRAC_PI_2 { tilt + PI } else { tilt };
         let moving = semi_major > 0.0;
@@ -1099,7 +1099,7 @@ fn response_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> Resul
 
         // Throw number: the normal n = (−sin θt, cos θt) of the track.
         let (n_r, n_i) = (z_r * t.ct[j] - dy_r * t.st[j], z_i * t.ct[j] - dy_i * t.st[j]);
-        let normal_amplitude = (n_r * n_r + n_i * n_i).sqrt() * unscale;
+        let normal_amplitude = (n_r * n_r + n_i * n_i).sqrt() * amplitude;
         let throw_number = normal_amplitude * omega * omega * t.inv_gct[j];
 
         let values = [
