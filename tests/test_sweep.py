@@ -741,6 +741,28 @@ def test_cli_interrupt_and_resume(spec, tmp_path, capsys, monkeypatch):
     assert not list(tmp_path.glob("out.nc*"))
 
 
+def test_cli_an_error_after_finished_chunks_says_how_to_resume(spec, tmp_path, capsys, monkeypatch):
+    # A failure mid-run (a full disk) keeps a Zarr store's finished chunks: the one-line
+    # error says where they are; an error before any chunk of this run does not.
+    out = tmp_path / "out.zarr"
+    real, calls = S._evaluate, []
+
+    def failing(*args):
+        calls.append(1)
+        if len(calls) == 3:
+            raise OSError(28, "No space left on device")
+        return real(*args)
+
+    monkeypatch.setattr(S, "_evaluate", failing)
+    assert main(["sweep", str(spec), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "No space left on device" in err and f"the finished chunks are in {out}.partial: run again with --resume" in err
+    calls.clear()
+    monkeypatch.setattr(S, "_evaluate", lambda *a: (_ for _ in ()).throw(OSError(28, "No space left on device")))
+    assert main(["sweep", str(spec), "-o", str(out), "--resume"]) == 2
+    assert "--resume" not in capsys.readouterr().err  # this run finished nothing more
+
+
 @pytest.mark.parametrize(
     "extra, text, message",
     [

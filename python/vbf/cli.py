@@ -134,6 +134,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if args.resume and out.suffix.lower() != ".zarr":
         raise UsageError(f"--resume needs a Zarr output (.zarr), not {out}")
     start = time.perf_counter()
+    log = _partial(out).with_name(_partial(out).name + ".log")  # a Zarr run's finished chunks
+    logged = log.stat().st_size if log.exists() else 0
     try:
         # With --scheduler, _run_spec connects only after checking the spec and the
         # output: connecting can take its 30 s timeout.
@@ -151,6 +153,12 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             partial.unlink(missing_ok=True)
             print("vbf: interrupted; nothing written", file=sys.stderr)
         return 130
+    except (ValueError, TypeError, OSError) as e:
+        # A failure after this run finished chunks (a full disk) keeps them in the Zarr
+        # store: say where, as an interrupt does, or they would wait there unnoticed.
+        if out.suffix.lower() == ".zarr" and _partial(out).exists() and log.exists() and log.stat().st_size > logged:
+            raise UsageError(f"{e}; the finished chunks are in {_partial(out)}: run again with --resume to continue") from None
+        raise
     elapsed = time.perf_counter() - start
     print(f"vbf sweep: {summary.total} points ({summary.invalid} invalid) over {' × '.join(f'{k} ({n})' for k, n in zip(plan.keys, plan.shape))}")
     if summary.first_invalid is not None:
