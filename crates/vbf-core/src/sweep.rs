@@ -1590,10 +1590,18 @@ mod tests {
     /// track-angle axis, and jobs that start inside a run.
     #[allow(clippy::type_complexity)]
     fn grid_vs_points(axes_values: &[(usize, Vec<f64>)]) -> (DesignValues, Vec<(usize, Vec<f64>)>, Vec<Vec<f64>>, Vec<bool>) {
-        let axes: Vec<(usize, &[f64])> = axes_values.iter().map(|(k, a)| (*k, &a[..])).collect();
-        let n: usize = axes.iter().map(|a| a.1.len()).product();
         let mut base = DEFAULT_VALUES;
         base.0[index::LEAF_SPACING] = 0.005;
+        let (columns, points, points_valid) = grid_vs_points_on(&base, axes_values);
+        (base, columns, points, points_valid)
+    }
+
+    /// [`grid_vs_points`] on the given base design.
+    #[allow(clippy::type_complexity)]
+    fn grid_vs_points_on(base: &DesignValues, axes_values: &[(usize, Vec<f64>)]) -> (Vec<(usize, Vec<f64>)>, Vec<Vec<f64>>, Vec<bool>) {
+        let base = *base;
+        let axes: Vec<(usize, &[f64])> = axes_values.iter().map(|(k, a)| (*k, &a[..])).collect();
+        let n: usize = axes.iter().map(|a| a.1.len()).product();
         let mut grid: Vec<Vec<f64>> = vec![vec![0.0; n]; N_OUTPUTS];
         let mut grid_valid = vec![false; n];
         evaluate_grid(&base, &axes, all_outputs(&mut grid, &mut grid_valid)).unwrap();
@@ -1615,7 +1623,7 @@ mod tests {
                 assert_eq!(grid[o][p].to_bits(), points[o][p].to_bits(), "{} at {p}", OUTPUTS[o].name);
             }
         }
-        (base, columns, points, points_valid)
+        (columns, points, points_valid)
     }
 
     #[test]
@@ -1630,31 +1638,16 @@ mod tests {
             (PART_RESTITUTION, vec![0.0, 0.3, 1.0]),
             (TRACK_HEIGHT, vec![0.0, 0.05, f64::INFINITY]),
         ];
-        let axes: Vec<(usize, &[f64])> = axes_values.iter().map(|(k, a)| (*k, &a[..])).collect();
-        let n: usize = axes.iter().map(|a| a.1.len()).product();
         let mut base = DEFAULT_VALUES;
         for (k, v) in [(PART_MU_STATIC, 0.4), (PART_MU_KINETIC, 0.3), (PART_RESTITUTION, 0.2), (PART_LENGTH, 0.02), (PART_GAP, 0.0)] {
             base.0[k] = v;
         }
-        let mut grid: Vec<Vec<f64>> = vec![vec![0.0; n]; N_OUTPUTS];
-        let mut grid_valid = vec![false; n];
-        evaluate_grid(&base, &axes, all_outputs(&mut grid, &mut grid_valid)).unwrap();
+        let (columns, points, points_valid) = grid_vs_points_on(&base, &axes_values); // the grid: bitwise the same
+        let n = points_valid.len();
         let mut still: Vec<Vec<f64>> = vec![vec![0.0; 3]; N_OUTPUTS];
         let mut still_valid = vec![false; 3];
-        evaluate_grid(&base, &axes[1..2], all_outputs(&mut still, &mut still_valid)).unwrap();
-        let mut columns: Vec<(usize, Vec<f64>)> = axes.iter().map(|&(k, _)| (k, Vec::with_capacity(n))).collect();
-        for p in 0..n {
-            let mut rest = p;
-            for (q, &(_, a)) in axes.iter().enumerate().rev() {
-                columns[q].1.push(a[rest % a.len()]);
-                rest /= a.len();
-            }
-        }
-        let cols: Vec<(usize, &[f64])> = columns.iter().map(|(k, c)| (*k, &c[..])).collect();
-        let mut points: Vec<Vec<f64>> = vec![vec![0.0; n]; N_OUTPUTS];
-        let mut points_valid = vec![false; n];
-        evaluate_points(&base, &cols, all_outputs(&mut points, &mut points_valid)).unwrap();
-        assert_eq!(grid_valid, points_valid);
+        let frequencies = [(FREQUENCY_HZ, &axes_values[1].1[..])];
+        evaluate_grid(&base, &frequencies, all_outputs(&mut still, &mut still_valid)).unwrap();
         let mut valid = 0;
         for p in 0..n {
             let mut v = base;
@@ -1667,7 +1660,6 @@ mod tests {
             for o in 0..N_OUTPUTS {
                 let want = if expected { still[o][f] } else { f64::NAN };
                 assert_eq!(points[o][p].to_bits(), want.to_bits(), "{} at {p}", OUTPUTS[o].name);
-                assert_eq!(grid[o][p].to_bits(), want.to_bits(), "{} at {p}", OUTPUTS[o].name);
             }
             valid += usize::from(expected);
         }
