@@ -107,14 +107,16 @@ def test_sweep_equals_analyze_per_point(points, torsion):
         assert_matches({k: result[k][i] for k in OUTPUTS}, analyze_outputs(base.replace(**p)), base.replace(**p))
 
 
-@pytest.mark.parametrize("amplitude", [1e-200, 1e-150, 1e-75, 1e85, 1e150])
-def test_any_drive_amplitude_equals_analyze(amplitude):
+@pytest.mark.parametrize("amplitude, pitch", [(1e-200, 0.0), (1e-150, 0.0), (1e-75, 0.0), (1e85, 0.0), (1e150, 0.03),
+                                               (1e-84, 1e84), (1.0, 1e200), (1e-100, -1e150), (200.0, 1e-300)])
+def test_any_drive_equals_analyze(amplitude, pitch):
     """The response is linear in the drive: amplitudes, the ellipse and the throw number
     scale with it whatever its size (their squares and fourth powers, formed unscaled,
-    had underflowed below 1e-72 N, wrong but valid, and overflowed above 1e84 N,
-    invalid)."""
-    design = BASE.replace(**{"drive.amplitude": amplitude})
-    result = vbf.sweep(BASE, {"drive.amplitude": np.array([amplitude, 200.0])})
+    had underflowed below 1e-72 N, wrong but valid, and overflowed above 1e84 N, invalid;
+    per newton, a pitch past 1e83 m had overflowed them too)."""
+    base = BASE.replace(**{"drive.pitch": pitch})
+    design = base.replace(**{"drive.amplitude": amplitude})
+    result = vbf.sweep(base, {"drive.amplitude": np.array([amplitude, 200.0])})
     assert result["valid"].all()
     assert_matches({k: result[k][0] for k in OUTPUTS}, analyze_outputs(design), design)
     for name in ("theta_amplitude", "z_amplitude", "semi_major", "semi_minor", "throw_number"):
@@ -248,6 +250,24 @@ def test_sweep_into_an_array_that_is_also_an_input_is_refused():
     with pytest.raises(ValueError, match="shares memory with a parameter array"):
         vbf.sweep(BASE, {"bowl.mass": mass}, outputs=["xi"], out={"xi": mass, "valid": np.zeros(3, bool)})
     assert mass.tolist() == [10.0, 11.0, 12.0]
+
+
+def test_both_paths_read_outputs_and_refuse_designs_alike():
+    # An iterator of outputs had been used up by the one-pass path's try, leaving the
+    # general path none (a result of `valid` alone); and the two paths checked the
+    # outputs and the design in different orders.
+    mass = np.array([10.0, 12.0])
+    for params in ({"bowl.mass": mass}, {"bowl.mass": mass, "drive.frequency_hz": [90.0, 100.0]}):
+        assert sorted(vbf.sweep(BASE, params, outputs=iter(["xi", "u"]))) == ["u", "valid", "xi"]
+        out = {"xi": np.empty(2), "valid": np.zeros(2, bool)}
+        assert sorted(vbf.sweep(BASE, params, outputs=iter(["xi"]), out=out)) == ["valid", "xi"]
+    on_feet = vbf.Design.from_toml(Path(__file__).parent.parent / "examples" / "designs" / "on-feet.toml")
+    messages = set()
+    for params in ({"bowl.mass": mass}, MappingProxyType({"bowl.mass": mass})):
+        with pytest.raises(ValueError) as e:
+            vbf.sweep(on_feet, params, outputs=["nope"])
+        messages.add(str(e.value))
+    assert len(messages) == 1 and "sweeps evaluate the symmetric, fixed-base model" in messages.pop()
 
 
 def _unaligned(values):
@@ -761,6 +781,11 @@ def test_cli_an_error_after_finished_chunks_says_how_to_resume(spec, tmp_path, c
     monkeypatch.setattr(S, "_evaluate", lambda *a: (_ for _ in ()).throw(OSError(28, "No space left on device")))
     assert main(["sweep", str(spec), "-o", str(out), "--resume"]) == 2
     assert "--resume" not in capsys.readouterr().err  # this run finished nothing more
+    # A fresh run starts the log anew: as many chunks as the last run's (two) still count.
+    calls.clear()
+    monkeypatch.setattr(S, "_evaluate", failing)
+    assert main(["sweep", str(spec), "-o", str(out)]) == 2
+    assert "run again with --resume" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(

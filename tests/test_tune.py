@@ -473,6 +473,11 @@ def test_a_range_reaching_far_into_refused_values_finds_what_it_holds() -> None:
     results = [vbf.tune(DEFAULT, key, margin=0.08, bounds=(lo, 0.0044)) for lo in (-100.0, -1.0, -0.1, 0.0)]
     assert {r.value for r in results} == {results[0].value} and {r.bracket for r in results} == {results[0].bracket}
     assert results[0].value == pytest.approx(0.0038995780585, rel=1e-10) and abs(results[0].margin - 0.08) < 1e-9
+    # Ranges whose steps all miss the valid part (-1 m to 4.6 mm or to 0.1 m: steps of
+    # 16 µm … 1.7 mm past (0, 4.5 mm]'s ends) start from the design's own value in them.
+    for hi in (0.0046, 0.1):
+        r = vbf.tune(DEFAULT, key, margin=0.08, bounds=(-1.0, hi))
+        assert r.value == pytest.approx(results[0].value, rel=1e-10), hi
     # The refused end is quoted at a round value (0), not at the scan's sample (-0.0112937…).
     with pytest.raises(ValueError) as info:
         vbf.tune(DEFAULT, key, margin=0.5, bounds=(-1.0, 0.0044))

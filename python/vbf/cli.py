@@ -135,7 +135,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         raise UsageError(f"--resume needs a Zarr output (.zarr), not {out}")
     start = time.perf_counter()
     log = _partial(out).with_name(_partial(out).name + ".log")  # a Zarr run's finished chunks
-    logged = log.stat().st_size if log.exists() else 0
+    logged = log.stat().st_size if args.resume and log.exists() else 0  # a fresh run starts the log anew
     try:
         # With --scheduler, _run_spec connects only after checking the spec and the
         # output: connecting can take its 30 s timeout.

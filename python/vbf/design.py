@@ -17,6 +17,8 @@ from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any, Union
 
+import numpy as np
+
 from . import _core
 
 if sys.version_info >= (3, 11):
@@ -313,6 +315,21 @@ def _warn_if_implausible(values: Mapping[str, Any]) -> None:
 _MAX_DAMPING_RATIO = 0.3
 
 
+def _working_mode_hz(flat: dict[str, Any]) -> float | None:
+    """The working mode (Hz) as the analysis picks it: for the symmetric fixed-base
+    model the axial mode nearest the drive, from the sweep kernel's closed form (~10 µs;
+    the full analysis takes 2 ms, on every design file read); otherwise the analysis's.
+    None when the design's values make no model."""
+    if any(k.startswith(("base.", "springs.stack[")) for k in flat):
+        return float(_core.analyze(flat, 4, 0.5)["resonance"]["_nearest_mode_hz"])
+    low, high, valid = np.empty(1), np.empty(1), np.zeros(1, dtype=bool)
+    _core.sweep_points_into(flat, [], [], ["axial_low_hz", "axial_high_hz"], [low, high], valid)
+    if not valid[0]:
+        return None
+    drive = float(flat["drive.frequency_hz"])
+    return min(float(low[0]), float(high[0]), key=lambda f: abs(f - drive))
+
+
 def _warn_if_damping_ratio(values: Mapping[str, Any]) -> None:
     """drive.damping is ν (s, C = νK), whose damping ratio at a mode of angular frequency
     ω is ζ = νω/2; the working mode is the analysis's (on a base not the lowest axial mode)."""
@@ -320,8 +337,10 @@ def _warn_if_damping_ratio(values: Mapping[str, Any]) -> None:
 
     nu = float(values["drive.damping"])
     try:
-        hz = float(_core.analyze(dict(values), 4, 0.5)["resonance"]["_nearest_mode_hz"])
+        hz = _working_mode_hz(dict(values))
     except (ValueError, TypeError, KeyError):  # a design the model cannot analyse says so when analysed
+        return
+    if hz is None:
         return
     omega = 2.0 * math.pi * hz
     zeta = 0.5 * nu * omega

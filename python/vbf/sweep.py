@@ -359,6 +359,8 @@ def sweep(
     >>> r["axial_low_hz"].round(1).tolist()
     [139.9, 154.0, 168.1]
     """
+    if outputs is not None and not isinstance(outputs, str):
+        outputs = list(outputs)  # an iterator read once, for either path
     if type(params) is dict and isinstance(design, Design):
         result = _common_call(design, params, outputs, out)
         if result is not None:
@@ -431,6 +433,7 @@ def _common_call(design: Design, params: dict[str, Any], outputs: Sequence[str] 
     if type(first) is not np.ndarray or first.ndim != 1 or first.shape[0] == 0:
         return None
     n = first.shape[0]
+    base = _design(design)  # its refusals first, as in the general path
     if out is None:
         names = _check_outputs(outputs)
         if n * 8 * (len(params) + len(names) + 1) >= 2**30:  # the general path checks the memory
@@ -438,7 +441,7 @@ def _common_call(design: Design, params: dict[str, Any], outputs: Sequence[str] 
         block = _output_block(len(names), n)
         rows = list(block)
         valid = np.zeros(n, dtype=bool)
-        if not _core.sweep_points_common(design.to_flat(), params, names, rows, valid):
+        if not _core.sweep_points_common(base, params, names, rows, valid):
             return None
         _keep(block)
         result: dict[str, NDArray[Any]] = dict(zip(names, rows))
@@ -449,7 +452,7 @@ def _common_call(design: Design, params: dict[str, Any], outputs: Sequence[str] 
     names = _check_outputs([name for name in out if name != "valid"] if outputs is None else outputs)
     if len(out) != len(names) + 1 or "valid" not in out or not all(name in out for name in names):
         return None  # an array missing or one too many: the general path names it
-    if not _core.sweep_points_common(design.to_flat(), params, names, [out[name] for name in names], out["valid"]):
+    if not _core.sweep_points_common(base, params, names, [out[name] for name in names], out["valid"]):
         return None
     return {name: out[name] for name in [*names, "valid"]}
 

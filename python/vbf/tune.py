@@ -326,7 +326,14 @@ def _grid(key: str, start: float, bounds: Optional[tuple[float, float]], zero_va
             ratio = hi / lo
             n = max(65, int(math.log10(ratio) * _PER_DECADE) + 2)
             return [lo * ratio ** (i / (n - 1)) for i in range(n)]
-        return [lo + (hi - lo) * i / 64 for i in range(65)]
+        values = [lo + (hi - lo) * i / 64 for i in range(65)]
+        # The start too, when it lies in the range: a range reaching far past 0 into
+        # refused values can leave every step outside the valid part (a thickness in
+        # (-1, 0.1) m: steps of 1.7 mm, the valid part (0, 4.5 mm] missed), and the
+        # bisection to the checks needs one valid sample to start from.
+        if lo <= start <= hi and start not in values:
+            values = sorted([*values, float(start)])
+        return values
     if kind == "count":
         minimum = int(_KEY_BY_NAME[key].get("minimum", 1))
         top = max(10 * int(start), minimum + 9)

@@ -41,6 +41,7 @@
 
 use crate::design::{index, Design, DesignValues, Kind, Value, DEFAULT_VALUES, KEYS, N_KEYS};
 use crate::error::{Result, VbfError};
+use crate::numeric::power_of_two_scale;
 use crate::response::AxialSystem;
 use crate::track::STANDARD_GRAVITY;
 use rayon::prelude::*;
@@ -1049,14 +1050,18 @@ fn response_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> Resul
         let wn = omega * nu;
         let w2 = omega * omega;
         let infinite = pitch == f64::INFINITY;
-        // The response per unit drive (the model is linear), scaled by the amplitude at
-        // the end: displacements per newton (~1/K) keep the squares of the amplitudes and
-        // the ellipse's fourth powers far from overflow and underflow whatever the drive
-        // (drives of 1e-75 N and 1e85 N, squared as they were, had given wrong values and
-        // none). Cheaper than scaling the motion itself, which lengthened the chain
-        // each point waits on (the grid kernel ran 9 % slower on one thread).
-        let f1 = if infinite { 1.0 } else { pitch };
-        let f2 = if infinite { 0.0 } else { 1.0 };
+        // The response to a unit wrench (the model is linear: the force, or for a pitch
+        // past ±1 m the moment, of one unit; scaled by a power of two, exactly), scaled
+        // back at the end: displacements per newton (~1/K) keep the squares of the
+        // amplitudes and the ellipse's fourth powers far from overflow and underflow
+        // whatever the drive (drives of 1e-75 N and 1e85 N, squared as they were, had
+        // given wrong values and none, as a pitch of 1e84 m did per newton). Cheaper than
+        // scaling the motion itself, which lengthened the chain each point waits on (the
+        // grid kernel ran 9 % slower on one thread); this depends on the inputs alone.
+        let (s, unscale) = power_of_two_scale(pitch.abs().max(1.0));
+        let f1 = if infinite { 1.0 } else { pitch * s };
+        let f2 = if infinite { 0.0 } else { s };
+        let amplitude = if infinite { amplitude } else { amplitude * unscale };
         let (z11r, z11i) = (xi - w2 * n11, wn * xi);
         let (z12r, z12i) = (gamma, wn * gamma);
         let (z22r, z22i) = (u - w2 * m, wn * u);
