@@ -452,6 +452,8 @@ def test_the_feed_of_an_asymmetric_design_says_it_is_at_azimuth_0(tmp_path, caps
     out = capsys.readouterr().out.splitlines()
     assert out[0] == "at azimuth 0° only (Γ 0.810 to 2.038 around the track: the feed differs elsewhere)"
     assert out[-1].startswith("throw number            0.810  (at azimuth 0°; A_n/g_n;")
+    assert main(["feed", str(path), "--json"]) == 0  # --json says where, too
+    assert json.loads(capsys.readouterr().out)["azimuth_deg"] == 0.0
     # A symmetric design has one track motion all round: no azimuth to name.
     assert "azimuth" not in vbf.analyze(vbf.Design.from_toml(PUZZLES)).report()
     assert main(["feed", str(PUZZLES)]) == 0

@@ -190,7 +190,8 @@ def test_count_max_area_and_unreachable() -> None:
     left, right = r.neighbours
     assert (left.value, r.value, right.value) == (2, 3, 4)
     assert r.area >= left.area and r.area >= right.area
-    with pytest.raises(ValueError, match=r"springs.leaf.count: no value in \[1, 40\].*gives margin \+2000 %: the working-mode margin ranges from"):
+    with pytest.raises(ValueError, match=r"springs.leaf.count: no value in \[1, 40\].*gives margin \+2000 %: the working-mode margin ranges from"), \
+            pytest.warns(UserWarning, match="did you mean 0.2"):
         vbf.tune(DEFAULT, "springs.leaf.count", margin=20.0)
 
 
@@ -410,7 +411,8 @@ def test_ranges_too_wide_or_empty_are_refused_and_edges_say_what_they_are() -> N
                                  ("springs.leaf.count", (4.2, 4.8), "no whole number between them")]:
         with pytest.raises(ValueError, match=message):
             vbf.tune(DEFAULT, key, margin=0.08, bounds=bounds)
-    with pytest.raises(ValueError, match=r"below 2: the least value springs\.count allows; above 30: the end of the search range"):
+    with pytest.raises(ValueError, match=r"below 2: the least value springs\.count allows; above 30: the end of the search range"), \
+            pytest.warns(UserWarning, match="did you mean 0.03"):
         vbf.tune(DEFAULT, "springs.count", margin=3.0)
     with pytest.raises(ValueError, match=r"the range holds one value, springs\.leaf\.count = 5, with margin \+25\.54 %"):
         vbf.tune(DEFAULT, "springs.leaf.count", margin=0.08, bounds=(5, 5.5))
@@ -510,6 +512,9 @@ def test_cli_a_margin_typed_in_percent_is_warned_of(capsys) -> None:
     assert capsys.readouterr().err == "vbf: error: --margin -8: must be a finite number > -1 (f_mode / f_drive - 1, a fraction: 0.08 is 8 %; did you mean -0.08?)\n"
     assert main(["tune", "--param", "springs.leaf.thickness", "--margin", "0.08"]) == 0
     assert capsys.readouterr().err == ""
+    # In Python too (the command line says it once, under the flag's name).
+    with pytest.warns(UserWarning, match=r"margin = 1\.5 puts the working mode 150 % above the drive .*did you mean 0\.015\?"):
+        vbf.tune(DEFAULT, "springs.leaf.length", margin=1.5)
 
 
 def test_cli_tune_keeps_its_report_when_the_file_cannot_be_written(tmp_path, capsys, monkeypatch) -> None:

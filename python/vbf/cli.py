@@ -378,7 +378,9 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         bounds = _span(args.range, "--range") if args.range else None
         objective = "max-area" if args.max_area else "margin"
         try:
-            result = tune(design, args.param, margin=target, objective=objective, bounds=bounds, keep_gap=args.keep_gap)
+            with warnings.catch_warnings():
+                warnings.filterwarnings("ignore", message=r"margin = ")  # said above, as --margin
+                result = tune(design, args.param, margin=target, objective=objective, bounds=bounds, keep_gap=args.keep_gap)
         except ValueError as e:
             # tune names its bounds "KEY: bounds = (LOW, HIGH)": here they are --range.
             text, n = re.subn(rf"^{re.escape(args.param)}: bounds = \([^)]*\): ", f"--range {args.range!r}: ", str(e))

@@ -178,7 +178,9 @@ def track_motion(design: Any) -> dict[str, float]:
     displacement (dy, dz) (y tangential horizontal, z axial) is turned into the track
     frame, tangent ``t = (cos θt, sin θt)``, normal ``n = (−sin θt, cos θt)``:
     ``D_t = cos θt·dy + sin θt·dz``, ``D_n = −sin θt·dy + cos θt·dz``; the amplitudes are
-    ``|D_t|``, ``|D_n|`` and δ = arg D_n − arg D_t.
+    ``|D_t|``, ``|D_n|`` and δ = arg D_n − arg D_t. The track point is the one at azimuth
+    0 (``azimuth_deg``), the analysis's: where stacks differ or the bowl stands on a base,
+    the motion elsewhere differs (``vbf around``).
     """
     from .model import Analysis, analyze
 
@@ -199,6 +201,7 @@ def track_motion(design: Any) -> dict[str, float]:
         "frequency_hz": f,
         "track_angle_deg": theta_deg,
         "throw_number": abs(d_n) * omega**2 / (STANDARD_GRAVITY * c),
+        "azimuth_deg": 0.0,
     }
 
 
@@ -220,7 +223,8 @@ def convey_design(design: Any, *, cycles: int = 1000, initial_phase_deg: float =
     numbers: ``mean_velocity`` (m/s), ``velocity_mm_s``, ``parts_per_minute``, ``regime``,
     ``period``, ``slide_fraction``, ``backward_fraction``, ``flight_fraction``, and the
     track motion used (``tangential_amplitude``, ``normal_amplitude``, ``phase_deg``,
-    ``frequency_hz``, ``track_angle_deg``, ``throw_number``).
+    ``frequency_hz``, ``track_angle_deg``, ``throw_number``, ``azimuth_deg``: 0, where
+    the analysis takes the track point).
 
     >>> d = Design.default().replace(**{"part.mu_static": 0.3, "part.mu_kinetic": 0.25, "part.length": 0.02})
     >>> convey_design(d)["regime"]

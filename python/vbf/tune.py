@@ -27,6 +27,7 @@ Note: ``vbf.tune`` is this module's function; import the module's other names wi
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Optional, Sequence, Union
 
@@ -694,6 +695,9 @@ def tune(
         if isinstance(margin, bool) or not isinstance(margin, (int, float)) or not math.isfinite(margin) or margin <= -1.0:
             raise ValueError(f"margin = {margin!r}: must be a finite number > -1 (f_mode / f_drive - 1)")
         margin = float(margin)
+        if abs(margin) >= 1.0:  # most often a percentage typed for the fraction
+            warnings.warn(f"margin = {margin:g} puts the working mode {100 * abs(margin):g} % {'above' if margin > 0 else 'below'} the drive "
+                          f"(the margin is a fraction: 0.08 is 8 %); did you mean {margin / 100:g}?", stacklevel=2)
     if mains is not None:
         if parameter == "drive.frequency_hz":
             raise ValueError("drive.frequency_hz is set by the mains: tune another key")
