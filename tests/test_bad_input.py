@@ -351,3 +351,47 @@ def test_a_damping_ratio_given_for_the_loss_coefficient_warns(tmp_path, capsys) 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         vbf.Design.from_toml_string(DEFAULT.to_toml().replace("damping = 6e-05", "damping = 6e-04"))
+
+
+def test_inputs_a_fuzzer_found_are_errors_that_name_them(tmp_path, capsys):
+    """Each had been a traceback (AttributeError, OverflowError, MemoryError, a read
+    that never ends) or a silent inf/NaN, or named a key the caller never gave."""
+    from vbf.cli import main
+
+    with pytest.raises(TypeError, match="values: expected a mapping of dotted design keys"):
+        vbf.Design(5)
+    with pytest.raises(TypeError, match="data: expected a mapping of tables"):
+        vbf.Design.from_dict(5)
+    with pytest.raises(TypeError, match="text: expected the TOML text as a str, got NoneType"):
+        vbf.Design.from_toml_string(None)
+    # An integer beyond every float, in a design file, in Python, to a free function.
+    huge = 10**400
+    with pytest.raises(ValueError, match=r"bowl.mass = 1.000000e\+400: beyond the range of a floating-point number"):
+        DEFAULT.replace(**{"bowl.mass": huge})
+    with pytest.raises(ValueError, match="thickness: an integer of 401 digits, beyond the range"):
+        vbf.torsion_constant(huge, 0.05)
+    with pytest.raises(ValueError, match="omega: an integer of 401 digits"):
+        vbf.steady_state(np.eye(1), np.eye(1), [1.0], 0.0, huge)
+    big = tmp_path / "big.toml"
+    big.write_text(DEFAULT.to_toml().replace("mass = 12.0", "mass = 1" + "0" * 400))
+    assert main(["analyze", str(big)]) == 2
+    assert "bowl.mass = 1.000000e+400: beyond the range of a floating-point number" in capsys.readouterr().err
+    # Not a regular file: read forever (/dev/zero), or not at all (a directory).
+    for path, what in (("/dev/zero", "not a regular file"), (str(tmp_path), "not a regular file (a directory)")):
+        assert main(["analyze", path]) == 2
+        assert capsys.readouterr().err == f"vbf: error: {path}: {what}\n"
+    # A free function's choice named as its argument, not as the design key.
+    with pytest.raises(ValueError, match=r'^method = "bogus": must be one of "saint-venant", "polar"$'):
+        vbf.torsion_constant(0.004, 0.05, "bogus")
+    with pytest.raises(ValueError, match=r'^torsion = "bogus"'):
+        vbf.leaf_stiffness(0.15, 0.004, 0.05, 206e9, 79.3e9, "bogus")
+    # Matrices that overflow are refused as analyze refuses them, not returned with inf/NaN.
+    for f in (vbf.stiffness, vbf.stack_stiffness):
+        with pytest.raises(ValueError, match="the design's values overflow the model's arithmetic"):
+            f(DEFAULT.replace(**{"springs.leaf.youngs_modulus": 1e308}))
+    with pytest.raises(ValueError, match="the design's values overflow"):
+        vbf.inertia(DEFAULT.replace(**{"bowl.mass": 1e300, "bowl.radius_of_gyration": 1e300, "bowl.radius_of_gyration_tilt": 1e300}))
+    with pytest.raises(ValueError, match="the arguments overflow the arithmetic"):
+        vbf.transform_stiffness(np.eye(6) * 1e300, np.eye(3), [1e300, 0.0, 0.0])
+    with pytest.raises(ValueError, match=r"the steady state at ω = 1e300 rad/s is not finite"):  # not 300 digits
+        vbf.steady_state(np.eye(1), np.eye(1), [1.0], 0.0, 1e300)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import numbers
 import re
+import stat
 import sys
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
@@ -82,12 +83,23 @@ def _python_value(value: Any) -> Any:
     return value
 
 
+#: The largest text file vbf reads (a design, a sweep spec, a measured CSV of ~10⁶ rows).
+_MAX_TEXT_BYTES = 256 * 2**20
+
+
 def _read_text(path: Path, encoding: str = "utf-8-sig", hint: str = "") -> str:
     """The text of ``path``; a ValueError naming the file when it cannot be read or is
     not UTF-8 (``hint`` added to that message). A leading byte-order mark is dropped
     (utf-8-sig): editors on Windows may start a UTF-8 file with one, and TOML, which
     does not allow it, had called the file's first line an "Invalid statement"."""
     try:
+        # Regular files only, and of a size a design, spec or measurement has: /dev/zero,
+        # /dev/urandom or a FIFO would be read forever (or until memory ran out).
+        info = path.stat()
+        if not stat.S_ISREG(info.st_mode):
+            raise ValueError(f"{path}: not a regular file" + (" (a directory)" if stat.S_ISDIR(info.st_mode) else ""))
+        if info.st_size > _MAX_TEXT_BYTES:
+            raise ValueError(f"{path}: {info.st_size / 2**20:.0f} MiB, more than a text input of vbf can be ({_MAX_TEXT_BYTES // 2**20} MiB)")
         return path.read_text(encoding=encoding)
     except OSError as e:
         raise ValueError(f"{path}: cannot read: {e.strerror}") from None
@@ -95,6 +107,17 @@ def _read_text(path: Path, encoding: str = "utf-8-sig", hint: str = "") -> str:
         # utf-8-sig counts from after a byte-order mark.
         at = e.start + (3 if encoding == "utf-8-sig" and path.read_bytes()[:3] == b"\xef\xbb\xbf" else 0)
         raise ValueError(f"{path}: not a text file in UTF-8 (byte {at}: {e.reason}{hint})") from None
+
+
+_FLOAT_MAX = sys.float_info.max
+
+
+def _show_int(value: int) -> str:
+    """An integer as a person reads it: 10**400 as "1e+400", not its 401 digits."""
+    digits = str(abs(value))
+    if len(digits) <= 20:
+        return str(value)
+    return f"{'-' if value < 0 else ''}{digits[0]}.{digits[1:7]}e+{len(digits) - 1}"
 
 
 def _plain_values(flat: Mapping[str, Any]) -> dict[str, Value]:
@@ -105,6 +128,8 @@ def _plain_values(flat: Mapping[str, Any]) -> dict[str, Value]:
         value = _python_value(value)
         if isinstance(value, bool) or not isinstance(value, (numbers.Real, str)):
             raise TypeError(f"{name} = {value!r}: must be a number" + (" or a string" if name in ("drive.pitch", "springs.leaf.torsion") else ""))
+        if isinstance(value, int) and not -_FLOAT_MAX <= value <= _FLOAT_MAX:  # 10**400 in a file: no float holds it
+            raise ValueError(f"{name} = {_show_int(value)}: beyond the range of a floating-point number (±1.8e308)")
         out[name] = value
     return out
 
@@ -128,6 +153,8 @@ class Design(Mapping[str, Value]):
 
     def __init__(self, values: Mapping[str, Any]) -> None:
         """From a flat ``{dotted key: value}`` mapping; missing keys take their defaults."""
+        if not isinstance(values, Mapping):
+            raise TypeError(f"values: expected a mapping of dotted design keys to values, got {type(values).__name__}")
         flat = _plain_values(values)
         try:
             normalized = _core.normalize_design(flat)
@@ -146,6 +173,8 @@ class Design(Mapping[str, Value]):
         """From nested tables as in the TOML file (``{"bowl": {"mass": 12.0}, ...}``);
         flat dotted keys are accepted too. Values no feeder has (a 50 m leaf, E = 206 Pa)
         raise a :class:`PlausibilityWarning`: most often a unit slip."""
+        if not isinstance(data, Mapping):
+            raise TypeError(f"data: expected a mapping of tables (as a TOML file's), got {type(data).__name__}")
         flat = _flatten(data)
         # An empty [base] (or one of empty sub-tables) leaves no key behind, and the design
         # would be analysed on a fixed base without a word.
@@ -167,6 +196,8 @@ class Design(Mapping[str, Value]):
 
     @classmethod
     def from_toml_string(cls, text: str, source: str = "<string>") -> "Design":
+        if not isinstance(text, str):
+            raise TypeError(f"text: expected the TOML text as a str, got {type(text).__name__}")
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:

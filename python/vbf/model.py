@@ -47,7 +47,10 @@ def _real(name: str, value: Any) -> float:
     value = _python_value(value)
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise TypeError(f"{name} = {value!r}: expected a real number")
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:  # an int beyond every float (10**400)
+        raise ValueError(f"{name}: an integer of {len(str(abs(int(value))))} digits, beyond the range of a floating-point number (±1.8e308)") from None
 
 
 def _points(points: Any) -> int:

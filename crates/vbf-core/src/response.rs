@@ -142,9 +142,9 @@ pub fn steady_state(
     let rhs = wrench.map(|w| C64::new(w, 0.0));
     let x = EquilibratedLu::new(z)
         .solve(&rhs)
-        .ok_or_else(|| VbfError::model(format!("the dynamic stiffness is singular at ω = {omega} rad/s (undamped resonance)")))?;
+        .ok_or_else(|| VbfError::model(format!("the dynamic stiffness is singular at ω = {} rad/s (undamped resonance)", crate::error::show(omega))))?;
     if x.iter().any(|v| !v.re.is_finite() || !v.im.is_finite()) {
-        return Err(VbfError::model(format!("the steady state at ω = {omega} rad/s is not finite")));
+        return Err(VbfError::model(format!("the steady state at ω = {} rad/s is not finite", crate::error::show(omega))));
     }
     Ok(x)
 }

@@ -123,19 +123,23 @@ fn transform_stiffness<'py>(
         return Err(PyValueError::new_err(format!("stiffness {ks:?}, rotation {rs:?} and translation {ts:?} must have the same leading shape")));
     }
     let out = py.detach(|| vbf_core::screw::batch::transform_stiffness(&k, &r, &t)).map_err(value_error)?;
+    if out.iter().any(|x| !x.is_finite()) && k.iter().chain(&r).chain(&t).all(|x| x.is_finite()) {
+        return Err(PyValueError::new_err("the arguments overflow the arithmetic (a value is far outside any physical range)"));
+    }
     to_array(py, out, &[lead, vec![6, 6]].concat())
 }
 
 // ---------------------------------------------------------------- leaf springs
 
-fn torsion_arg(torsion: &str) -> PyResult<vbf_core::spring::Torsion> {
-    torsion.parse().map_err(value_error)
+/// The torsion choice of a free function, named as its argument (not as the design key).
+fn torsion_arg(name: &str, torsion: &str) -> PyResult<vbf_core::spring::Torsion> {
+    torsion.parse().map_err(|_| PyValueError::new_err(format!("{name} = {torsion:?}: must be one of \"saint-venant\", \"polar\"")))
 }
 
 /// A leaf from a free function's arguments, checked under their own names (the design
 /// path names them `springs.leaf.…`).
 fn leaf_arg(length: f64, thickness: f64, width: f64, youngs_modulus: f64, shear_modulus: f64, torsion: &str) -> PyResult<vbf_core::spring::Leaf> {
-    let leaf = vbf_core::spring::Leaf { length, thickness, width, youngs_modulus, shear_modulus, torsion: torsion_arg(torsion)? };
+    let leaf = vbf_core::spring::Leaf { length, thickness, width, youngs_modulus, shear_modulus, torsion: torsion_arg("torsion", torsion)? };
     leaf.validate("").map_err(value_error)?;
     Ok(leaf)
 }
@@ -149,10 +153,19 @@ fn finite_result<const R: usize, const C: usize>(m: nalgebra::SMatrix<f64, R, C>
     }
 }
 
+/// A design's matrix, refused when its values overflow the arithmetic (as `analyze` does).
+fn finite_design_matrix<const R: usize, const C: usize>(m: nalgebra::SMatrix<f64, R, C>) -> PyResult<nalgebra::SMatrix<f64, R, C>> {
+    if m.iter().all(|x| x.is_finite()) {
+        Ok(m)
+    } else {
+        Err(PyValueError::new_err("the design's values overflow the model's arithmetic (a value is far outside any physical range)"))
+    }
+}
+
 #[pyfunction]
 #[pyo3(signature = (thickness, width, method = "saint-venant"))]
 fn torsion_constant(thickness: f64, width: f64, method: &str) -> PyResult<f64> {
-    let j = vbf_core::spring::torsion_constant(thickness, width, torsion_arg(method)?).map_err(value_error)?;
+    let j = vbf_core::spring::torsion_constant(thickness, width, torsion_arg("method", method)?).map_err(value_error)?;
     Ok(finite_result(nalgebra::SMatrix::<f64, 1, 1>::new(j))?[0])
 }
 
@@ -200,8 +213,12 @@ fn number(name: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
     if v.is_instance_of::<PyBool>() {
         return Err(PyTypeError::new_err(format!("{name} = {v}: must be a number, not a bool")));
     }
-    if v.is_instance_of::<PyInt>() || v.is_instance_of::<PyFloat>() {
+    if v.is_instance_of::<PyFloat>() {
         return v.extract::<f64>();
+    }
+    if v.is_instance_of::<PyInt>() {
+        // An integer beyond every float (10**400) would be an OverflowError, unnamed.
+        return v.extract::<f64>().map_err(|_| PyValueError::new_err(format!("{name}: an integer of {} digits, beyond the range of a floating-point number (±1.8e308)", v.str().map(|s| s.to_string().trim_start_matches('-').len()).unwrap_or(0))));
     }
     v.extract::<f64>().map_err(|_| PyTypeError::new_err(format!("{name} = {}: must be a number", v.repr().map(|r| r.to_string()).unwrap_or_default())))
 }
@@ -302,7 +319,7 @@ fn normalize_design<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResu
 /// K of all stacks about the origin (the plain sum when stacks differ).
 #[pyfunction]
 fn stiffness<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    matrix_to_py(py, &full_design(design)?.spring_stiffness().map_err(value_error)?)
+    matrix_to_py(py, &finite_design_matrix(full_design(design)?.spring_stiffness().map_err(value_error)?)?)
 }
 
 #[pyfunction]
@@ -311,19 +328,19 @@ fn stack_stiffness<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResul
     let full = full_design(design)?;
     let stacks = full.stacks().map_err(value_error)?;
     let first = stacks.first().ok_or_else(|| PyValueError::new_err("the design has no spring stack"))?;
-    matrix_to_py(py, &first.stiffness().map_err(value_error)?)
+    matrix_to_py(py, &finite_design_matrix(first.stiffness().map_err(value_error)?)?)
 }
 
 #[pyfunction]
 fn inertia<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let (_, d) = design_values(design)?;
-    matrix_to_py(py, &d.inertia().map_err(value_error)?)
+    matrix_to_py(py, &finite_design_matrix(d.inertia().map_err(value_error)?)?)
 }
 
 #[pyfunction]
 fn drive_wrench<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let (_, d) = design_values(design)?;
-    let w = d.drive_wrench().map_err(value_error)?;
+    let w = finite_design_matrix(d.drive_wrench().map_err(value_error)?)?;
     to_array(py, w.iter().copied().collect(), &[6])
 }
 
