@@ -172,7 +172,7 @@ def test_linear_algebra_never_panics(v: list[float], damping: float, omega: floa
             pass
     r = vbf.rotation_z(0.3)
     # The screw functions refuse NaN and infinity by name, where they had returned NaN;
-    # finite input they take.
+    # finite input they take (unless its result overflows: refused as such, not ±inf).
     for name, values, call in (
         ("translation", v[:3], lambda: vbf.adjoint(r, v[:3])),
         ("stiffness" if not np.isfinite(v[0]) else "translation", [v[0], *v[3:6]], lambda: vbf.transform_stiffness(np.full((6, 6), v[0]), r, v[3:6])),
@@ -180,7 +180,10 @@ def test_linear_algebra_never_panics(v: list[float], damping: float, omega: floa
     ):
         with np.errstate(all="ignore"):
             if np.isfinite(values).all():
-                call()
+                try:
+                    call()
+                except ValueError as e:
+                    assert str(e).startswith("the arguments overflow the arithmetic"), e
             else:
                 with pytest.raises(ValueError, match=f"^{name}: holds NaN or infinity"):
                     call()
