@@ -371,9 +371,9 @@ def test_inputs_a_fuzzer_found_are_errors_that_name_them(tmp_path, capsys):
     huge = 10**400
     with pytest.raises(ValueError, match=r"bowl.mass = 1.000000e\+400: beyond the range of a floating-point number"):
         DEFAULT.replace(**{"bowl.mass": huge})
-    with pytest.raises(ValueError, match="thickness: an integer of 401 digits, beyond the range"):
+    with pytest.raises(ValueError, match=r"thickness = 1.000000e\+400: beyond the range of a floating-point number"):
         vbf.torsion_constant(huge, 0.05)
-    with pytest.raises(ValueError, match="omega: an integer of 401 digits"):
+    with pytest.raises(ValueError, match=r"omega = 1.000000e\+400: beyond the range of a floating-point number"):
         vbf.steady_state(np.eye(1), np.eye(1), [1.0], 0.0, huge)
     big = tmp_path / "big.toml"
     big.write_text(DEFAULT.to_toml().replace("mass = 12.0", "mass = 1" + "0" * 400))
@@ -398,3 +398,11 @@ def test_inputs_a_fuzzer_found_are_errors_that_name_them(tmp_path, capsys):
         vbf.transform_stiffness(np.eye(6) * 1e300, np.eye(3), [1e300, 0.0, 0.0])
     with pytest.raises(ValueError, match=r"the steady state at ω = 1e300 rad/s is not finite"):  # not 300 digits
         vbf.steady_state(np.eye(1), np.eye(1), [1.0], 0.0, 1e300)
+    # Arguments a bare float() or np.asarray had taken (None as NaN, "0.5" as a number).
+    with pytest.raises(TypeError, match="angle: expected real numbers, got Python objects"):
+        vbf.rotation_x(None)
+    with pytest.raises(ValueError, match="angle: holds NaN or infinity"):
+        vbf.rotation_z(math.nan)
+    for bad in (None, "0.5", True):
+        with pytest.raises(TypeError, match=r"^fraction = .*: expected a real number"):
+            vbf.analyze(DEFAULT, fraction=bad)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -496,3 +497,65 @@ def test_feed_map_options_reach_the_curve_beside_the_map(tmp_path, capsys, monke
 def test_a_bad_cycles_option_is_named_as_typed(capsys):
     assert main(["feed", str(PUZZLES), "--cycles", "0"]) == 2
     assert capsys.readouterr().err == "vbf: error: --cycles 0: must be an integer in [1, 1000000]\n"
+
+
+def test_feed_map_where_every_case_runs_away_says_so_without_warnings(tmp_path, monkeypatch):
+    import warnings
+
+    import matplotlib.pyplot as plt
+
+    import vbf.plot_convey
+
+    figures = []
+    close = plt.close
+    monkeypatch.setattr(plt, "close", lambda fig=None: (figures.append(fig), close(fig)))
+    design = vbf.Design.from_toml(PUZZLES).replace(**{"bowl.track_angle_deg": 85})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no "All-NaN slice", no "Invalid vmin or vmax"
+        drawn = vbf.plot_convey.plot_feed_map(design, tmp_path / "runaway.png", axes="throw", resolution=(4, 4), cycles=30,
+                                              curve_points=6, curve_cycles=30)
+    assert not np.isfinite(drawn["map"]["mean_velocity"]).any()
+    assert (tmp_path / "runaway.png").stat().st_size > 0
+    title = figures[0].axes[0].get_title()
+    assert "Every case runs away" in title
+
+
+def test_parts_per_minute_overflow_refused_naming_part_length():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no "overflow encountered in scalar divide"
+        with pytest.raises(ValueError, match=r"^part_length = 1e-320: so short that the parts per minute"):
+            vbf.convey(5e-5, 2e-5, 0.0, 100.0, 3.0, 0.3, 0.25, part_length=1e-320)
+        d = vbf.Design.from_toml(PUZZLES).replace(**{"part.length": 5e-324, "part.gap": 0.0})
+        with pytest.raises(ValueError, match=r"^part\.length = 5e-324: so short that the parts per minute"):
+            vbf.convey_design(d)
+    # A short but representable part still counts finitely.
+    r = vbf.convey(5e-5, 2e-5, 0.0, 100.0, 3.0, 0.3, 0.25, part_length=1e-300)
+    assert math.isfinite(float(r["parts_per_minute"]))
+
+
+def test_feed_cli_with_a_vanishing_part_length_says_why(tmp_path, capsys):
+    text = PUZZLES.read_text()
+    text = re.sub(r"(?m)^length = 0\.02.*$", "length = 5e-324", text)
+    text = re.sub(r"(?m)^gap = .*$", "gap = 0.0", text)
+    path = tmp_path / "tiny.toml"
+    path.write_text(text)
+    assert main(["feed", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "part.length = 5e-324" in err and "-inf" not in err and "overflow encountered" not in err
+
+
+@pytest.mark.parametrize("name", ["initial_phase_deg", "tolerance"])
+@pytest.mark.parametrize("value", ["x", None, True, [1.0, 2.0]])
+def test_convey_scalar_options_named(name, value):
+    with pytest.raises(TypeError, match=rf"^{name} = .*: must be a single number"):
+        vbf.convey(5e-5, 2e-5, 0.0, 100.0, 3.0, 0.3, 0.25, **{name: value})
+
+
+def test_convey_trace_takes_one_case_named():
+    with pytest.raises(TypeError, match=r"^tangential_amplitude = .*must be a single number, not an array of shape \(2,\)"):
+        convey_trace([5e-5, 1e-5], 2e-5, 0.0, 100.0, 3.0, 0.3, 0.25)
+    with pytest.raises(TypeError, match=r"^initial_phase_deg = 'x': must be a single number"):
+        convey_trace(5e-5, 2e-5, 0.0, 100.0, 3.0, 0.3, 0.25, initial_phase_deg="x")
+    assert len(convey_trace(np.array(5e-5), 2e-5, 0.0, 100.0, 3.0, 0.3, 0.25, cycles=2)["time"]) > 0

@@ -316,3 +316,72 @@ def test_a_csv_not_separated_by_commas_says_so(tmp_path, sep: str, by: str, deci
     # A header with commas is the CSV's own, whatever its cells hold.
     path.write_text("frequency_hz,theta_amplitude\n95.0,0.00038\n100.0,0.00050\n")
     assert load_sweep(path).size == 2
+
+
+# ---------------------------------------------------------------- fuzzing review fixes
+
+
+def test_tiny_stds_refused_naming_the_std_column(tmp_path, capsys):
+    import warnings
+
+    data = tmp_path / "tiny.csv"
+    data.write_text("frequency_hz,z_amplitude,z_amplitude_std\n100,1e-5,1e-300\n105,1.2e-5,1e-300\n110,2e-5,1e-300\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy overflow warnings leak
+        with pytest.raises(ValueError, match=r"z_amplitude_std: standard deviations so small the weighted residuals overflow"):
+            vbf.fit(DEFAULT, data, ["drive.damping"])
+        assert main(["fit", str(_PUZZLES), str(data), "--param", "drive.damping"]) == 2
+    err = capsys.readouterr().err
+    assert "z_amplitude_std: standard deviations so small" in err and "infs or NaNs" not in err
+
+
+_PUZZLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "examples" / "designs" / "puzzles.toml"
+
+
+def test_residual_overflow_inside_the_fit_is_named():
+    from vbf.fit import _overflow, _parameter, _residual_function
+
+    sweep = load_sweep({"frequency_hz": [100.0, 110.0], "z_amplitude": [1e-5, 2e-5], "z_amplitude_std": [1e-80, 1e-80]})
+    sweep.values["z_amplitude"][:] = 1e250  # past the up-front check: the residuals overflow
+    fun = _residual_function(DEFAULT, sweep, [_parameter(DEFAULT, "drive.damping")])
+    with pytest.raises(ValueError, match=r"z_amplitude_std: standard deviations so small"):
+        fun(np.array([_parameter(DEFAULT, "drive.damping").variable(float(DEFAULT["drive.damping"]))]))
+    assert isinstance(_overflow(sweep, "z_amplitude"), ValueError)
+
+
+@pytest.mark.parametrize(
+    "kw, exc, pattern",
+    [
+        ({"noise": "x"}, TypeError, r"noise = 'x': must be a finite number"),
+        ({"noise": float("nan")}, ValueError, r"noise = nan"),
+        ({"noise": True}, TypeError, r"noise = True"),
+        ({"phase_noise": "x"}, TypeError, r"phase_noise = 'x'"),
+        ({"seed": -1}, ValueError, r"seed = -1: must be a non-negative integer"),
+        ({"seed": 1.5}, TypeError, r"seed = 1.5: must be a non-negative integer"),
+    ],
+)
+def test_synthesize_sweep_bad_arguments_named(kw, exc, pattern):
+    with pytest.raises(exc, match=pattern):
+        synthesize_sweep(DEFAULT, [100.0], **kw)
+
+
+@pytest.mark.parametrize("f, exc", [("x", TypeError), (None, TypeError), ([True], TypeError), ([0.0], ValueError), ([float("nan")], ValueError)])
+def test_synthesize_sweep_bad_frequencies_named(f, exc):
+    with pytest.raises(exc, match=r"frequency_hz = "):
+        synthesize_sweep(DEFAULT, f)
+
+
+@pytest.mark.parametrize(
+    "kw, exc, pattern",
+    [
+        ({"relative_error_limit": "x"}, TypeError, r"relative_error_limit = 'x': must be a finite number > 0"),
+        ({"relative_error_limit": float("nan")}, ValueError, r"relative_error_limit = nan"),
+        ({"relative_error_limit": 0}, ValueError, r"relative_error_limit = 0"),
+        ({"max_correlation": float("nan")}, ValueError, r"max_correlation = nan: must be a finite number in \(0, 1\]"),
+        ({"max_correlation": None}, TypeError, r"max_correlation = None"),
+    ],
+)
+def test_fit_bad_limits_named(kw, exc, pattern):
+    data = synthesize_sweep(TRUE, SWEEP[:5], noise=0.01, seed=1)
+    with pytest.raises(exc, match=pattern):
+        vbf.fit(DEFAULT, data, ["drive.damping"], **kw)

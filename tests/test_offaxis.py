@@ -492,3 +492,30 @@ def test_tolerance_report_lines_end_without_a_blank() -> None:
     d = DEFAULT.replace(**{"tolerances.radius.normal": 2e-4})
     lines = offaxis.tolerance(d, samples=20, seed=1).report().splitlines()
     assert lines[-1].startswith("  throw number spread ") and all(line == line.rstrip() for line in lines)
+
+
+# ---------------------------------------------------------------- fuzzing review fixes
+
+_ON_FEET = __import__("pathlib").Path(__file__).resolve().parent.parent / "examples" / "designs" / "on-feet.toml"
+
+
+@pytest.mark.parametrize("fraction", [None, "abc", "0.5", True, [0.5]])
+def test_circumference_fraction_named(fraction):
+    with pytest.raises(TypeError, match=r"^fraction = .*: expected a real number"):
+        offaxis.circumference(DEFAULT, 8, fraction)
+
+
+def test_circumference_fraction_numpy_accepted():
+    assert offaxis.circumference(DEFAULT, 8, np.float64(0.5))["dead_spots_deg"] == []
+
+
+@pytest.mark.parametrize("f", [["a"], None, [True], "100", [[1, 2], [3]], [1 + 2j]])
+def test_base_response_frequencies_named(f):
+    with pytest.raises(TypeError, match=r"^frequency_hz = .*: expected a number or an array of numbers \(Hz\)"):
+        offaxis.base_response(vbf.Design.from_toml(_ON_FEET), f)
+
+
+def test_base_response_numeric_frequencies_accepted():
+    d = vbf.Design.from_toml(_ON_FEET)
+    assert offaxis.base_response(d, [100.0, 110])["transmissibility"].shape == (2,)
+    assert offaxis.base_response(d, np.array([100, 110], dtype=object))["transmissibility"].shape == (2,)

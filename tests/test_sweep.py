@@ -1086,3 +1086,99 @@ def test_integers_beyond_int64_are_numbers():
             vbf.sweep(BASE, {"bowl.mass": bad})
         with pytest.raises(TypeError, match=r"^bowl\.mass: expected a numeric array, got Python objects"):
             vbf.grid(BASE, {"bowl.mass": bad})
+
+
+HUGE = "1" + "0" * 400  # a TOML integer beyond float64's range
+
+
+def test_huge_integers_in_a_spec_are_inf_values_or_refused_by_name(tmp_path, capsys):
+    # Axis values beyond float64's range are ±inf: invalid points, as docs/sweeps.md says.
+    spec = tmp_path / "spec.toml"
+    spec.write_text(f'[axes]\n"bowl.mass" = [{HUGE}, -{HUGE}, 12]\n')
+    assert S.load_spec(spec)["axes"]["bowl.mass"].tolist() == [math.inf, -math.inf, 12.0]
+    spec.write_text(f'[axes]\n"bowl.mass" = {HUGE}\n')
+    assert S.load_spec(spec)["axes"]["bowl.mass"].tolist() == [math.inf]
+    # A range's ends, an objective's margin and where-bounds must be finite numbers.
+    for table, message in (
+        (f"{{ start = {HUGE}, stop = 1, num = 3 }}", "axes.bowl.mass.start = 1.000000e+400: beyond float64's range"),
+        (f"{{ start = 1, stop = -{HUGE}, num = 3 }}", "axes.bowl.mass.stop = -1.000000e+400: beyond float64's range"),
+        ("{ start = 1, stop = inf, num = 3 }", "axes.bowl.mass.stop = inf: must be a finite number"),
+        ("{ start = nan, stop = 1, num = 3 }", "axes.bowl.mass.start = nan: must be a finite number"),
+    ):
+        spec.write_text(f'[axes]\n"bowl.mass" = {table}\n')
+        with pytest.raises(ValueError, match=f"^{message}".replace("+", r"\+")):
+            S.load_spec(spec)
+    with pytest.raises(ValueError, match=r"^objective\.margin = 1\.000000e\+400: beyond float64's range, must be a finite number$"):
+        S.parse_objective(spec={"margin": 10**400})
+    with pytest.raises(ValueError, match=r"^objective\.where\.semi_major = -1\.000000e\+400: beyond float64's range"):
+        S.parse_objective(spec={"where": {"semi_major": [-(10**400), 1]}})
+    with pytest.raises(ValueError, match=r"^objective\.where\.semi_major = nan: must be a finite number$"):
+        S.parse_objective(spec={"where": {"semi_major": [math.nan, 1]}})
+    with pytest.raises(ValueError, match=r"^--objective margin = 'nan': must be a finite number$"):
+        S.parse_objective("margin=nan")
+    with pytest.raises(ValueError, match=r"^--objective margin = '1e400': must be a finite number$"):
+        S.parse_objective("margin=1e400")
+    with pytest.raises(ValueError, match=r"^--where semi_major = 'nan': must be a finite number$"):
+        S.parse_objective(where=["semi_major=nan:1"])
+    with pytest.raises(ValueError, match=r"^--where semi_major = ' inf': must be a finite number$"):
+        S.parse_objective(where=["semi_major=0: inf"])
+    # The same through the command line: one line, exit status 2.
+    (tmp_path / "feeder.toml").write_text(BASE.to_toml())
+    spec.write_text(SPEC.replace("margin = 0.1", f"margin = {HUGE}"))
+    assert main(["sweep", str(spec), "-o", str(tmp_path / "out.zarr")]) == 2
+    assert "vbf: error: objective.margin = 1.000000e+400: beyond float64's range" in capsys.readouterr().err
+    spec.write_text(SPEC)
+    assert main(["sweep", str(spec), "-o", str(tmp_path / "out.zarr"), "--objective", f"margin={HUGE}"]) == 2
+    assert "vbf: error: --objective margin = '1000" in capsys.readouterr().err
+
+
+def test_why_invalid_of_no_keys_is_the_design_as_it_is():
+    # No keys replaced: the design as it is (a 0-d sweep), not an IndexError.
+    assert vbf.why_invalid(vbf.Design.default(), {}) is None
+    assert vbf.why_invalid(BASE, MappingProxyType({})) is None
+
+
+def test_a_range_with_more_values_than_memory_is_refused_by_name(monkeypatch):
+    monkeypatch.setattr(S, "_available_memory", lambda: 10_000)
+    assert S._axis_from_spec("bowl.mass", {"start": 1, "stop": 2, "num": 1000}).size == 1000  # 8000 bytes
+    with pytest.raises(ValueError, match=r"^axes\.springs\.leaf\.thickness\.num = 2000: the axis's values need .* GiB in memory, more than"):
+        S._axis_from_spec("springs.leaf.thickness", {"start": 0.001, "stop": 0.004, "num": 2000})
+    with pytest.raises(ValueError, match=r"^axes\.bowl\.mass\.num = 1\.000000e\+30: more values than an axis can hold"):
+        S._axis_from_spec("bowl.mass", {"start": 1, "stop": 2, "num": 10**30})
+    monkeypatch.undo()
+    with pytest.raises(ValueError, match=r"^axes\.bowl\.mass\.num = 1000000000000: the axis's values need"):
+        S._axis_from_spec("bowl.mass", {"start": 0.001, "stop": 0.004, "num": 10**12})  # 7 TiB
+
+
+def test_available_memory_sees_the_address_space_limit(monkeypatch, tmp_path):
+    resource = pytest.importorskip("resource")
+    status = tmp_path / "status"
+    status.write_text("Name:\tpython\nVmPeak:\t 9000000 kB\nVmSize:\t 1000 kB\nVmRSS:\t 500 kB\n")
+    monkeypatch.setattr(resource, "getrlimit", lambda which: (5 * 2**20, resource.RLIM_INFINITY) if which == resource.RLIMIT_AS else (-1, -1))
+    assert S._address_space_headroom(str(status)) == 5 * 2**20 - 1000 * 1024
+    status.write_text("VmSize:\t 9000 kB\n")
+    assert S._address_space_headroom(str(status)) == 0  # already past the limit
+    assert S._address_space_headroom(str(tmp_path / "missing")) is None
+    monkeypatch.setattr(S, "_cgroup_headroom", lambda: None)
+    assert S._available_memory() <= 5 * 2**20  # the smallest headroom wins
+    with pytest.raises(MemoryError, match="more than the 0.0 GiB available"):
+        S._require_memory(2**30, "these", "fewer")
+    monkeypatch.setattr(resource, "getrlimit", lambda which: (resource.RLIM_INFINITY, resource.RLIM_INFINITY))
+    assert S._address_space_headroom(str(status)) is None
+
+
+def test_cli_names_a_bad_chunk_as_the_option(spec, tmp_path, capsys):
+    assert main(["sweep", str(spec), "-o", str(tmp_path / "out.zarr"), "--chunk", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("vbf: error: --chunk 0: must be ≥ 1 point"), err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["feeder.toml", "spec.toml"]
+
+
+def test_a_range_across_float64s_span_has_no_overflow_warning():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        axis = S._axis_from_spec("bowl.mass", {"start": -1.7e308, "stop": 1.7e308, "num": 5})
+        assert axis.tolist() == [-1.7e308, -8.5e307, 0.0, 8.5e307, 1.7e308]
+        assert np.isfinite(S._axis_from_spec("bowl.mass", {"start": -1.79e308, "stop": 1.79e308, "num": 4})).all()
+        r = vbf.sweep(BASE, {"bowl.mass": axis})
+    assert not r["valid"][0]  # a negative mass: an invalid point, not a warning

@@ -529,3 +529,61 @@ def test_cli_tune_keeps_its_report_when_the_file_cannot_be_written(tmp_path, cap
     captured = capsys.readouterr()
     assert "tuned   springs.leaf.thickness = 0.00389957805851 m" in captured.out
     assert captured.err == f"vbf: error: -o {out}: cannot write: Permission denied\n"
+
+
+# ---------------------------------------------------------------- fuzzing review fixes
+
+
+@pytest.mark.parametrize(
+    "kw, which",
+    [({"drive.amplitude": 5e-324}, "stroke"), ({"springs.leaf.thickness": 1e-200}, "working mode")],
+)
+def test_sensitivities_zero_stroke_or_mode_gives_nan_elasticities(kw, which):
+    s = vbf.sensitivities(DEFAULT.replace(**kw), keys=["bowl.mass"])
+    row = s.rows[0]
+    if which == "stroke":
+        assert s.stroke == 0 and math.isnan(row.stroke_elasticity)
+    else:
+        assert s.mode_hz == 0 and math.isnan(row.mode_elasticity)
+    assert f"the {which} is 0" in s.report() and "round-off" in s.report()
+
+
+@pytest.mark.parametrize("bounds", [(0, 1e-310), (-1e-310, 1e-310)])
+def test_tune_subnormal_bounds_named_error_not_math_domain(bounds):
+    with pytest.raises(ValueError) as e:
+        vbf.tune(DEFAULT, "springs.leaf.thickness", bounds=bounds)
+    assert "math domain" not in str(e.value) and "springs.leaf.thickness" in str(e.value)
+
+
+def test_past_handles_zero_and_tiny():
+    from vbf.tune import _past
+
+    assert _past(0.0, 1.0, 3) == 0.0
+    assert _past(-0.0, 1.0, 3) == 0.0
+    assert math.isfinite(_past(5e-324, 1.0, 3))
+
+
+@pytest.mark.parametrize(
+    "counts, exc",
+    [([float("inf")], ValueError), ([float("nan")], ValueError), ([None], TypeError), ([3.5], ValueError), (["4"], TypeError)],
+)
+def test_leaf_table_bad_counts_named(counts, exc):
+    with pytest.raises(exc, match=r"springs\.leaf\.count = .*must be an integer"):
+        vbf.leaf_table(DEFAULT, counts)
+    with pytest.raises(exc, match=r"springs\.count = .*must be an integer"):
+        vbf.leaf_table(DEFAULT, counts, key="springs.count")
+
+
+def test_leaf_table_counts_not_iterable():
+    with pytest.raises(TypeError, match=r"counts = 5: expected an iterable"):
+        vbf.leaf_table(DEFAULT, 5)
+
+
+def test_leaf_table_whole_float_and_numpy_counts():
+    assert [r.count for r in vbf.leaf_table(DEFAULT, [np.int64(4), 5.0]).rows] == [4, 5]
+
+
+@pytest.mark.parametrize("margin, exc", [("x", TypeError), (float("nan"), ValueError), (float("inf"), ValueError), (-1.0, ValueError), (True, TypeError)])
+def test_leaf_table_bad_margin_named(margin, exc):
+    with pytest.raises(exc, match=r"margin = .*must be a finite number > -1"):
+        vbf.leaf_table(DEFAULT, [4], margin=margin)

@@ -138,9 +138,11 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     logged = log.stat().st_size if args.resume and log.exists() else 0  # a fresh run starts the log anew
     try:
         # With --scheduler, _run_spec connects only after checking the spec and the
-        # output: connecting can take its 30 s timeout.
-        plan, summary, objective = _run_spec(spec, out, args.resume, objective, chunk=args.chunk, engine=args.engine,
-                                             progress=sys.stderr.isatty(), scheduler=args.scheduler)
+        # output: connecting can take its 30 s timeout. A bad --chunk is named as typed
+        # (the spec's own chunk is checked by load_spec).
+        with _options(**({"chunk": "--chunk"} if args.chunk is not None else {})):
+            plan, summary, objective = _run_spec(spec, out, args.resume, objective, chunk=args.chunk, engine=args.engine,
+                                                 progress=sys.stderr.isatty(), scheduler=args.scheduler)
     except KeyboardInterrupt:
         # The writer has removed what cannot be resumed: a Zarr store is kept only when
         # it holds finished chunks.
@@ -535,6 +537,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     except (ValueError, TypeError, UsageError, OSError) as e:
         print(f"vbf: error: {e}", file=sys.stderr)
+        return 2
+    except OverflowError as e:  # a number in a file or an option past every float (10**400), where no check named it
+        print(f"vbf: error: a number beyond the range of a floating-point number (±1.8e308): {e}", file=sys.stderr)
+        return 2
+    except MemoryError:
+        print("vbf: error: out of memory (ask for fewer points, samples or frequencies)", file=sys.stderr)
         return 2
     except ImportError as e:
         module = (e.name or "").split(".")[0]

@@ -57,6 +57,18 @@ def _floats(name: str, value: ArrayLike) -> NDArray[np.float64]:
         raise TypeError(f"{name}: must be a number or an array of numbers, got {value!r:.60}") from None
 
 
+def _scalar(name: str, value: Any) -> float:
+    """One real number (a Python or numpy number, or a 0-d array of one), named in the
+    error (bools, strings and None refused); the core checks its range."""
+    value = _python_value(value)
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value.item()
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        shape = f" of shape {np.shape(value)}" if isinstance(value, (list, tuple, np.ndarray)) else ""
+        raise TypeError(f"{name} = {value!r:.60}: must be a single number{', not an array' + shape if shape else ''}")
+    return float(value)
+
+
 def regime_names(code: ArrayLike, period: ArrayLike) -> NDArray[np.str_]:
     """The regime names from the core's codes and periods (``"hop-period-3"``)."""
     code = np.asarray(code)
@@ -67,6 +79,10 @@ def regime_names(code: ArrayLike, period: ArrayLike) -> NDArray[np.str_]:
         names = names.copy()
         names[sub] = [f"hop-period-{k}" for k in period[sub]]
     return names
+
+
+class _PartLengthError(ValueError):
+    """A part length so short the parts per minute overflow."""
 
 
 def convey(
@@ -137,11 +153,21 @@ def convey(
         if np.any(bad):
             raise ValueError(f"gap = {_show(gp[bad].flat[0])}: must be finite and ≥ 0")
     flat = [np.ascontiguousarray(a.ravel(), dtype=np.float64) for a in arrays]
-    raw = _core.convey_batch(*flat[:8], cycles, float(initial_phase_deg), max_period, float(tolerance))
+    raw = _core.convey_batch(*flat[:8], cycles, _scalar("initial_phase_deg", initial_phase_deg), max_period, _scalar("tolerance", tolerance))
     out: dict[str, NDArray[Any]] = {k: v.reshape(shape) for k, v in raw.items() if k != "regime_code"}
     out["regime"] = regime_names(raw["regime_code"], raw["period"]).reshape(shape)
     if part_length is not None:
-        out["parts_per_minute"] = 60.0 * out["mean_velocity"] / (arrays[8] + arrays[9])
+        with np.errstate(over="ignore"):
+            ppm = 60.0 * out["mean_velocity"] / (arrays[8] + arrays[9])
+        bad = ~np.isfinite(ppm) & np.isfinite(out["mean_velocity"])
+        if np.any(bad):
+            # A part a few hundred metres' worth of round-off long (5e-324 m): the count overflows.
+            i = np.flatnonzero(bad.ravel())[0]
+            raise _PartLengthError(
+                f"part_length = {_show(arrays[8].ravel()[i])}: so short that the parts per minute, 60·v/(part_length + gap) "
+                f"with v = {_show(out['mean_velocity'].ravel()[i])} m/s, overflow; give the part's length in m"
+            )
+        out["parts_per_minute"] = ppm
     order = ["mean_velocity", "parts_per_minute", "regime", "period", "slide_fraction", "backward_fraction", "flight_fraction"]
     return {k: out[k] for k in order if k in out} | {k: v for k, v in out.items() if k not in order}
 
@@ -167,8 +193,8 @@ def convey_trace(
     ``impact_velocity`` (normal velocity just before a landing, else 0): one row at the
     start, at every event and at every cycle boundary.
     """
-    args = [float(_floats(n, v)) for n, v in zip(_ARGS, (tangential_amplitude, normal_amplitude, phase_deg, frequency_hz, track_angle_deg, mu_static, mu_kinetic, restitution))]
-    return _core.convey_trace(*args, cycles, float(initial_phase_deg))
+    args = [_scalar(n, _floats(n, v)) for n, v in zip(_ARGS, (tangential_amplitude, normal_amplitude, phase_deg, frequency_hz, track_angle_deg, mu_static, mu_kinetic, restitution))]
+    return _core.convey_trace(*args, cycles, _scalar("initial_phase_deg", initial_phase_deg))
 
 
 def track_motion(design: Any) -> dict[str, float]:
@@ -259,6 +285,8 @@ def convey_design(design: Any, *, cycles: int = 1000, initial_phase_deg: float =
             cycles=cycles,
             initial_phase_deg=initial_phase_deg,
         )
+    except _PartLengthError as e:
+        raise ValueError(f"part.length = {_show(part['length'])}: {str(e).split(': ', 1)[1]}") from None
     except ValueError as e:
         # The design's own values are checked already: what the core can still refuse is
         # the track motion they make (a peak acceleration beyond 1e6 g), in the names of

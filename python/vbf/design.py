@@ -113,8 +113,11 @@ _FLOAT_MAX = sys.float_info.max
 
 
 def _show_int(value: int) -> str:
-    """An integer as a person reads it: 10**400 as "1e+400", not its 401 digits."""
-    digits = str(abs(value))
+    """An integer as a person reads it: 10**400 as "1.000000e+400", not its 401 digits."""
+    try:
+        digits = str(abs(value))
+    except ValueError:  # beyond Python's limit on converting integers to text (4300 digits)
+        return f"{'-' if value < 0 else ''}an integer of about 10**{int(value.bit_length() * math.log10(2))}"
     if len(digits) <= 20:
         return str(value)
     return f"{'-' if value < 0 else ''}{digits[0]}.{digits[1:7]}e+{len(digits) - 1}"

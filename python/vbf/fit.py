@@ -31,7 +31,7 @@ import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Optional, Sequence, Union
+from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -223,6 +223,33 @@ def save_sweep(data: Union[Sweep, Mapping[str, ArrayLike]], path: Union[str, Pat
             writer.writerow([repr(float(v[i])) for v in table.values()])
 
 
+def _number(name: str, value: Any, what: str, ok: Callable[[float], bool]) -> float:
+    """A finite real argument satisfying ``ok``, named in the error (bools refused)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} = {value!r}: must be a finite number {what}")
+    x = float(value)
+    if not (math.isfinite(x) and ok(x)):
+        raise ValueError(f"{name} = {value!r}: must be a finite number {what}")
+    return x
+
+
+def _frequencies(frequency_hz: Any) -> NDArray[np.float64]:
+    """Frequencies (Hz) as a 1-d float array, each finite and > 0, named in the error."""
+    if isinstance(frequency_hz, (str, bytes)):
+        raise TypeError(f"frequency_hz = {frequency_hz!r}: expected a number or a sequence of numbers (Hz)")
+    try:
+        a = np.asarray(frequency_hz)
+    except (TypeError, ValueError):
+        raise TypeError(f"frequency_hz = {frequency_hz!r}: expected a number or a sequence of numbers (Hz)") from None
+    if a.dtype == np.bool_ or not (np.issubdtype(a.dtype, np.integer) or np.issubdtype(a.dtype, np.floating)):
+        raise TypeError(f"frequency_hz = {frequency_hz!r}: expected a number or a sequence of numbers (Hz)")
+    f = a.astype(np.float64).reshape(-1)
+    bad = ~(np.isfinite(f) & (f > 0))
+    if np.any(bad):
+        raise ValueError(f"frequency_hz = {float(f[np.argmax(bad)])!r}: frequencies must be finite and > 0 (Hz)")
+    return f
+
+
 def synthesize_sweep(
     design: Design,
     frequency_hz: ArrayLike,
@@ -246,12 +273,15 @@ def synthesize_sweep(
     """
     if not isinstance(design, Design):
         raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
-    f = np.asarray(frequency_hz, dtype=np.float64).reshape(-1)
-    if not (math.isfinite(noise) and noise >= 0):
-        raise ValueError(f"noise = {noise!r}: must be ≥ 0 (relative)")
-    phase_noise = noise if phase_noise is None else phase_noise
-    if not (math.isfinite(phase_noise) and phase_noise >= 0):
-        raise ValueError(f"phase_noise = {phase_noise!r}: must be ≥ 0 rad")
+    f = _frequencies(frequency_hz)
+    noise = _number("noise", noise, "≥ 0 (relative)", lambda x: x >= 0)
+    phase_noise = noise if phase_noise is None else _number("phase_noise", phase_noise, "≥ 0 rad", lambda x: x >= 0)
+    if seed is not None and (isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer))):
+        raise TypeError(f"seed = {seed!r}: must be a non-negative integer or None")
+    if seed is not None and seed < 0:
+        raise ValueError(f"seed = {seed!r}: must be a non-negative integer or None")
+    if isinstance(columns, str):
+        columns = [columns]
     for c in columns:
         if c not in DATA_COLUMNS:
             raise ValueError(f"unknown column {c!r}; expected any of {', '.join(DATA_COLUMNS)}")
@@ -516,6 +546,34 @@ def _counted(n: int, one: str, many: str | None = None) -> str:
     return f"{n} {one if n == 1 else many or one + 's'}"
 
 
+class _ResidualOverflow(ValueError):
+    """Weighted residuals too large for floating point: the stds are too small."""
+
+
+#: The largest |value| / std (a phase: π / std) a fit takes: beyond it the weighted
+#: residuals and their Jacobian overflow (JᵀJ ~ (value / std)² per row).
+_WEIGHT_LIMIT = 1e100
+
+
+def _overflow(sweep: Sweep, c: str) -> _ResidualOverflow:
+    sd = sweep.stds[c]
+    return _ResidualOverflow(
+        f"{sweep.source}: {c}_std: standard deviations so small the weighted residuals overflow "
+        f"(the smallest {float(np.min(sd)):.3g} {DATA_COLUMNS[c]}, against values of {float(np.max(np.abs(sweep.values[c]))):.3g}); "
+        f"give standard deviations in {DATA_COLUMNS[c]}, or leave out {c}_std"
+    )
+
+
+def _check_weights(sweep: Sweep) -> None:
+    """Refuses stds so small against their values that the fit would overflow."""
+    for c, sd in sweep.stds.items():
+        scale = math.pi if c == "phase_difference" else np.abs(sweep.values[c])
+        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+            ratio = np.asarray(scale / sd)
+        if not np.all(ratio <= _WEIGHT_LIMIT):
+            raise _overflow(sweep, c)
+
+
 def _residual_function(design: Design, sweep: Sweep, params: Sequence[_Parameter]):  # type: ignore[no-untyped-def]
     f = sweep.frequency_hz
     # Without stds an amplitude's residual is log(model / data), its relative error to
@@ -534,7 +592,14 @@ def _residual_function(design: Design, sweep: Sweep, params: Sequence[_Parameter
             diff = model[c] - v
             if c == "phase_difference":
                 diff = _wrap(diff)
-            parts.append(diff / sweep.stds[c] if c in sweep.stds else diff)
+            if c in sweep.stds:
+                with np.errstate(over="ignore", invalid="ignore"):
+                    weighted = diff / sweep.stds[c]
+                if not np.all(np.isfinite(weighted)) and np.all(np.isfinite(diff)):
+                    raise _overflow(sweep, c)
+                parts.append(weighted)
+            else:
+                parts.append(diff)
         return np.concatenate(parts)
 
     return residuals
@@ -694,6 +759,8 @@ def fit(
         raise ImportError("scipy is needed for vbf.fit: pip install 'vbf[fit]'", name="scipy") from e
     if not isinstance(design, Design):
         raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
+    relative_error_limit = _number("relative_error_limit", relative_error_limit, "> 0", lambda x: x > 0)
+    max_correlation = _number("max_correlation", max_correlation, "in (0, 1]", lambda x: 0 < x <= 1)
     if isinstance(parameters, str):
         parameters = [parameters]
     parameters = tuple(parameters)
@@ -705,6 +772,7 @@ def fit(
     params = [_parameter(design, k) for k in parameters]
     sweep = load_sweep(data)
     weighted = all(c in sweep.stds for c in sweep.columns)
+    _check_weights(sweep)
     m = sweep.size
     if m < len(params) or (m == len(params) and not weighted):
         need = "more than" if not weighted else "at least"
@@ -729,18 +797,21 @@ def fit(
         fun = _residual_function(base, sweep, free)
         u0 = np.array([p.variable(p.start) for p in free])
         try:
-            res = least_squares(
-                fun,
-                u0,
-                jac="3-point",
-                bounds=(np.array([p.lower for p in free]), np.array([p.upper for p in free])),
-                x_scale="jac",
-                method="trf",
-                ftol=1e-12,
-                xtol=1e-12,
-                gtol=1e-12,
-                max_nfev=200 * (len(free) + 1),
-            )
+            with np.errstate(all="ignore"):  # the solver's trial steps: no numpy warnings leak
+                res = least_squares(
+                    fun,
+                    u0,
+                    jac="3-point",
+                    bounds=(np.array([p.lower for p in free]), np.array([p.upper for p in free])),
+                    x_scale="jac",
+                    method="trf",
+                    ftol=1e-12,
+                    xtol=1e-12,
+                    gtol=1e-12,
+                    max_nfev=200 * (len(free) + 1),
+                )
+        except _ResidualOverflow:
+            raise
         except ValueError as e:
             raise ValueError(f"the fit failed: {e}") from None
         nfev += int(res.nfev) + 2 * len(free) * int(res.njev or 0)
@@ -753,7 +824,8 @@ def fit(
         # The profiles, unless the data are the model's to round-off (residuals of
         # 1e-8 and less: no noise, and error bars that are round-off themselves).
         if not reasons and (weighted or chi2 > 1e-16 * dof):
-            reasons, spent = _profile(free, fun, u, se, chi2, s2)
+            with np.errstate(all="ignore"):
+                reasons, spent = _profile(free, fun, u, se, chi2, s2)
             nfev += spent
         if not reasons:
             break

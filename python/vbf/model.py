@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .design import Design, _python_value
+from .design import Design, _python_value, _show_int
 from .screw import _eps, _f64
 
 __all__ = [
@@ -50,7 +50,7 @@ def _real(name: str, value: Any) -> float:
     try:
         return float(value)
     except OverflowError:  # an int beyond every float (10**400)
-        raise ValueError(f"{name}: an integer of {len(str(abs(int(value))))} digits, beyond the range of a floating-point number (±1.8e308)") from None
+        raise ValueError(f"{name} = {_show_int(int(value))}: beyond the range of a floating-point number (±1.8e308)") from None
 
 
 def _points(points: Any) -> int:
@@ -414,4 +414,4 @@ def analyze(design: Design | None = None, *, points: int = 72, fraction: float =
     True
     """
     design = Design.default() if design is None else design
-    return Analysis(design, _core.analyze(_design(design), _points(points), float(fraction)))
+    return Analysis(design, _core.analyze(_design(design), _points(points), _real("fraction", fraction)))

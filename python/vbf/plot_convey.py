@@ -122,7 +122,11 @@ def plot_feed_map(design: Design, path: Union[str, Path], *, axes: str = "drive"
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(13, 5.2), gridspec_kw={"width_ratios": [1.25, 1]})
 
     v = m["mean_velocity"] * 1e3
-    vmax = float(np.nanpercentile(np.abs(v), 98)) or 1.0
+    # Every case a runaway leaves no finite velocity: a unit scale, and the title says so.
+    all_runaway = not np.any(np.isfinite(v))
+    vmax = float(np.percentile(np.abs(v[np.isfinite(v)]), 98)) if not all_runaway else 1.0
+    if not (math.isfinite(vmax) and vmax > 0):
+        vmax = 1.0
     norm = SymLogNorm(linthresh=max(vmax / 100, 1e-3), vmin=-vmax, vmax=vmax, base=10)
     X, Y = np.meshgrid(m["x"], m["y"])
     pc = ax1.pcolormesh(X, Y, v, cmap="RdBu_r", norm=norm, shading="nearest")
@@ -134,7 +138,7 @@ def plot_feed_map(design: Design, path: Union[str, Path], *, axes: str = "drive"
     # Label each regime once, at the middle of its largest region.
     for c, label in enumerate(_REGIME_LABELS):
         iy, ix = np.nonzero(m["regime_code"] == c)
-        if len(ix) > 3:
+        if len(ix) > 3 and not all_runaway:  # (all runaway: said once, below)
             ax1.text(np.median(m["x"][ix]), np.median(m["y"][iy]), label, ha="center", va="center", fontsize=8,
                      bbox={"boxstyle": "round,pad=0.2", "fc": "white", "alpha": 0.7, "lw": 0})
     if axes == "drive":
@@ -153,7 +157,12 @@ def plot_feed_map(design: Design, path: Union[str, Path], *, axes: str = "drive"
         ax1.set_ylim(m["y"][0], m["y"][-1])
     ax1.set_xlabel(m["labels"][0])
     ax1.set_ylabel(m["labels"][1])
-    ax1.set_title("Feed velocity and regimes (black lines: regime boundaries, dashed: zero feed)", fontsize=9)
+    if all_runaway:
+        ax1.set_title("Every case runs away (no steady state): no feed velocity to map", fontsize=9)
+        ax1.text(0.5, 0.5, "every case runs away\n(no steady state)", transform=ax1.transAxes, ha="center", va="center", fontsize=11,
+                 bbox={"boxstyle": "round,pad=0.3", "fc": "white", "alpha": 0.8, "lw": 0})
+    else:
+        ax1.set_title("Feed velocity and regimes (black lines: regime boundaries, dashed: zero feed)", fontsize=9)
     ax1.legend(fontsize=8, loc="upper left")
 
     sv = sweep["mean_velocity"] * 1e3
@@ -169,7 +178,8 @@ def plot_feed_map(design: Design, path: Union[str, Path], *, axes: str = "drive"
     # The two puzzles: where the parts move down the track, and where more drive gives
     # less feed (falling by more than 0.2 % of the largest feed from one point to the next).
     edges = np.concatenate([[amp[0]], 0.5 * (amp[1:] + amp[:-1]), [amp[-1]]])
-    falling = np.concatenate([np.diff(sv) < -0.002 * max(np.max(np.abs(sv)), 1e-9), [False]]) & (sv > 0)
+    finite_sv = np.abs(sv[np.isfinite(sv)])
+    falling = np.concatenate([np.diff(sv) < -0.002 * max(float(np.max(finite_sv)) if finite_sv.size else 0.0, 1e-9), [False]]) & (sv > 0)
     for mask, colour, label in ((sv < 0, "tab:blue", "parts move down the track"), (falling, "gold", "more drive, less feed")):
         first = True
         for i in np.nonzero(mask)[0]:
@@ -178,7 +188,8 @@ def plot_feed_map(design: Design, path: Union[str, Path], *, axes: str = "drive"
     ax2.axvline(a0, color="k", ls=":", lw=1, label=f"design amplitude {a0:g} N")
     ax2.set_xlabel("drive amplitude, N" + (" m" if design["drive.pitch"] == "inf" else ""))
     ax2.set_ylabel("feed velocity, mm/s")
-    ax2.set_title(f"Feed velocity at the design's {float(design['drive.frequency_hz']):g} Hz", fontsize=9)
+    ax2.set_title(f"Feed velocity at the design's {float(design['drive.frequency_hz']):g} Hz"
+                  + (": every amplitude runs away" if finite_sv.size == 0 else ""), fontsize=9)
     handles = [Patch(color=colours[c], label=_REGIME_LABELS[c]) for c in range(len(colours)) if np.any(scode == c)]
     ax2.legend(handles=[*handles, *ax2.get_legend_handles_labels()[0]], fontsize=8, loc="upper left")
     ax2.grid(True, alpha=0.3)

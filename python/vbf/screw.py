@@ -72,7 +72,7 @@ def rotation_x(angle: ArrayLike) -> NDArray[np.float64]:
     >>> rotation_x(np.pi / 2).round(12).tolist()
     [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]
     """
-    a = np.asarray(angle, dtype=np.float64)
+    a = _f64(angle, "angle")
     c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
     return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1), np.stack([z, s, c], -1)], -2)
 
@@ -83,7 +83,7 @@ def rotation_z(angle: ArrayLike) -> NDArray[np.float64]:
     >>> rotation_z(np.pi / 2).round(12).tolist()
     [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
     """
-    a = np.asarray(angle, dtype=np.float64)
+    a = _f64(angle, "angle")
     c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
     return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
 

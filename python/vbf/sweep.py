@@ -44,7 +44,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .design import KEYS, Design, _did_you_mean, _show
+from .design import KEYS, Design, _did_you_mean, _show, _show_int
 
 __all__ = ["OUTPUTS", "PARAMETERS", "grid", "sweep", "why_invalid"]
 
@@ -228,8 +228,30 @@ def _available_memory() -> int | None:
             system = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
         except (ValueError, OSError, AttributeError):
             pass
-    limits = [x for x in (system, _cgroup_headroom()) if x is not None]
+    limits = [x for x in (system, _cgroup_headroom(), _address_space_headroom()) if x is not None]
     return min(limits) if limits else None
+
+
+def _address_space_headroom(status: str = "/proc/self/status") -> int | None:
+    """Bytes of address space left under the process's limit (``ulimit -v``,
+    RLIMIT_AS) beyond its current virtual size (VmSize); None without a limit or where
+    either cannot be read."""
+    try:
+        import resource
+
+        limit = resource.getrlimit(resource.RLIMIT_AS)[0]
+    except (ImportError, OSError, ValueError, AttributeError):
+        return None
+    if limit == resource.RLIM_INFINITY or limit < 0:
+        return None
+    try:
+        with open(status, encoding="ascii") as f:
+            for line in f:
+                if line.startswith("VmSize:"):
+                    return max(limit - int(line.split()[1]) * 1024, 0)
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
 
 
 def _cgroup_headroom(proc: str = "/proc/self/cgroup", root: str = "/sys/fs/cgroup") -> int | None:
@@ -1243,7 +1265,7 @@ def why_invalid(design: Design, point: Mapping[str, float]) -> str | None:
         Design({**base, **point})
     except ValueError as e:
         return str(e)
-    if sweep(design, {k: [v] for k, v in point.items()}, outputs=[])["valid"][0]:
+    if np.ravel(sweep(design, {k: [v] for k, v in point.items()}, outputs=[])["valid"])[0]:  # 0-d for no keys
         return None
     return "every value is in range, but its outputs are not all finite numbers"
 
@@ -1255,9 +1277,14 @@ def _as_typed(values: NDArray[np.float64]) -> NDArray[np.float64]:
     """Each value rounded to 15 significant digits: the numbers a person means by
     ``{start = 0.003, stop = 0.005, num = 5}``. numpy's steps are a unit in the last
     place off them (0.0045000000000000005), and at a bound (a spacing of 0.0045 must be
-    ≥ the thickness) that rounding alone would make a point invalid."""
+    ≥ the thickness) that rounding alone would make a point invalid. (A Python loop:
+    ~0.6 µs a value, seconds only for axes of millions of values.)"""
     return np.array([float(f"{x:.15g}") for x in values], dtype=np.float64)
 
+
+#: The most values a range axis may ask for (an axis longer than numpy's index range
+#: could not be made; memory refuses far fewer first).
+_MAX_AXIS = 2**62 // 8
 
 #: The keys of an axis given as a range, ``{start = …, stop = …, num = …[, log = true]}``.
 _RANGE_KEYS = frozenset({"start", "stop", "num", "log"})
@@ -1278,18 +1305,33 @@ def _axis_from_spec(key: str, value: Any) -> NDArray[np.float64]:
             raise ValueError(f"axes.{key}.num = {num}: empty axis (must be ≥ 1)")
         if not isinstance(value.get("log", False), bool):
             raise TypeError(f"axes.{key}.log = {value['log']!r}: must be true or false")
-        if value.get("log", False):
-            if not (start > 0 and stop > 0):
-                raise ValueError(f"axes.{key}: a log axis needs start and stop > 0")
-            return _as_typed(np.geomspace(start, stop, num))
-        return _as_typed(np.linspace(start, stop, num))
+        start, stop = _number(f"axes.{key}.start", start), _number(f"axes.{key}.stop", stop)
+        # 8 bytes a value, before numpy is asked for them (10**12 values would be 7 TiB).
+        if num > _MAX_AXIS:
+            raise ValueError(f"axes.{key}.num = {_show_int(num)}: more values than an axis can hold (at most {_MAX_AXIS})")
+        try:
+            _require_memory(8 * num, f"axes.{key}.num = {num}: the axis's values", "give fewer values (a smaller num)")
+        except MemoryError as e:
+            raise ValueError(str(e)) from None
+        with np.errstate(all="ignore"):  # a range across float64's span overflows its step
+            if value.get("log", False):
+                if not (start > 0 and stop > 0):
+                    raise ValueError(f"axes.{key}: a log axis needs start and stop > 0")
+                values = np.geomspace(start, stop, num)
+            else:
+                values = np.linspace(start, stop, num)
+                if not np.isfinite(values).all():  # stop - start beyond float64's range
+                    t = np.linspace(0.0, 1.0, num)
+                    values = start * (1.0 - t) + stop * t
+            return _as_typed(values)
     if isinstance(value, (list, tuple)):
         for x in value:
             if isinstance(x, bool) or not isinstance(x, (int, float)):
                 raise TypeError(f"axes.{key}: {x!r} is not a number")
-        return np.asarray(value, dtype=np.float64)
+        # An integer beyond float64's range is ±inf there: an invalid point (docs/sweeps.md).
+        return _float_objects(np.array(value, dtype=object).reshape(-1))
     if isinstance(value, (int, float)) and not isinstance(value, bool):
-        return np.asarray([value], dtype=np.float64)
+        return _float_objects(np.array([value], dtype=object))
     raise TypeError(f"axes.{key}: expected a list of numbers or a {{start, stop, num}} table, got {value!r}")
 
 
@@ -1348,12 +1390,19 @@ def parse_objective(text: str | None = None, where: Sequence[str] = (), top: int
 
 
 def _number(name: str, x: Any) -> float:
+    """``x`` as a finite float: TypeError unless a number (or, typed on the command
+    line, a number's text), ValueError when infinite, NaN or beyond float64's range."""
     if isinstance(x, bool):
         raise TypeError(f"{name} = {x!r}: must be a number")
     try:
-        return float(x)
+        value = float(x)
+    except OverflowError:  # an integer beyond float64's range (10**400)
+        raise ValueError(f"{name} = {_show_int(x) if isinstance(x, int) else repr(x)}: beyond float64's range, must be a finite number") from None
     except (TypeError, ValueError):
         raise TypeError(f"{name} = {x!r}: must be a number") from None
+    if not math.isfinite(value):
+        raise ValueError(f"{name} = {x!r}: must be a finite number")
+    return value
 
 
 def load_spec(path: Union[str, os.PathLike[str]]) -> dict[str, Any]:

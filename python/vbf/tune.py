@@ -31,6 +31,8 @@ import warnings
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Optional, Sequence, Union
 
+import numpy as np
+
 from .design import KEYS, Design, _did_you_mean
 from .model import analyze
 
@@ -402,7 +404,11 @@ def _edge(evaluate: _Evaluator, good: float, bad: float, reason: str) -> tuple[O
 
 def _past(x: float, good: float, digits: int) -> float:
     """``x`` rounded to ``digits`` significant digits away from ``good``."""
+    if not abs(x) > 0 or not math.isfinite(x):
+        return float(x)  # 0 (or a subnormal's round-off) has no digits to round
     step = 10.0 ** (math.floor(math.log10(abs(x))) - digits + 1)
+    if step == 0 or not math.isfinite(step):
+        return float(x)
     n = math.ceil(x / step) if x > good else math.floor(x / step)
     return float(f"{n * step:.{digits}g}")
 
@@ -1019,14 +1025,24 @@ def leaf_table(design: Design, counts: Optional[Iterable[int]] = None, *, margin
     info = _check_key(design, key, "tabulated")
     if info["kind"] != "count":
         raise ValueError(f"{key} is not a count key (springs.leaf.count or springs.count)")
+    if margin is not None:
+        if isinstance(margin, bool) or not isinstance(margin, (int, float, np.integer, np.floating)):
+            raise TypeError(f"margin = {margin!r}: must be a finite number > -1 (f_mode / f_drive - 1) or None")
+        if not math.isfinite(margin) or margin <= -1.0:
+            raise ValueError(f"margin = {margin!r}: must be a finite number > -1 (f_mode / f_drive - 1) or None")
+        margin = float(margin)
     current = int(design[key])
     if counts is None:
         lo = int(info.get("minimum", 1))
         counts = range(lo, max(2 * current, current + 4) + 1)
+    elif isinstance(counts, (str, bytes)) or not isinstance(counts, Iterable):
+        raise TypeError(f"counts = {counts!r}: expected an iterable of integers (values of {key})")
     rows, invalid = [], []
     for n in counts:
-        if isinstance(n, bool) or int(n) != n:
-            raise ValueError(f"{key} = {n!r}: must be an integer")
+        if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, float, np.integer, np.floating)):
+            raise TypeError(f"{key} = {n!r}: must be an integer (a whole number of {'leaves' if 'leaf' in key else 'springs'})")
+        if not math.isfinite(n) or int(n) != n:
+            raise ValueError(f"{key} = {n!r}: must be an integer (a whole number of {'leaves' if 'leaf' in key else 'springs'})")
         try:
             s = _state(design.replace(**{key: int(n)}), n)
         except ValueError as e:
@@ -1044,7 +1060,8 @@ class Sensitivity:
     """Derivatives of the working-mode frequency (Hz) and of the stroke (m) with
     respect to one key, per unit of the key (for a count: per whole step), with
     Richardson error estimates, and the elasticities (x/f)·df/dx (dimensionless: the
-    % change for a 1 % change of the key; NaN when the key's value is 0)."""
+    % change for a 1 % change of the key; NaN when the key's value is 0, or the
+    working mode or the stroke is 0 to round-off)."""
 
     key: str
     value: float
@@ -1093,6 +1110,10 @@ class Sensitivities:
         lines.append("")
         lines.append("  d f_mode/dx in Hz and d stroke/dx in m per unit of the key (per whole step for counts);")
         lines.append("  the stroke is 2 × the semi-major axis of the track ellipse at the drive frequency.")
+        if self.mode_hz == 0:
+            lines.append("  the working mode is 0 Hz to round-off: its elasticities are undefined (—)")
+        if self.stroke == 0:
+            lines.append("  the stroke is 0 to round-off: its elasticities are undefined (—)")
         for key, why in self.skipped:
             lines.append(f"  {key}: skipped ({why})")
         return "\n".join(lines)
@@ -1249,8 +1270,10 @@ def sensitivities(design: Design, *, sort: str = "frequency", mains: Optional[fl
                     chosen.append((dnn, max(enn, abs(dnn - dn))))
             derivs, errors = (chosen[0][0], chosen[1][0]), (chosen[0][1], chosen[1][1])
             method = "Richardson central" if sided == 0 else f"Richardson one-sided ({'+' if sided > 0 else '-'})"
-        e_f = x / base.mode_hz * derivs[0] if x != 0 else math.nan
-        e_s = x / base.stroke * derivs[1] if x != 0 else math.nan
+        # NaN where the key's value, or the working mode or stroke itself, is 0 (to
+        # round-off: a drive amplitude of 5e-324 gives a stroke of 0); the report says so.
+        e_f = x / base.mode_hz * derivs[0] if x != 0 and base.mode_hz != 0 else math.nan
+        e_s = x / base.stroke * derivs[1] if x != 0 and base.stroke != 0 else math.nan
         rows.append(Sensitivity(key, x, _unit(key), derivs[0], errors[0], derivs[1], errors[1], e_f, e_s, method))
 
     def order(r: Sensitivity) -> tuple[float, float]:
