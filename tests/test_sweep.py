@@ -1112,16 +1112,15 @@ def test_huge_integers_in_a_spec_are_inf_values_or_refused_by_name(tmp_path, cap
         S.parse_objective(spec={"margin": 10**400})
     with pytest.raises(ValueError, match=r"^objective\.where\.semi_major = -1\.000000e\+400: beyond float64's range"):
         S.parse_objective(spec={"where": {"semi_major": [-(10**400), 1]}})
-    with pytest.raises(ValueError, match=r"^objective\.where\.semi_major = nan: must be a finite number$"):
+    with pytest.raises(ValueError, match=r"^objective\.where\.semi_major = nan: must be a finite number or ±inf$"):
         S.parse_objective(spec={"where": {"semi_major": [math.nan, 1]}})
     with pytest.raises(ValueError, match=r"^--objective margin = 'nan': must be a finite number$"):
         S.parse_objective("margin=nan")
     with pytest.raises(ValueError, match=r"^--objective margin = '1e400': must be a finite number$"):
         S.parse_objective("margin=1e400")
-    with pytest.raises(ValueError, match=r"^--where semi_major = 'nan': must be a finite number$"):
+    with pytest.raises(ValueError, match=r"^--where semi_major = 'nan': must be a finite number or ±inf$"):
         S.parse_objective(where=["semi_major=nan:1"])
-    with pytest.raises(ValueError, match=r"^--where semi_major = ' inf': must be a finite number$"):
-        S.parse_objective(where=["semi_major=0: inf"])
+    assert S.parse_objective(where=["throw_number=1:inf"]) is not None  # an open end: Γ ≥ 1
     # The same through the command line: one line, exit status 2.
     (tmp_path / "feeder.toml").write_text(BASE.to_toml())
     spec.write_text(SPEC.replace("margin = 0.1", f"margin = {HUGE}"))

@@ -1371,13 +1371,13 @@ def parse_objective(text: str | None = None, where: Sequence[str] = (), top: int
     for name, bounds in spec_where.items():
         if not isinstance(bounds, (list, tuple)) or len(bounds) != 2:
             raise ValueError(f"objective.where.{name}: expected [low, high]")
-        ranges[name] = (_number(f"objective.where.{name}", bounds[0]), _number(f"objective.where.{name}", bounds[1]))
+        ranges[name] = (_number(f"objective.where.{name}", bounds[0], True), _number(f"objective.where.{name}", bounds[1], True))
     for item in where:
         name, sep, rest = item.partition("=")
         lo, sep2, hi = rest.partition(":")
         if not sep or not sep2:
             raise ValueError(f"--where {item!r}: use OUTPUT=LOW:HIGH")
-        ranges[name.strip()] = (_number(f"--where {name}", lo), _number(f"--where {name}", hi))
+        ranges[name.strip()] = (_number(f"--where {name}", lo, True), _number(f"--where {name}", hi, True))
     for name, (lo, hi) in ranges.items():
         if name not in OUTPUTS:
             raise ValueError(f"objective: unknown output {name!r} in where{_did_you_mean(name, OUTPUTS)}; valid outputs: {', '.join(OUTPUTS)}")
@@ -1389,9 +1389,10 @@ def parse_objective(text: str | None = None, where: Sequence[str] = (), top: int
     return Objective(kind, output, target, tuple((k, lo, hi) for k, (lo, hi) in ranges.items()), top, implicit=not chosen and text is None)
 
 
-def _number(name: str, x: Any) -> float:
+def _number(name: str, x: Any, open_end: bool = False) -> float:
     """``x`` as a finite float: TypeError unless a number (or, typed on the command
-    line, a number's text), ValueError when infinite, NaN or beyond float64's range."""
+    line, a number's text), ValueError when NaN, beyond float64's range or (unless
+    ``open_end``: a range's bound, where ±inf leaves that side open) infinite."""
     if isinstance(x, bool):
         raise TypeError(f"{name} = {x!r}: must be a number")
     try:
@@ -1400,8 +1401,8 @@ def _number(name: str, x: Any) -> float:
         raise ValueError(f"{name} = {_show_int(x) if isinstance(x, int) else repr(x)}: beyond float64's range, must be a finite number") from None
     except (TypeError, ValueError):
         raise TypeError(f"{name} = {x!r}: must be a number") from None
-    if not math.isfinite(value):
-        raise ValueError(f"{name} = {x!r}: must be a finite number")
+    if math.isnan(value) or (math.isinf(value) and not open_end):
+        raise ValueError(f"{name} = {x!r}: must be a finite number" + (" or ±inf" if open_end else ""))
     return value
 
 
