@@ -127,14 +127,14 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             importlib.import_module(module)
         except ImportError:
             raise UsageError(f"{module} is needed for vbf sweep{why}: pip install 'vbf[sweep]'") from None
-    from .sweep import _partial, _run_spec, load_spec, parse_objective, why_invalid
+    from .sweep import _chunk_log, _partial, _run_spec, load_spec, parse_objective, why_invalid
 
     spec = load_spec(args.spec)
     objective = parse_objective(args.objective, args.where, args.top, spec["objective"])
     if args.resume and out.suffix.lower() != ".zarr":
         raise UsageError(f"--resume needs a Zarr output (.zarr), not {out}")
     start = time.perf_counter()
-    log = _partial(out).with_name(_partial(out).name + ".log")  # a Zarr run's finished chunks
+    log = _chunk_log(out)
     logged = log.stat().st_size if args.resume and log.exists() else 0  # a fresh run starts the log anew
     try:
         # With --scheduler, _run_spec connects only after checking the spec and the

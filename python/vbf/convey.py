@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from .design import Design, _python_value, _show
+from .model import _real
 
 __all__ = ["convey", "convey_design", "convey_trace", "track_motion", "REGIMES", "STANDARD_GRAVITY"]
 
@@ -60,13 +61,11 @@ def _floats(name: str, value: ArrayLike) -> NDArray[np.float64]:
 def _scalar(name: str, value: Any) -> float:
     """One real number (a Python or numpy number, or a 0-d array of one), named in the
     error (bools, strings and None refused); the core checks its range."""
-    value = _python_value(value)
-    if isinstance(value, np.ndarray) and value.ndim == 0:
-        value = value.item()
+    value = _python_value(value)  # numpy scalars and 0-d arrays as the number they hold
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         shape = f" of shape {np.shape(value)}" if isinstance(value, (list, tuple, np.ndarray)) else ""
         raise TypeError(f"{name} = {value!r:.60}: must be a single number{', not an array' + shape if shape else ''}")
-    return float(value)
+    return _real(name, value)
 
 
 def regime_names(code: ArrayLike, period: ArrayLike) -> NDArray[np.str_]:

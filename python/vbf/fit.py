@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .design import KEYS, Design, _read_text
-from .model import frequency_response
+from .model import _frequencies, _real, frequency_response
 from .tune import _ZERO_SCALE, _check_key
 
 __all__ = ["DATA_COLUMNS", "FitResult", "Sweep", "fit", "load_sweep", "save_sweep", "synthesize_sweep"]
@@ -227,27 +227,10 @@ def _number(name: str, value: Any, what: str, ok: Callable[[float], bool]) -> fl
     """A finite real argument satisfying ``ok``, named in the error (bools refused)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise TypeError(f"{name} = {value!r}: must be a finite number {what}")
-    x = float(value)
+    x = _real(name, value)
     if not (math.isfinite(x) and ok(x)):
         raise ValueError(f"{name} = {value!r}: must be a finite number {what}")
     return x
-
-
-def _frequencies(frequency_hz: Any) -> NDArray[np.float64]:
-    """Frequencies (Hz) as a 1-d float array, each finite and > 0, named in the error."""
-    if isinstance(frequency_hz, (str, bytes)):
-        raise TypeError(f"frequency_hz = {frequency_hz!r}: expected a number or a sequence of numbers (Hz)")
-    try:
-        a = np.asarray(frequency_hz)
-    except (TypeError, ValueError):
-        raise TypeError(f"frequency_hz = {frequency_hz!r}: expected a number or a sequence of numbers (Hz)") from None
-    if a.dtype == np.bool_ or not (np.issubdtype(a.dtype, np.integer) or np.issubdtype(a.dtype, np.floating)):
-        raise TypeError(f"frequency_hz = {frequency_hz!r}: expected a number or a sequence of numbers (Hz)")
-    f = a.astype(np.float64).reshape(-1)
-    bad = ~(np.isfinite(f) & (f > 0))
-    if np.any(bad):
-        raise ValueError(f"frequency_hz = {float(f[np.argmax(bad)])!r}: frequencies must be finite and > 0 (Hz)")
-    return f
 
 
 def synthesize_sweep(
@@ -273,7 +256,10 @@ def synthesize_sweep(
     """
     if not isinstance(design, Design):
         raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
-    f = _frequencies(frequency_hz)
+    f = _frequencies(frequency_hz).reshape(-1)
+    bad = ~(np.isfinite(f) & (f > 0))
+    if np.any(bad):
+        raise ValueError(f"frequency_hz = {float(f[np.argmax(bad)])!r}: frequencies must be finite and > 0 (Hz)")
     noise = _number("noise", noise, "≥ 0 (relative)", lambda x: x >= 0)
     phase_noise = noise if phase_noise is None else _number("phase_noise", phase_noise, "≥ 0 rad", lambda x: x >= 0)
     if seed is not None and (isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer))):

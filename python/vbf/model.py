@@ -53,6 +53,25 @@ def _real(name: str, value: Any) -> float:
         raise ValueError(f"{name} = {_show_int(int(value))}: beyond the range of a floating-point number (±1.8e308)") from None
 
 
+def _frequencies(frequency_hz: Any) -> NDArray[np.float64]:
+    """Frequencies (Hz) as a float array: real numbers only (not strings, bools, None or
+    complex; an object array of real numbers too), named in the error; whether each is
+    finite and > 0 is the caller's (or the core's) to check."""
+    bad = TypeError(f"frequency_hz = {frequency_hz!r:.60}: expected a number or an array of numbers (Hz)")
+    if frequency_hz is None or isinstance(frequency_hz, (str, bytes, bool, np.bool_)):
+        raise bad
+    try:
+        a = np.asarray(frequency_hz)
+    except (TypeError, ValueError):
+        raise bad from None
+    if a.dtype == object:
+        if not all(isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, (bool, np.bool_)) for x in a.flat):
+            raise bad
+    elif a.dtype == np.bool_ or not (np.issubdtype(a.dtype, np.integer) or np.issubdtype(a.dtype, np.floating)):
+        raise bad
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
 def _points(points: Any) -> int:
     """The number of azimuths, checked (the core's range) before it becomes an unsigned
     integer, which a negative one cannot."""

@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from .design import Design
-from .model import _design, _points, _real
+from .model import _design, _frequencies, _points, _real
 
 __all__ = ["ToleranceStudy", "base_response", "circumference", "matrices", "tolerance"]
 
@@ -47,24 +47,6 @@ def base_response(design: Design, frequency_hz: ArrayLike) -> dict[str, NDArray[
     "inf"), the base's complex twist (``base_twist``, (..., 6)) and the
     floor wrench (``floor_wrench``, (..., 6))."""
     return _core.base_response(_design(design), _frequencies(frequency_hz))
-
-
-def _frequencies(frequency_hz: Any) -> NDArray[np.float64]:
-    """Frequencies (Hz) as a float array: real numbers only (not strings, bools, None or
-    complex), named in the error; the core checks that each is finite and > 0."""
-    bad = TypeError(f"frequency_hz = {frequency_hz!r:.60}: expected a number or an array of numbers (Hz)")
-    if frequency_hz is None or isinstance(frequency_hz, (str, bytes, bool, np.bool_)):
-        raise bad
-    try:
-        a = np.asarray(frequency_hz)
-    except (TypeError, ValueError):
-        raise bad from None
-    if a.dtype == object:
-        if not all(isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, (bool, np.bool_)) for x in a.flat):
-            raise bad
-    elif a.dtype == np.bool_ or not (np.issubdtype(a.dtype, np.integer) or np.issubdtype(a.dtype, np.floating)):
-        raise bad
-    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 def matrices(design: Design) -> dict[str, NDArray[np.float64]]:

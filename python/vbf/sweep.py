@@ -678,6 +678,12 @@ def _partial(path: Path) -> Path:
     return path.with_name(path.name + ".partial")
 
 
+def _chunk_log(path: Path) -> Path:
+    """Where a Zarr run on ``path`` logs its finished chunks: ``PATH.partial.log``."""
+    tmp = _partial(path)
+    return tmp.with_name(tmp.name + ".log")
+
+
 def _remove(path: Path) -> None:
     """Removes the file or directory at ``path``, if there is one."""
     if path.is_dir() and not path.is_symlink():
@@ -711,7 +717,7 @@ class _ZarrWriter:
         import xarray as xr
 
         self.plan, self.path, self.tmp = plan, path, _partial(path)
-        self.log = self.tmp.with_name(self.tmp.name + ".log")
+        self.log = _chunk_log(path)
         self.done: set[tuple[int, ...]] = set()
         self.resumed = False
         self._stored: Any = None  # the store as read back by `read`
