@@ -16,7 +16,10 @@
 //! fused multiply-adds, where this measures 104), so a roofline built on them put the
 //! ceiling below what the processor does. The chains here are independent (12
 //! accumulators of 8 lanes: more than the latency, 4 cycles, times the 2 units) and
-//! stay near 1, so that no subnormal number slows them down.
+//! stay near 1, so that no subnormal number slows them down. With AVX2 those 24
+//! registers' worth of accumulators spill out of its 16 registers (29 Gflop/s on one
+//! core of an AMD EPYC, Zen 3), and fewer chains the compiler left scalar: there the
+//! multiply-adds are written as AVX2 instructions on 10 registers ([`fma_avx2`]).
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -138,6 +141,28 @@ unsafe fn run_avx2<K: Kernel>(kernel: K, reps: usize) -> f64 {
     kernel.steps(reps)
 }
 
+/// AVX2 multiply-add chains in registers: 10 accumulators of 4 lanes (as [`Fma`]'s
+/// steps, `FMA_AVX2_LANES` lanes in all).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn fma_avx2(reps: usize) -> f64 {
+    use std::arch::x86_64::*;
+    let (m, a) = (_mm256_set1_pd(black_box(0.999_999)), _mm256_set1_pd(black_box(1.0e-6)));
+    let mut acc: [__m256d; 10] = std::array::from_fn(|c| _mm256_set1_pd(1.0 + c as f64 * 1.0e-3));
+    for _ in 0..reps {
+        for x in acc.iter_mut() {
+            *x = _mm256_fmadd_pd(*x, m, a);
+        }
+    }
+    let mut lanes = [0.0; 4];
+    let sum = acc.iter().fold(_mm256_setzero_pd(), |s, &x| _mm256_add_pd(s, x));
+    _mm256_storeu_pd(lanes.as_mut_ptr(), sum);
+    lanes.iter().sum()
+}
+
+#[cfg(target_arch = "x86_64")]
+const FMA_AVX2_LANES: usize = 40;
+
 /// Operations per second of `run(reps)` on `threads` threads at once (each `reps`
 /// steps of `ops_per_step` operations): the best of 5 runs.
 fn rate(threads: usize, reps: usize, ops_per_step: f64, run: impl Fn(usize) -> f64 + Sync) -> f64 {
@@ -158,7 +183,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let max_threads: usize = std::env::args().nth(1).map(|s| s.parse()).transpose()?.unwrap_or(1);
     let isa = Isa::detect();
     for threads in 1..=max_threads {
-        let flops = rate(threads, 100_000_000, (FMA_CHAINS * LANES * 2) as f64, |r| isa.run(Fma, r));
+        let flops = match isa {
+            // SAFETY: `detect` found AVX2 and FMA.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => rate(threads, 100_000_000, (FMA_AVX2_LANES * 2) as f64, |r| unsafe { fma_avx2(r) }),
+            _ => rate(threads, 100_000_000, (FMA_CHAINS * LANES * 2) as f64, |r| isa.run(Fma, r)),
+        };
         let divsqrt = rate(threads, 1_000_000, (DIV_CHAINS * LANES * 2) as f64, |r| isa.run(DivSqrt, r));
         println!("{{\"threads\": {threads}, \"isa\": \"{}\", \"flops\": {flops:.4e}, \"divsqrt\": {divsqrt:.4e}}}", isa.name());
     }

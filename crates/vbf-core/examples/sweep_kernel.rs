@@ -7,6 +7,8 @@
 //!
 //! `VARYING_KEYS=k` in the environment varies only the first k of the 20 keys per
 //! point: the same arithmetic with fewer input streams, which measures their cost.
+//! `OUTPUTS=k` writes only the first k of the 14 outputs (and `valid`): the cost of
+//! the stores.
 //! `GAP_US=g` also times per-point calls made after g µs of the caller's own work (as
 //! a Python loop between calls), when the pool's workers may have gone to sleep.
 //!
@@ -30,7 +32,8 @@ fn best_of(runs: usize, mut f: impl FnMut()) -> f64 {
 
 fn outputs<'a>(values: &'a mut [Vec<f64>], valid: &'a mut [bool]) -> Outputs<'a> {
     let mut out = Outputs::none();
-    for (slot, v) in out.values.iter_mut().zip(values.iter_mut()) {
+    let k: usize = std::env::var("OUTPUTS").ok().and_then(|s| s.parse().ok()).unwrap_or(N_OUTPUTS);
+    for (slot, v) in out.values.iter_mut().zip(values.iter_mut()).take(k) {
         *slot = Some(v.as_mut_slice());
     }
     out.valid = Some(valid);

@@ -380,15 +380,13 @@ impl TileWriter {
         TileWriter { blocks: [EMPTY; TILE / LANES], at: 0, len: 0 }
     }
 
-    /// Appends the first `m` lanes of a block (fewer than all only for the job's last),
-    /// writing the tile out first when full.
+    /// The next block's place, the tile written out first when full.
     #[inline(always)]
-    fn push(&mut self, r: ResultBlock, m: usize, out: &mut Outputs<'_>) {
+    fn slot(&mut self, out: &mut Outputs<'_>) -> &mut ResultBlock {
         if self.len == TILE {
             self.flush(out);
         }
-        self.blocks[self.len / LANES] = r;
-        self.len += m;
+        &mut self.blocks[self.len / LANES]
     }
 
     /// Writes the gathered points to the outputs given, output by output.
@@ -810,7 +808,8 @@ impl Job for GridJob<'_, '_> {
                 let (k, a) = axes[last];
                 while done + LANES <= len && idx[last] + LANES <= a.len() {
                     copy_lanes(&mut keys[k], &a[idx[last]..idx[last] + LANES]);
-                    tile.push(response_block(&axial, &trig, &keys), LANES, out);
+                    response_block_into(&axial, &trig, &keys, tile.slot(out));
+                    tile.len += LANES;
                     idx[last] += LANES;
                     done += LANES;
                 }
@@ -845,7 +844,8 @@ impl Job for GridJob<'_, '_> {
                 }
                 row = odometer_step(&mut idx, row, axes, &plan.table_stride, d);
             }
-            tile.push(response_block(&axial, &trig, &keys), m, out);
+            response_block_into(&axial, &trig, &keys, tile.slot(out));
+            tile.len += m;
             done += m;
         }
         tile.flush(out);
@@ -901,49 +901,57 @@ fn angle_ok(degrees: f64) -> bool {
 #[inline(always)]
 fn spring_block(keys: &[Lane; N_KEYS], torsion: Torsion, fixed_ok: bool) -> SpringBlock {
     use index::*;
+    const H: usize = LANES / 2;
     let mut s = SpringBlock { xi: [0.0; LANES], gamma: [0.0; LANES], u: [0.0; LANES], ok: [false; LANES] };
-    for j in 0..LANES {
-        let n = keys[SPRING_COUNT][j];
-        let r = keys[SPRING_RADIUS][j];
-        let incline = keys[INCLINE_DEG][j];
-        let (l, v, w) = (keys[LEAF_LENGTH][j], keys[LEAF_THICKNESS][j], keys[LEAF_WIDTH][j]);
-        let (leaves, h) = (keys[LEAF_COUNT][j], keys[LEAF_SPACING][j]);
-        let (e, g) = (keys[YOUNGS_MODULUS][j], keys[SHEAR_MODULUS][j]);
-        let ok = fixed_ok
-            && count_ok(n, 2.0)
-            && positive(r)
-            && angle_ok(incline)
-            && positive(l)
-            && positive(v)
-            && positive(w)
-            && v <= w
-            && positive(e)
-            && positive(g)
-            && count_ok(leaves, 1.0)
-            && positive(h)
-            && h >= v;
+    // Two lanes at a time, side by side (see [`P`]).
+    for j in 0..H {
+        let at = |k: usize| P([keys[k][j], keys[k][j + H]]);
+        let n = at(SPRING_COUNT);
+        let r = at(SPRING_RADIUS);
+        let incline = at(INCLINE_DEG);
+        let (l, v, w) = (at(LEAF_LENGTH), at(LEAF_THICKNESS), at(LEAF_WIDTH));
+        let (leaves, h) = (at(LEAF_COUNT), at(LEAF_SPACING));
+        let (e, g) = (at(YOUNGS_MODULUS), at(SHEAR_MODULUS));
+        let ok = B([fixed_ok; 2])
+            & n.test(|n| count_ok(n, 2.0))
+            & r.test(positive)
+            & incline.test(angle_ok)
+            & l.test(positive)
+            & v.test(positive)
+            & w.test(positive)
+            & v.compare(w, |v, w| v <= w)
+            & e.test(positive)
+            & g.test(positive)
+            & leaves.test(|x| count_ok(x, 1.0))
+            & h.test(positive)
+            & h.compare(v, |h, v| h >= v);
         // Divisions are the slow part of a vector unit: by constants and by l once.
-        const TWELFTH: f64 = 1.0 / 12.0;
+        let twelfth = P::splat(1.0 / 12.0);
         let area = v * w;
-        let jx = v * v * v * w * TWELFTH;
-        let jy = v * w * w * w * TWELFTH;
+        let jx = v * v * v * w * twelfth;
+        let jy = v * w * w * w * twelfth;
         let jt = match torsion {
-            Torsion::Polar => v * w * (v * v + w * w) * TWELFTH,
-            _ => fastmath::saint_venant_torsion_constant(v, w),
+            Torsion::Polar => v * w * (v * v + w * w) * twelfth,
+            _ => P([fastmath::saint_venant_torsion_constant(v.0[0], w.0[0]), fastmath::saint_venant_torsion_constant(v.0[1], w.0[1])]),
         };
-        let inv_l = 1.0 / l;
+        let inv_l = P::splat(1.0) / l;
         let inv_l3 = inv_l * inv_l * inv_l;
-        let sum_y2 = h * h * leaves * (leaves * leaves - 1.0) * TWELFTH;
+        let sum_y2 = h * h * leaves * (leaves * leaves - P::splat(1.0)) * twelfth;
         let d2 = leaves * e * jy * inv_l;
-        let d3 = leaves * g * jt * inv_l + sum_y2 * 12.0 * e * jy * inv_l3;
-        let d5 = leaves * 12.0 * e * jx * inv_l3;
+        let d3 = leaves * g * jt * inv_l + sum_y2 * P::splat(12.0) * e * jy * inv_l3;
+        let d5 = leaves * P::splat(12.0) * e * jx * inv_l3;
         let d6 = leaves * e * area * inv_l;
-        let (sb, cb) = fastmath::sin_cos_small(incline * (PI / 180.0));
+        let (sb, cb) = (incline * P::splat(PI / 180.0)).sin_cos_small();
         let (s2, c2) = (sb * sb, cb * cb);
-        s.xi[j] = n * (d2 * s2 + d3 * c2 + r * r * (d5 * c2 + d6 * s2));
-        s.gamma[j] = n * r * (d5 - d6) * sb * cb;
-        s.u[j] = n * (d5 * s2 + d6 * c2);
-        s.ok[j] = ok;
+        let xi = n * (d2 * s2 + d3 * c2 + r * r * (d5 * c2 + d6 * s2));
+        let gamma = n * r * (d5 - d6) * sb * cb;
+        let u = n * (d5 * s2 + d6 * c2);
+        for (i, lane) in [j, j + H].into_iter().enumerate() {
+            s.xi[lane] = xi.0[i];
+            s.gamma[lane] = gamma.0[i];
+            s.u[lane] = u.0[i];
+            s.ok[lane] = ok.0[i];
+        }
     }
     s
 }
@@ -1031,25 +1039,34 @@ struct ResultBlock {
 /// out branch-free.
 #[inline(always)]
 fn response_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> ResultBlock {
-    use index::*;
     let mut out = ResultBlock { values: [[0.0; LANES]; N_OUTPUTS], ok: [false; LANES] };
-    for j in 0..LANES {
-        let (xi, gamma, u, n11, m) = (a.xi[j], a.gamma[j], a.u[j], a.n11[j], a.m[j]);
-        let radius = keys[TRACK_RADIUS][j];
-        let (f, amplitude, pitch, nu) = (keys[FREQUENCY_HZ][j], keys[AMPLITUDE][j], keys[PITCH][j], keys[DAMPING][j]);
-        let ok = a.ok[j]
-            && t.ok[j]
-            && positive(radius)
-            && positive(f)
-            && !(pitch.is_nan() || pitch == f64::NEG_INFINITY)
-            && positive(amplitude)
-            && positive(nu);
+    response_block_into(a, t, keys, &mut out);
+    out
+}
+
+/// [`response_block`] written into `out` (a grid's tile: no copy of the block).
+#[inline(always)]
+fn response_block_into(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS], out: &mut ResultBlock) {
+    use index::*;
+    const H: usize = LANES / 2;
+    // Lanes j and j + H side by side (see [`P`]).
+    for j in 0..H {
+        let at = |l: &Lane| P([l[j], l[j + H]]);
+        let (xi, gamma, u, n11, m) = (at(&a.xi), at(&a.gamma), at(&a.u), at(&a.n11), at(&a.m));
+        let radius = at(&keys[TRACK_RADIUS]);
+        let (f, amplitude, pitch, nu) = (at(&keys[FREQUENCY_HZ]), at(&keys[AMPLITUDE]), at(&keys[PITCH]), at(&keys[DAMPING]));
+        let ok = B([a.ok[j] && t.ok[j], a.ok[j + H] && t.ok[j + H]])
+            & radius.test(positive)
+            & f.test(positive)
+            & pitch.test(|p| !(p.is_nan() || p == f64::NEG_INFINITY))
+            & amplitude.test(positive)
+            & nu.test(positive);
 
         // Steady state X = adj(Z) W / det Z, Z = K(1 + iων) − ω²N.
-        let omega = 2.0 * PI * f;
+        let omega = P::splat(2.0 * PI) * f;
         let wn = omega * nu;
         let w2 = omega * omega;
-        let infinite = pitch == f64::INFINITY;
+        let infinite = pitch.test(|p| p == f64::INFINITY);
         // The response to a unit wrench (the model is linear: the force, or for a pitch
         // past ±1 m the moment, of one unit; scaled by a power of two, exactly), scaled
         // back at the end: displacements per newton (~1/K) keep the squares of the
@@ -1058,10 +1075,11 @@ fn response_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> Resul
         // given wrong values and none, as a pitch of 1e84 m did per newton). Cheaper than
         // scaling the motion itself, which lengthened the chain each point waits on (the
         // grid kernel ran 9 % slower on one thread); this depends on the inputs alone.
-        let (s, unscale) = power_of_two_scale(pitch.abs().max(1.0));
-        let f1 = if infinite { 1.0 } else { pitch * s };
-        let f2 = if infinite { 0.0 } else { s };
-        let amplitude = if infinite { amplitude } else { amplitude * unscale };
+        let scales = pitch.0.map(|p| power_of_two_scale(p.abs().max(1.0)));
+        let (s, unscale) = (P([scales[0].0, scales[1].0]), P([scales[0].1, scales[1].1]));
+        let f1 = infinite.select(P::splat(1.0), pitch * s);
+        let f2 = infinite.select(P::splat(0.0), s);
+        let amplitude = infinite.select(amplitude, amplitude * unscale);
         let (z11r, z11i) = (xi - w2 * n11, wn * xi);
         let (z12r, z12i) = (gamma, wn * gamma);
         let (z22r, z22i) = (u - w2 * m, wn * u);
@@ -1069,7 +1087,7 @@ fn response_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> Resul
         let det_i = (z11r * z22i + z11i * z22r) - (z12r * z12i + z12i * z12r);
         let (p_r, p_i) = (z22r * f1 - z12r * f2, z22i * f1 - z12i * f2);
         let (q_r, q_i) = (z11r * f2 - z12r * f1, z11i * f2 - z12i * f1);
-        let inv_norm = 1.0 / (det_r * det_r + det_i * det_i);
+        let inv_norm = P::splat(1.0) / (det_r * det_r + det_i * det_i);
         let th_r = (p_r * det_r + p_i * det_i) * inv_norm;
         let th_i = (p_i * det_r - p_r * det_i) * inv_norm;
         let z_r = (q_r * det_r + q_i * det_i) * inv_norm;
@@ -1079,50 +1097,151 @@ fn response_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> Resul
         let (dy_r, dy_i) = (radius * th_r, radius * th_i);
 
         // The phase of a zero amplitude (θz with p = 0 and β = 0) is reported as 0.
+        let zero = P::splat(0.0);
         let theta_amplitude = (th_r * th_r + th_i * th_i).sqrt() * amplitude;
-        let theta_phase = if theta_amplitude == 0.0 { 0.0 } else { fastmath::atan2(th_i, th_r) };
+        let theta_phase = theta_amplitude.test(|x| x == 0.0).select(zero, P::atan2(th_i, th_r));
         let z_amplitude = (z_r * z_r + z_i * z_i).sqrt() * amplitude;
-        let z_phase = if z_amplitude == 0.0 { 0.0 } else { fastmath::atan2(z_i, z_r) };
-        let mut phase_difference = z_phase - theta_phase;
-        phase_difference = if phase_difference > PI { phase_difference - 2.0 * PI } else { phase_difference };
-        phase_difference = if phase_difference <= -PI { phase_difference + 2.0 * PI } else { phase_difference };
+        let z_phase = z_amplitude.test(|x| x == 0.0).select(zero, P::atan2(z_i, z_r));
+        let phase_difference = (z_phase - theta_phase).map(|d| {
+            let d = if d > PI { d - 2.0 * PI } else { d };
+            if d <= -PI { d + 2.0 * PI } else { d }
+        });
 
         let syy = dy_r * dy_r + dy_i * dy_i;
         let szz = z_r * z_r + z_i * z_i;
         let syz = dy_r * z_r + dy_i * z_i;
-        let mean = 0.5 * (syy + szz);
-        let half_difference = 0.5 * (syy - szz);
+        let half = P::splat(0.5);
+        let mean = half * (syy + szz);
+        let half_difference = half * (syy - szz);
         let semi_major = (mean + (half_difference * half_difference + syz * syz).sqrt()).sqrt();
-        let product = (dy_r * z_i - dy_i * z_r).abs();
+        let product = (dy_r * z_i - dy_i * z_r).map(f64::abs);
         let semi_minor = (product / semi_major).min(semi_major) * amplitude;
         let semi_major = semi_major * amplitude;
-        let mut tilt = 0.5 * fastmath::atan2(2.0 * syz, syy - szz);
-        tilt = if tilt <= -std::f64::consts::FRAC_PI_2 { tilt + PI } else { tilt };
-        let moving = semi_major > 0.0;
-        let semi_minor = if moving { semi_minor } else { 0.0 };
-        let tilt = if moving { tilt } else { 0.0 };
+        let tilt = (half * P::atan2(P::splat(2.0) * syz, syy - szz)).map(|t| if t <= -std::f64::consts::FRAC_PI_2 { t + PI } else { t });
+        let moving = semi_major.test(|s| s > 0.0);
+        let semi_minor = moving.select(semi_minor, zero);
+        let tilt = moving.select(tilt, zero);
 
         // Throw number: the normal n = (−sin θt, cos θt) of the track.
-        let (n_r, n_i) = (z_r * t.ct[j] - dy_r * t.st[j], z_i * t.ct[j] - dy_i * t.st[j]);
+        let (st, ct) = (at(&t.st), at(&t.ct));
+        let (n_r, n_i) = (z_r * ct - dy_r * st, z_i * ct - dy_i * st);
         let normal_amplitude = (n_r * n_r + n_i * n_i).sqrt() * amplitude;
-        let throw_number = normal_amplitude * omega * omega * t.inv_gct[j];
+        let throw_number = normal_amplitude * omega * omega * at(&t.inv_gct);
 
         let values = [
-            xi, gamma, u, a.f_low[j], a.f_high[j], theta_amplitude, theta_phase, z_amplitude, z_phase, phase_difference,
-            semi_major, semi_minor, tilt * (180.0 / PI), throw_number,
+            xi, gamma, u, at(&a.f_low), at(&a.f_high), theta_amplitude, theta_phase, z_amplitude, z_phase, phase_difference,
+            semi_major, semi_minor, tilt * P::splat(180.0 / PI), throw_number,
         ];
-        let mut finite = true;
+        let mut ok = ok;
         for v in &values[5..] {
-            finite &= v.is_finite(); // the first five: in `a.ok`
+            ok = ok & v.test(f64::is_finite); // the first five: in `a.ok`
         }
-        let ok = ok && finite;
         for (o, v) in values.into_iter().enumerate() {
-            out.values[o][j] = if ok { v } else { f64::NAN };
+            let v = ok.select(v, P::splat(f64::NAN));
+            out.values[o][j] = v.0[0];
+            out.values[o][j + H] = v.0[1];
         }
-        out.ok[j] = ok;
+        out.ok[j] = ok.0[0];
+        out.ok[j + H] = ok.0[1];
     }
-    out
 }
+
+/// Two lanes of a block computed side by side: every operation on a `P` is the same
+/// IEEE operation on each of its two values, so the block functions that compute in
+/// `P`s (over lanes j and j + LANES/2) give the bits of the one-lane code. Why: the
+/// compiler vectorises a loop over a block's lanes four at a time with AVX2, into a
+/// loop of two iterations of some 550 instructions whose chains (divisions, square
+/// roots, the polynomials of atan2) the processor cannot overlap with the next
+/// iteration's (its reorder window is shorter than one); with two lanes per
+/// iteration each step of the chain has an independent twin beside it. Measured on
+/// the development VM (AMD EPYC, Zen 3, AVX2; one thread, alternated runs):
+/// the grid kernel 2.8–3.2e7 → 3.4–3.7e7 points/s, the per-point kernel
+/// 1.24–1.32e7 → 1.38–1.50e7 (the spring pack too; pairing the axial system's
+/// frequencies gained nothing and was left one lane at a time). Written as arrays of
+/// the whole block with `std::array::from_fn`, or with four lanes side by side,
+/// the compiler's vector code was 1.5–2.6× slower.
+#[derive(Clone, Copy)]
+struct P([f64; 2]);
+
+/// The validity of a [`P`]'s two lanes.
+#[derive(Clone, Copy)]
+struct B([bool; 2]);
+
+impl P {
+    #[inline(always)]
+    fn splat(x: f64) -> P {
+        P([x, x])
+    }
+
+    #[inline(always)]
+    fn map(self, f: impl Fn(f64) -> f64) -> P {
+        P([f(self.0[0]), f(self.0[1])])
+    }
+
+    #[inline(always)]
+    fn test(self, f: impl Fn(f64) -> bool) -> B {
+        B([f(self.0[0]), f(self.0[1])])
+    }
+
+    /// `f` of the lanes of `self` and `other`.
+    #[inline(always)]
+    fn compare(self, other: P, f: impl Fn(f64, f64) -> bool) -> B {
+        B([f(self.0[0], other.0[0]), f(self.0[1], other.0[1])])
+    }
+
+    #[inline(always)]
+    fn sqrt(self) -> P {
+        self.map(f64::sqrt)
+    }
+
+    #[inline(always)]
+    fn min(self, other: P) -> P {
+        P([self.0[0].min(other.0[0]), self.0[1].min(other.0[1])])
+    }
+
+    #[inline(always)]
+    fn atan2(y: P, x: P) -> P {
+        P([fastmath::atan2(y.0[0], x.0[0]), fastmath::atan2(y.0[1], x.0[1])])
+    }
+
+    #[inline(always)]
+    fn sin_cos_small(self) -> (P, P) {
+        let ((s0, c0), (s1, c1)) = (fastmath::sin_cos_small(self.0[0]), fastmath::sin_cos_small(self.0[1]));
+        (P([s0, s1]), P([c0, c1]))
+    }
+}
+
+impl B {
+    /// `yes` where valid, `no` elsewhere.
+    #[inline(always)]
+    fn select(self, yes: P, no: P) -> P {
+        P([if self.0[0] { yes.0[0] } else { no.0[0] }, if self.0[1] { yes.0[1] } else { no.0[1] }])
+    }
+}
+
+impl std::ops::BitAnd for B {
+    type Output = B;
+    #[inline(always)]
+    fn bitand(self, other: B) -> B {
+        B([self.0[0] && other.0[0], self.0[1] && other.0[1]])
+    }
+}
+
+macro_rules! lanewise {
+    ($trait:ident, $method:ident, $op:tt) => {
+        impl std::ops::$trait for P {
+            type Output = P;
+            #[inline(always)]
+            fn $method(self, other: P) -> P {
+                P([self.0[0] $op other.0[0], self.0[1] $op other.0[1]])
+            }
+        }
+    };
+}
+lanewise!(Add, add, +);
+lanewise!(Sub, sub, -);
+lanewise!(Mul, mul, *);
+lanewise!(Div, div, /);
 
 // ------------------------------------------------------------------ CPU features
 
