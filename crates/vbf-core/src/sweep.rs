@@ -46,6 +46,7 @@ use crate::response::AxialSystem;
 use crate::track::STANDARD_GRAVITY;
 use rayon::prelude::*;
 use std::f64::consts::PI;
+use std::ops::{Add, BitAnd, Div, Mul, Sub};
 
 /// One output of a sweep.
 #[derive(Debug, Clone, Copy)]
@@ -310,7 +311,7 @@ struct PointsJob<'j, 'o> {
 
 impl Job for PointsJob<'_, '_> {
     #[inline(always)]
-    fn run(self) {
+    fn run<T: LaneGroup>(self) {
         let PointsJob { base, columns, torsion, fixed_ok, start, len, out } = self;
         // Every key as a lane of equal values; the varying ones are overwritten per block.
         let mut keys: [Lane; N_KEYS] = std::array::from_fn(|k| [base.0[k]; LANES]);
@@ -320,9 +321,9 @@ impl Job for PointsJob<'_, '_> {
             for &(k, c) in columns {
                 copy_lanes(&mut keys[k], &c[start + done..start + done + m]);
             }
-            let axial = axial_block(&keys, torsion, fixed_ok);
+            let axial = axial_block::<T>(&keys, torsion, fixed_ok);
             let trig = trig_block(&keys[index::TRACK_ANGLE_DEG]);
-            write_block(&response_block(&axial, &trig, &keys), out, done, m);
+            write_block(&response_block::<T>(&axial, &trig, &keys), out, done, m);
             done += m;
         }
     }
@@ -614,7 +615,7 @@ struct SpringTableJob<'j> {
 
 impl Job for SpringTableJob<'_> {
     #[inline(always)]
-    fn run(self) {
+    fn run<T: LaneGroup>(self) {
         let SpringTableJob { base, axes, spring_axes, torsion, fixed_ok, start, rows } = self;
         let mut keys: [Lane; N_KEYS] = std::array::from_fn(|k| [base.0[k]; LANES]);
         let mut done = 0;
@@ -629,7 +630,7 @@ impl Job for SpringTableJob<'_> {
                     rest /= len;
                 }
             }
-            let s = spring_block(&keys, torsion, fixed_ok);
+            let s = spring_block::<T>(&keys, torsion, fixed_ok);
             for lane in 0..m {
                 rows[done + lane] = SpringRow { xi: s.xi[lane], gamma: s.gamma[lane], u: s.u[lane], ok: s.ok[lane] };
             }
@@ -652,7 +653,7 @@ struct TableJob<'j> {
 
 impl Job for TableJob<'_> {
     #[inline(always)]
-    fn run(self) {
+    fn run<T: LaneGroup>(self) {
         let TableJob { base, axes, positions, lens, strides, springs, start, rows } = self;
         let mut keys: [Lane; N_KEYS] = std::array::from_fn(|k| [base.0[k]; LANES]);
         let mut s = SpringBlock::default();
@@ -756,7 +757,7 @@ struct GridJob<'j, 'o> {
 
 impl Job for GridJob<'_, '_> {
     #[inline(always)]
-    fn run(self) {
+    fn run<T: LaneGroup>(self) {
         let GridJob { base, plan, table, start, len, out } = self;
         let axes = plan.axes;
         let d = axes.len();
@@ -808,7 +809,7 @@ impl Job for GridJob<'_, '_> {
                 let (k, a) = axes[last];
                 while done + LANES <= len && idx[last] + LANES <= a.len() {
                     copy_lanes(&mut keys[k], &a[idx[last]..idx[last] + LANES]);
-                    response_block_into(&axial, &trig, &keys, tile.slot(out));
+                    response_block_into::<T>(&axial, &trig, &keys, tile.slot(out));
                     tile.len += LANES;
                     idx[last] += LANES;
                     done += LANES;
@@ -844,7 +845,7 @@ impl Job for GridJob<'_, '_> {
                 }
                 row = odometer_step(&mut idx, row, axes, &plan.table_stride, d);
             }
-            response_block_into(&axial, &trig, &keys, tile.slot(out));
+            response_block_into::<T>(&axial, &trig, &keys, tile.slot(out));
             tile.len += m;
             done += m;
         }
@@ -899,20 +900,18 @@ fn angle_ok(degrees: f64) -> bool {
 
 /// ξ, γ, u of each lane from the spring keys (file units), and whether those keys are valid.
 #[inline(always)]
-fn spring_block(keys: &[Lane; N_KEYS], torsion: Torsion, fixed_ok: bool) -> SpringBlock {
+fn spring_block<T: LaneGroup>(keys: &[Lane; N_KEYS], torsion: Torsion, fixed_ok: bool) -> SpringBlock {
     use index::*;
-    const H: usize = LANES / 2;
     let mut s = SpringBlock { xi: [0.0; LANES], gamma: [0.0; LANES], u: [0.0; LANES], ok: [false; LANES] };
-    // Two lanes at a time, side by side (see [`P`]).
-    for j in 0..H {
-        let at = |k: usize| P([keys[k][j], keys[k][j + H]]);
+    for j in 0..LANES / T::WIDTH {
+        let at = |k: usize| T::gather(&keys[k], j);
         let n = at(SPRING_COUNT);
         let r = at(SPRING_RADIUS);
         let incline = at(INCLINE_DEG);
         let (l, v, w) = (at(LEAF_LENGTH), at(LEAF_THICKNESS), at(LEAF_WIDTH));
         let (leaves, h) = (at(LEAF_COUNT), at(LEAF_SPACING));
         let (e, g) = (at(YOUNGS_MODULUS), at(SHEAR_MODULUS));
-        let ok = B([fixed_ok; 2])
+        let ok = T::mask(fixed_ok)
             & n.test(|n| count_ok(n, 2.0))
             & r.test(positive)
             & incline.test(angle_ok)
@@ -926,32 +925,30 @@ fn spring_block(keys: &[Lane; N_KEYS], torsion: Torsion, fixed_ok: bool) -> Spri
             & h.test(positive)
             & h.compare(v, |h, v| h >= v);
         // Divisions are the slow part of a vector unit: by constants and by l once.
-        let twelfth = P::splat(1.0 / 12.0);
+        let twelfth = T::splat(1.0 / 12.0);
         let area = v * w;
         let jx = v * v * v * w * twelfth;
         let jy = v * w * w * w * twelfth;
         let jt = match torsion {
             Torsion::Polar => v * w * (v * v + w * w) * twelfth,
-            _ => P([fastmath::saint_venant_torsion_constant(v.0[0], w.0[0]), fastmath::saint_venant_torsion_constant(v.0[1], w.0[1])]),
+            _ => v.zip(w, fastmath::saint_venant_torsion_constant),
         };
-        let inv_l = P::splat(1.0) / l;
+        let inv_l = T::splat(1.0) / l;
         let inv_l3 = inv_l * inv_l * inv_l;
-        let sum_y2 = h * h * leaves * (leaves * leaves - P::splat(1.0)) * twelfth;
+        let sum_y2 = h * h * leaves * (leaves * leaves - T::splat(1.0)) * twelfth;
         let d2 = leaves * e * jy * inv_l;
-        let d3 = leaves * g * jt * inv_l + sum_y2 * P::splat(12.0) * e * jy * inv_l3;
-        let d5 = leaves * P::splat(12.0) * e * jx * inv_l3;
+        let d3 = leaves * g * jt * inv_l + sum_y2 * T::splat(12.0) * e * jy * inv_l3;
+        let d5 = leaves * T::splat(12.0) * e * jx * inv_l3;
         let d6 = leaves * e * area * inv_l;
-        let (sb, cb) = (incline * P::splat(PI / 180.0)).sin_cos_small();
+        let (sb, cb) = (incline * T::splat(PI / 180.0)).sin_cos_small();
         let (s2, c2) = (sb * sb, cb * cb);
         let xi = n * (d2 * s2 + d3 * c2 + r * r * (d5 * c2 + d6 * s2));
         let gamma = n * r * (d5 - d6) * sb * cb;
         let u = n * (d5 * s2 + d6 * c2);
-        for (i, lane) in [j, j + H].into_iter().enumerate() {
-            s.xi[lane] = xi.0[i];
-            s.gamma[lane] = gamma.0[i];
-            s.u[lane] = u.0[i];
-            s.ok[lane] = ok.0[i];
-        }
+        xi.scatter(&mut s.xi, j);
+        gamma.scatter(&mut s.gamma, j);
+        u.scatter(&mut s.u, j);
+        T::scatter_mask(ok, &mut s.ok, j);
     }
     s
 }
@@ -971,8 +968,8 @@ struct AxialBlock {
 }
 
 #[inline(always)]
-fn axial_block(keys: &[Lane; N_KEYS], torsion: Torsion, fixed_ok: bool) -> AxialBlock {
-    axial_from_springs(&spring_block(keys, torsion, fixed_ok), keys)
+fn axial_block<T: LaneGroup>(keys: &[Lane; N_KEYS], torsion: Torsion, fixed_ok: bool) -> AxialBlock {
+    axial_from_springs(&spring_block::<T>(keys, torsion, fixed_ok), keys)
 }
 
 /// [`axial_block`] from the spring packs, the bowl's inertia keys from `keys`.
@@ -1038,24 +1035,23 @@ struct ResultBlock {
 /// [`crate::track::Ellipse::from_displacement`] and [`crate::track::hop`] written
 /// out branch-free.
 #[inline(always)]
-fn response_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> ResultBlock {
+fn response_block<T: LaneGroup>(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> ResultBlock {
     let mut out = ResultBlock { values: [[0.0; LANES]; N_OUTPUTS], ok: [false; LANES] };
-    response_block_into(a, t, keys, &mut out);
+    response_block_into::<T>(a, t, keys, &mut out);
     out
 }
 
 /// [`response_block`] written into `out` (a grid's tile: no copy of the block).
 #[inline(always)]
-fn response_block_into(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS], out: &mut ResultBlock) {
+fn response_block_into<T: LaneGroup>(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS], out: &mut ResultBlock) {
     use index::*;
-    const H: usize = LANES / 2;
-    // Lanes j and j + H side by side (see [`P`]).
-    for j in 0..H {
-        let at = |l: &Lane| P([l[j], l[j + H]]);
+    for j in 0..LANES / T::WIDTH {
+        let at = |l: &Lane| T::gather(l, j);
         let (xi, gamma, u, n11, m) = (at(&a.xi), at(&a.gamma), at(&a.u), at(&a.n11), at(&a.m));
         let radius = at(&keys[TRACK_RADIUS]);
         let (f, amplitude, pitch, nu) = (at(&keys[FREQUENCY_HZ]), at(&keys[AMPLITUDE]), at(&keys[PITCH]), at(&keys[DAMPING]));
-        let ok = B([a.ok[j] && t.ok[j], a.ok[j + H] && t.ok[j + H]])
+        let ok = T::gather_mask(&a.ok, j)
+            & T::gather_mask(&t.ok, j)
             & radius.test(positive)
             & f.test(positive)
             & pitch.test(|p| !(p.is_nan() || p == f64::NEG_INFINITY))
@@ -1063,7 +1059,7 @@ fn response_block_into(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS], out
             & nu.test(positive);
 
         // Steady state X = adj(Z) W / det Z, Z = K(1 + iων) − ω²N.
-        let omega = P::splat(2.0 * PI) * f;
+        let omega = T::splat(2.0 * PI) * f;
         let wn = omega * nu;
         let w2 = omega * omega;
         let infinite = pitch.test(|p| p == f64::INFINITY);
@@ -1075,11 +1071,10 @@ fn response_block_into(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS], out
         // given wrong values and none, as a pitch of 1e84 m did per newton). Cheaper than
         // scaling the motion itself, which lengthened the chain each point waits on (the
         // grid kernel ran 9 % slower on one thread); this depends on the inputs alone.
-        let scales = pitch.0.map(|p| power_of_two_scale(p.abs().max(1.0)));
-        let (s, unscale) = (P([scales[0].0, scales[1].0]), P([scales[0].1, scales[1].1]));
-        let f1 = infinite.select(P::splat(1.0), pitch * s);
-        let f2 = infinite.select(P::splat(0.0), s);
-        let amplitude = infinite.select(amplitude, amplitude * unscale);
+        let (s, unscale) = pitch.map2(|p| power_of_two_scale(p.abs().max(1.0)));
+        let f1 = T::select(infinite, T::splat(1.0), pitch * s);
+        let f2 = T::select(infinite, T::splat(0.0), s);
+        let amplitude = T::select(infinite, amplitude, amplitude * unscale);
         let (z11r, z11i) = (xi - w2 * n11, wn * xi);
         let (z12r, z12i) = (gamma, wn * gamma);
         let (z22r, z22i) = (u - w2 * m, wn * u);
@@ -1087,7 +1082,7 @@ fn response_block_into(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS], out
         let det_i = (z11r * z22i + z11i * z22r) - (z12r * z12i + z12i * z12r);
         let (p_r, p_i) = (z22r * f1 - z12r * f2, z22i * f1 - z12i * f2);
         let (q_r, q_i) = (z11r * f2 - z12r * f1, z11i * f2 - z12i * f1);
-        let inv_norm = P::splat(1.0) / (det_r * det_r + det_i * det_i);
+        let inv_norm = T::splat(1.0) / (det_r * det_r + det_i * det_i);
         let th_r = (p_r * det_r + p_i * det_i) * inv_norm;
         let th_i = (p_i * det_r - p_r * det_i) * inv_norm;
         let z_r = (q_r * det_r + q_i * det_i) * inv_norm;
@@ -1097,11 +1092,11 @@ fn response_block_into(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS], out
         let (dy_r, dy_i) = (radius * th_r, radius * th_i);
 
         // The phase of a zero amplitude (θz with p = 0 and β = 0) is reported as 0.
-        let zero = P::splat(0.0);
+        let zero = T::splat(0.0);
         let theta_amplitude = (th_r * th_r + th_i * th_i).sqrt() * amplitude;
-        let theta_phase = theta_amplitude.test(|x| x == 0.0).select(zero, P::atan2(th_i, th_r));
+        let theta_phase = T::select(theta_amplitude.test(|x| x == 0.0), zero, T::atan2(th_i, th_r));
         let z_amplitude = (z_r * z_r + z_i * z_i).sqrt() * amplitude;
-        let z_phase = z_amplitude.test(|x| x == 0.0).select(zero, P::atan2(z_i, z_r));
+        let z_phase = T::select(z_amplitude.test(|x| x == 0.0), zero, T::atan2(z_i, z_r));
         let phase_difference = (z_phase - theta_phase).map(|d| {
             let d = if d > PI { d - 2.0 * PI } else { d };
             if d <= -PI { d + 2.0 * PI } else { d }
@@ -1110,17 +1105,17 @@ fn response_block_into(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS], out
         let syy = dy_r * dy_r + dy_i * dy_i;
         let szz = z_r * z_r + z_i * z_i;
         let syz = dy_r * z_r + dy_i * z_i;
-        let half = P::splat(0.5);
+        let half = T::splat(0.5);
         let mean = half * (syy + szz);
         let half_difference = half * (syy - szz);
         let semi_major = (mean + (half_difference * half_difference + syz * syz).sqrt()).sqrt();
         let product = (dy_r * z_i - dy_i * z_r).map(f64::abs);
         let semi_minor = (product / semi_major).min(semi_major) * amplitude;
         let semi_major = semi_major * amplitude;
-        let tilt = (half * P::atan2(P::splat(2.0) * syz, syy - szz)).map(|t| if t <= -std::f64::consts::FRAC_PI_2 { t + PI } else { t });
+        let tilt = (half * T::atan2(T::splat(2.0) * syz, syy - szz)).map(|t| if t <= -std::f64::consts::FRAC_PI_2 { t + PI } else { t });
         let moving = semi_major.test(|s| s > 0.0);
-        let semi_minor = moving.select(semi_minor, zero);
-        let tilt = moving.select(tilt, zero);
+        let semi_minor = T::select(moving, semi_minor, zero);
+        let tilt = T::select(moving, tilt, zero);
 
         // Throw number: the normal n = (−sin θt, cos θt) of the track.
         let (st, ct) = (at(&t.st), at(&t.ct));
@@ -1130,47 +1125,184 @@ fn response_block_into(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS], out
 
         let values = [
             xi, gamma, u, at(&a.f_low), at(&a.f_high), theta_amplitude, theta_phase, z_amplitude, z_phase, phase_difference,
-            semi_major, semi_minor, tilt * P::splat(180.0 / PI), throw_number,
+            semi_major, semi_minor, tilt * T::splat(180.0 / PI), throw_number,
         ];
         let mut ok = ok;
         for v in &values[5..] {
             ok = ok & v.test(f64::is_finite); // the first five: in `a.ok`
         }
         for (o, v) in values.into_iter().enumerate() {
-            let v = ok.select(v, P::splat(f64::NAN));
-            out.values[o][j] = v.0[0];
-            out.values[o][j + H] = v.0[1];
+            T::select(ok, v, T::splat(f64::NAN)).scatter(&mut out.values[o], j);
         }
-        out.ok[j] = ok.0[0];
-        out.ok[j + H] = ok.0[1];
+        T::scatter_mask(ok, &mut out.ok, j);
     }
 }
 
-/// Two lanes of a block computed side by side: every operation on a `P` is the same
-/// IEEE operation on each of its two values, so the block functions that compute in
-/// `P`s (over lanes j and j + LANES/2) give the bits of the one-lane code. Why: the
-/// compiler vectorises a loop over a block's lanes four at a time with AVX2, into a
-/// loop of two iterations of some 550 instructions whose chains (divisions, square
-/// roots, the polynomials of atan2) the processor cannot overlap with the next
-/// iteration's (its reorder window is shorter than one); with two lanes per
-/// iteration each step of the chain has an independent twin beside it. Measured on
-/// the development VM (AMD EPYC, Zen 3, AVX2; one thread, alternated runs):
-/// the grid kernel 2.8–3.2e7 → 3.4–3.7e7 points/s, the per-point kernel
-/// 1.24–1.32e7 → 1.38–1.50e7 (the spring pack too; pairing the axial system's
-/// frequencies gained nothing and was left one lane at a time). Written as arrays of
-/// the whole block with `std::array::from_fn`, or with four lanes side by side,
-/// the compiler's vector code was 1.5–2.6× slower.
+/// The lanes a block function computes at once, side by side: one (`f64`), or two
+/// ([`P`]: lanes j and j + LANES/2). Every operation is the same IEEE operation on
+/// each lane, so both give the same bits (`all_instruction_sets_agree_bitwise`).
+///
+/// Why two: with AVX2 the compiler vectorises a loop over a block's lanes four at a
+/// time, and `response_block`'s loop became two iterations of some 550 instructions
+/// whose chains (divisions, square roots, the polynomials of atan2) the processor
+/// could not overlap with the next iteration's (its reorder window is shorter than
+/// one); with two lanes per iteration each step of a chain has an independent twin
+/// beside it. Measured on the development VM (AMD EPYC, Zen 3, AVX2; one thread,
+/// alternated runs of `examples/sweep_kernel.rs`): the grid kernel 2.8–3.2e7 →
+/// 3.4–3.7e7 points/s, the per-point kernel 1.24–1.32e7 → 1.38–1.50e7 (pairing the
+/// axial system's frequencies too gained nothing). Written with `std::array::from_fn`
+/// over the whole block or four lanes at a time, the compiler's code was 1.5–2.6×
+/// slower. With AVX-512 one lane is right: the loop over eight lanes is one
+/// iteration of 512-bit instructions, which pairs would split into 256-bit ones.
+trait LaneGroup: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> {
+    type Mask: Copy + BitAnd<Output = Self::Mask>;
+    /// Lanes per group.
+    const WIDTH: usize;
+    fn splat(x: f64) -> Self;
+    /// Group `j` of a block's lanes: j, j + LANES/WIDTH, …
+    fn gather(lanes: &Lane, j: usize) -> Self;
+    fn scatter(self, lanes: &mut Lane, j: usize);
+    fn gather_mask(ok: &[bool; LANES], j: usize) -> Self::Mask;
+    fn scatter_mask(mask: Self::Mask, ok: &mut [bool; LANES], j: usize);
+    fn mask(b: bool) -> Self::Mask;
+    fn map(self, f: impl Fn(f64) -> f64) -> Self;
+    /// `f` of each lane, two results.
+    fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self);
+    /// `f` of the lanes of `self` and `other`.
+    fn zip(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self;
+    fn test(self, f: impl Fn(f64) -> bool) -> Self::Mask;
+    fn compare(self, other: Self, f: impl Fn(f64, f64) -> bool) -> Self::Mask;
+    /// `yes` where `mask` holds, `no` elsewhere.
+    fn select(mask: Self::Mask, yes: Self, no: Self) -> Self;
+
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        self.map(f64::sqrt)
+    }
+
+    #[inline(always)]
+    fn min(self, other: Self) -> Self {
+        self.zip(other, f64::min)
+    }
+
+    #[inline(always)]
+    fn atan2(y: Self, x: Self) -> Self {
+        y.zip(x, fastmath::atan2)
+    }
+
+    #[inline(always)]
+    fn sin_cos_small(self) -> (Self, Self) {
+        self.map2(fastmath::sin_cos_small)
+    }
+}
+
+impl LaneGroup for f64 {
+    type Mask = bool;
+    const WIDTH: usize = 1;
+
+    #[inline(always)]
+    fn splat(x: f64) -> f64 {
+        x
+    }
+
+    #[inline(always)]
+    fn gather(lanes: &Lane, j: usize) -> f64 {
+        lanes[j]
+    }
+
+    #[inline(always)]
+    fn scatter(self, lanes: &mut Lane, j: usize) {
+        lanes[j] = self;
+    }
+
+    #[inline(always)]
+    fn gather_mask(ok: &[bool; LANES], j: usize) -> bool {
+        ok[j]
+    }
+
+    #[inline(always)]
+    fn scatter_mask(mask: bool, ok: &mut [bool; LANES], j: usize) {
+        ok[j] = mask;
+    }
+
+    #[inline(always)]
+    fn mask(b: bool) -> bool {
+        b
+    }
+
+    #[inline(always)]
+    fn map(self, f: impl Fn(f64) -> f64) -> f64 {
+        f(self)
+    }
+
+    #[inline(always)]
+    fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (f64, f64) {
+        f(self)
+    }
+
+    #[inline(always)]
+    fn zip(self, other: f64, f: impl Fn(f64, f64) -> f64) -> f64 {
+        f(self, other)
+    }
+
+    #[inline(always)]
+    fn test(self, f: impl Fn(f64) -> bool) -> bool {
+        f(self)
+    }
+
+    #[inline(always)]
+    fn compare(self, other: f64, f: impl Fn(f64, f64) -> bool) -> bool {
+        f(self, other)
+    }
+
+    #[inline(always)]
+    fn select(mask: bool, yes: f64, no: f64) -> f64 {
+        if mask { yes } else { no }
+    }
+}
+
+/// Two lanes of a block side by side, j and j + LANES/2 (see [`LaneGroup`]).
 #[derive(Clone, Copy)]
 struct P([f64; 2]);
 
-/// The validity of a [`P`]'s two lanes.
+/// A condition on a [`P`]'s two lanes.
 #[derive(Clone, Copy)]
 struct B([bool; 2]);
 
-impl P {
+const HALF: usize = LANES / 2;
+
+impl LaneGroup for P {
+    type Mask = B;
+    const WIDTH: usize = 2;
+
     #[inline(always)]
     fn splat(x: f64) -> P {
         P([x, x])
+    }
+
+    #[inline(always)]
+    fn gather(lanes: &Lane, j: usize) -> P {
+        P([lanes[j], lanes[j + HALF]])
+    }
+
+    #[inline(always)]
+    fn scatter(self, lanes: &mut Lane, j: usize) {
+        (lanes[j], lanes[j + HALF]) = (self.0[0], self.0[1]);
+    }
+
+    #[inline(always)]
+    fn gather_mask(ok: &[bool; LANES], j: usize) -> B {
+        B([ok[j], ok[j + HALF]])
+    }
+
+    #[inline(always)]
+    fn scatter_mask(mask: B, ok: &mut [bool; LANES], j: usize) {
+        (ok[j], ok[j + HALF]) = (mask.0[0], mask.0[1]);
+    }
+
+    #[inline(always)]
+    fn mask(b: bool) -> B {
+        B([b, b])
     }
 
     #[inline(always)]
@@ -1179,47 +1311,51 @@ impl P {
     }
 
     #[inline(always)]
+    fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (P, P) {
+        let (a, b) = (f(self.0[0]), f(self.0[1]));
+        (P([a.0, b.0]), P([a.1, b.1]))
+    }
+
+    #[inline(always)]
+    fn zip(self, other: P, f: impl Fn(f64, f64) -> f64) -> P {
+        P([f(self.0[0], other.0[0]), f(self.0[1], other.0[1])])
+    }
+
+    #[inline(always)]
     fn test(self, f: impl Fn(f64) -> bool) -> B {
         B([f(self.0[0]), f(self.0[1])])
     }
 
-    /// `f` of the lanes of `self` and `other`.
     #[inline(always)]
     fn compare(self, other: P, f: impl Fn(f64, f64) -> bool) -> B {
         B([f(self.0[0], other.0[0]), f(self.0[1], other.0[1])])
     }
 
     #[inline(always)]
-    fn sqrt(self) -> P {
-        self.map(f64::sqrt)
+    fn select(mask: B, yes: P, no: P) -> P {
+        P([if mask.0[0] { yes.0[0] } else { no.0[0] }, if mask.0[1] { yes.0[1] } else { no.0[1] }])
     }
 
-    #[inline(always)]
-    fn min(self, other: P) -> P {
-        P([self.0[0].min(other.0[0]), self.0[1].min(other.0[1])])
-    }
-
+    // These three written out: through the provided methods (the same calls, by way
+    // of `zip` and `map`) the compiler's AVX2 grid kernel ran at half the speed
+    // (1.7–2.0e7 points/s against 3.0–3.5e7), with masked stores of the block's results.
     #[inline(always)]
     fn atan2(y: P, x: P) -> P {
         P([fastmath::atan2(y.0[0], x.0[0]), fastmath::atan2(y.0[1], x.0[1])])
     }
 
     #[inline(always)]
-    fn sin_cos_small(self) -> (P, P) {
-        let ((s0, c0), (s1, c1)) = (fastmath::sin_cos_small(self.0[0]), fastmath::sin_cos_small(self.0[1]));
-        (P([s0, s1]), P([c0, c1]))
+    fn sqrt(self) -> P {
+        P([self.0[0].sqrt(), self.0[1].sqrt()])
     }
-}
 
-impl B {
-    /// `yes` where valid, `no` elsewhere.
     #[inline(always)]
-    fn select(self, yes: P, no: P) -> P {
-        P([if self.0[0] { yes.0[0] } else { no.0[0] }, if self.0[1] { yes.0[1] } else { no.0[1] }])
+    fn min(self, other: P) -> P {
+        P([self.0[0].min(other.0[0]), self.0[1].min(other.0[1])])
     }
 }
 
-impl std::ops::BitAnd for B {
+impl BitAnd for B {
     type Output = B;
     #[inline(always)]
     fn bitand(self, other: B) -> B {
@@ -1229,7 +1365,7 @@ impl std::ops::BitAnd for B {
 
 macro_rules! lanewise {
     ($trait:ident, $method:ident, $op:tt) => {
-        impl std::ops::$trait for P {
+        impl $trait for P {
             type Output = P;
             #[inline(always)]
             fn $method(self, other: P) -> P {
@@ -1281,7 +1417,7 @@ impl Features {
             Features::Avx512 => unsafe { run_avx512(job) },
             #[cfg(target_arch = "x86_64")]
             Features::Avx2 => unsafe { run_avx2(job) },
-            Features::Baseline => job.run(),
+            Features::Baseline => job.run::<f64>(),
         }
     }
 }
@@ -1290,19 +1426,20 @@ impl Features {
 /// so are the block functions it calls, so all of it is compiled into each of the
 /// `run_*` functions below with their instruction sets.
 trait Job {
-    fn run(self);
+    /// The job, its block functions computing `T`'s lanes side by side.
+    fn run<T: LaneGroup>(self);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
 unsafe fn run_avx512<J: Job>(job: J) {
-    job.run()
+    job.run::<f64>()
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn run_avx2<J: Job>(job: J) {
-    job.run()
+    job.run::<P>()
 }
 
 // ------------------------------------------------------------------ elementary functions
@@ -1554,7 +1691,7 @@ mod tests {
             let d = Design::from_values(&v).unwrap();
             let k = d.stiffness().unwrap();
             let keys: [Lane; N_KEYS] = std::array::from_fn(|i| [v.0[i]; LANES]);
-            let s = spring_block(&keys, Torsion::of(&v), true);
+            let s = spring_block::<f64>(&keys, Torsion::of(&v), true);
             let scale = (k[(2, 2)] * k[(5, 5)]).sqrt();
             assert!(s.ok[0]);
             assert!(close(s.xi[0], k[(2, 2)], 1e-12, 0.0), "{} {}", s.xi[0], k[(2, 2)]);
