@@ -1127,10 +1127,12 @@ fn response_block_into<T: LaneGroup>(a: &AxialBlock, t: &TrigBlock, keys: &[Lane
             xi, gamma, u, at(&a.f_low), at(&a.f_high), theta_amplitude, theta_phase, z_amplitude, z_phase, phase_difference,
             semi_major, semi_minor, tilt * T::splat(180.0 / PI), throw_number,
         ];
-        let mut ok = ok;
-        for v in &values[5..] {
-            ok = ok & v.test(f64::is_finite); // the first five: in `a.ok`
-        }
+        // Whether the other nine are finite (the first five: in `a.ok`), in one test:
+        // x·0 is ±0 for a finite x and NaN for ±∞ and NaN, so the sum of the nine
+        // products is 0 exactly when all nine are finite (a multiply and an add each
+        // instead of a test and a conjunction, and one test).
+        let zeros = values[5..].iter().fold(T::splat(0.0), |sum, &v| sum + v * T::splat(0.0));
+        let ok = ok & zeros.test(|z| z == 0.0);
         for (o, v) in values.into_iter().enumerate() {
             T::select(ok, v, T::splat(f64::NAN)).scatter(&mut out.values[o], j);
         }
