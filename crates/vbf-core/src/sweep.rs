@@ -298,6 +298,17 @@ fn odometer_step(idx: &mut [usize], mut row: usize, axes: &[(usize, &[f64])], st
     row
 }
 
+/// The multi-index of point `i` of the outer product of `axes` (C order).
+fn multi_index(mut i: usize, axes: &[(usize, &[f64])]) -> [usize; MAX_AXES] {
+    let mut idx = [0; MAX_AXES];
+    for p in (0..axes.len()).rev() {
+        let l = axes[p].1.len();
+        idx[p] = i % l;
+        i /= l;
+    }
+    idx
+}
+
 /// One job of the per-point kernel: points `start..start + len`.
 struct PointsJob<'j, 'o> {
     base: &'j DesignValues,
@@ -465,7 +476,7 @@ pub fn evaluate_grid(base: &DesignValues, axes: &[(usize, &[f64])], out: Outputs
     let torsion = Torsion::of(base);
     let passive = PassiveTable::new(base, axes);
     let fixed_ok = fixed_keys_valid(base, passive.is_some());
-    let table = AxialTable::new(base, axes, torsion, fixed_ok);
+    let table = AxialTable::new(base, axes, torsion, fixed_ok, n);
     let plan = GridPlan::new(base, axes, &table);
     let features = Features::detect();
     let jobs = out.split(n, JOB);
@@ -534,11 +545,24 @@ impl PassiveTable {
     }
 }
 
-/// The axial system for every combination of the grid's spring and inertia axes, C order.
+/// The spring packs for every combination of the grid's spring axes, and the axial
+/// system for every combination of its spring and inertia axes (C order) when each of
+/// those is shared by a block's worth of points or more.
 struct AxialTable {
-    /// Positions in `axes` of those axes.
+    /// Positions in `axes` of the spring and inertia axes, and of the inertia axes.
     positions: Vec<usize>,
-    rows: Vec<AxialRow>,
+    inertia_positions: Vec<usize>,
+    /// Per grid axis, its stride among the spring axes (0 for the others).
+    pack_strides: Vec<usize>,
+    springs: Vec<SpringRow>,
+    /// None when the grid has fewer than [`LANES`] points per row: a grid of spring and
+    /// inertia axes alone (a design swept at the mains frequency, say) would have a
+    /// table as large as itself, new memory that its jobs would only read back row by
+    /// row; they compute the axial system per block from the spring packs instead.
+    /// A 10⁶-point grid of thickness × length × leaf count × mass into reused buffers
+    /// (two threads, AMD EPYC): 1.2e7 → 3.7–4.0e7 points/s, where it had been 3× slower
+    /// than the per-point kernel on the same points (3.3–3.9e7).
+    rows: Option<Vec<AxialRow>>,
 }
 
 /// One row of an [`AxialTable`].
@@ -582,31 +606,42 @@ fn spring_strides(axes: &[(usize, &[f64])], positions: &[usize]) -> (Vec<usize>,
 impl AxialTable {
     /// The spring packs once per combination of the spring axes (not again for every
     /// mass or inertia value), then the axial system per combination of all of them.
-    fn new(base: &DesignValues, axes: &[(usize, &[f64])], torsion: Torsion, fixed_ok: bool) -> AxialTable {
+    fn new(base: &DesignValues, axes: &[(usize, &[f64])], torsion: Torsion, fixed_ok: bool, points: usize) -> AxialTable {
         let positions: Vec<usize> = (0..axes.len()).filter(|&p| is_axial_key(axes[p].0)).collect();
         let (lens, strides, packs) = spring_strides(axes, &positions);
         let features = Features::detect();
         let mut springs = vec![SpringRow::default(); packs];
-        let spring_axes: Vec<(usize, usize)> = (0..positions.len()).filter(|&q| strides[q].is_some()).map(|q| (positions[q], lens[q])).collect();
+        let spring_axes: Vec<(usize, &[f64])> = (0..positions.len()).filter(|&q| strides[q].is_some()).map(|q| axes[positions[q]]).collect();
         run_jobs(springs.chunks_mut(JOB).collect(), |j, rows| {
-            features.run(SpringTableJob { base, axes, spring_axes: &spring_axes, torsion, fixed_ok, start: j * JOB, rows });
+            features.run(SpringTableJob { base, spring_axes: &spring_axes, torsion, fixed_ok, start: j * JOB, rows });
         });
+        let inertia_axes: Vec<usize> = (0..positions.len()).filter(|&q| strides[q].is_none()).collect();
+        let mut grid_pack_strides = vec![0; axes.len()];
+        for (q, &p) in positions.iter().enumerate() {
+            grid_pack_strides[p] = strides[q].unwrap_or(0);
+        }
+        let inertia_positions: Vec<usize> = inertia_axes.iter().map(|&q| positions[q]).collect();
         // At most the grid's size, which the caller has allocated outputs for.
         let size: usize = lens.iter().product();
-        let mut rows = vec![AxialRow::default(); size];
-        run_jobs(rows.chunks_mut(JOB).collect(), |j, rows| {
-            features.run(TableJob { base, axes, positions: &positions, lens: &lens, strides: &strides, springs: &springs, start: j * JOB, rows });
+        let rows = (points / size >= LANES).then(|| {
+            let mut rows = vec![AxialRow::default(); size];
+            let table_axes: Vec<(usize, &[f64])> = positions.iter().map(|&p| axes[p]).collect();
+            let pack_strides: Vec<usize> = strides.iter().map(|s| s.unwrap_or(0)).collect();
+            run_jobs(rows.chunks_mut(JOB).collect(), |j, rows| {
+                let (table_axes, pack_strides, inertia_axes) = (&table_axes[..], &pack_strides[..], &inertia_axes[..]);
+                features.run(TableJob { base, table_axes, pack_strides, inertia_axes, springs: &springs, start: j * JOB, rows });
+            });
+            rows
         });
-        AxialTable { positions, rows }
+        AxialTable { positions, inertia_positions, pack_strides: grid_pack_strides, springs, rows }
     }
 }
 
-/// Rows `start..start + rows.len()` of the spring packs over `spring_axes` (position in
-/// `axes`, length), C order.
+/// Rows `start..start + rows.len()` of the spring packs over `spring_axes` (key, values),
+/// C order.
 struct SpringTableJob<'j> {
     base: &'j DesignValues,
-    axes: &'j [(usize, &'j [f64])],
-    spring_axes: &'j [(usize, usize)],
+    spring_axes: &'j [(usize, &'j [f64])],
     torsion: Torsion,
     fixed_ok: bool,
     start: usize,
@@ -616,19 +651,21 @@ struct SpringTableJob<'j> {
 impl Job for SpringTableJob<'_> {
     #[inline(always)]
     fn run<T: LaneGroup>(self) {
-        let SpringTableJob { base, axes, spring_axes, torsion, fixed_ok, start, rows } = self;
+        let SpringTableJob { base, spring_axes, torsion, fixed_ok, start, rows } = self;
         let mut keys: [Lane; N_KEYS] = std::array::from_fn(|k| [base.0[k]; LANES]);
+        // The combination's multi-index, last axis fastest: divided out for the first
+        // row, then stepped (an integer division per axis and row had been most of the
+        // table's time).
+        let mut idx = multi_index(start, spring_axes);
+        let d = spring_axes.len();
         let mut done = 0;
         while done < rows.len() {
             let m = LANES.min(rows.len() - done);
             for lane in 0..m {
-                // The combination's multi-index, last axis fastest.
-                let mut rest = start + done + lane;
-                for &(p, len) in spring_axes.iter().rev() {
-                    let (k, a) = axes[p];
-                    keys[k][lane] = a[rest % len];
-                    rest /= len;
+                for (q, &(k, a)) in spring_axes.iter().enumerate() {
+                    keys[k][lane] = a[idx[q]];
                 }
+                odometer_step(&mut idx, 0, spring_axes, &[0; MAX_AXES], d);
             }
             let s = spring_block::<T>(&keys, torsion, fixed_ok);
             for lane in 0..m {
@@ -639,13 +676,14 @@ impl Job for SpringTableJob<'_> {
     }
 }
 
-/// Rows `start..start + rows.len()` of an axial table, from its spring packs.
+/// Rows `start..start + rows.len()` of an axial table over `table_axes` (key, values;
+/// C order), from its spring packs: `pack_strides` per axis (0 for the inertia axes,
+/// whose positions `inertia_axes` lists).
 struct TableJob<'j> {
     base: &'j DesignValues,
-    axes: &'j [(usize, &'j [f64])],
-    positions: &'j [usize],
-    lens: &'j [usize],
-    strides: &'j [Option<usize>],
+    table_axes: &'j [(usize, &'j [f64])],
+    pack_strides: &'j [usize],
+    inertia_axes: &'j [usize],
     springs: &'j [SpringRow],
     start: usize,
     rows: &'j mut [AxialRow],
@@ -654,27 +692,25 @@ struct TableJob<'j> {
 impl Job for TableJob<'_> {
     #[inline(always)]
     fn run<T: LaneGroup>(self) {
-        let TableJob { base, axes, positions, lens, strides, springs, start, rows } = self;
+        let TableJob { base, table_axes, pack_strides, inertia_axes, springs, start, rows } = self;
         let mut keys: [Lane; N_KEYS] = std::array::from_fn(|k| [base.0[k]; LANES]);
         let mut s = SpringBlock::default();
+        // The combination's multi-index, last axis fastest (divided out for the first
+        // row, then stepped): the spring axes pick the spring pack, the inertia axes
+        // their keys.
+        let mut idx = multi_index(start, table_axes);
+        let d = table_axes.len();
+        let mut pack: usize = (0..d).map(|q| idx[q] * pack_strides[q]).sum();
         let mut done = 0;
         while done < rows.len() {
             let m = LANES.min(rows.len() - done);
             for lane in 0..m {
-                // The combination's multi-index, last axis fastest: the spring axes
-                // pick the spring pack, the inertia axes their keys.
-                let mut rest = start + done + lane;
-                let mut pack = 0;
-                for (q, &p) in positions.iter().enumerate().rev() {
-                    let (k, a) = axes[p];
-                    let i = rest % lens[q];
-                    rest /= lens[q];
-                    match strides[q] {
-                        Some(stride) => pack += i * stride,
-                        None => keys[k][lane] = a[i],
-                    }
+                for &q in inertia_axes {
+                    let (k, a) = table_axes[q];
+                    keys[k][lane] = a[idx[q]];
                 }
                 let r = springs[pack];
+                pack = odometer_step(&mut idx, pack, table_axes, pack_strides, d);
                 (s.xi[lane], s.gamma[lane], s.u[lane], s.ok[lane]) = (r.xi, r.gamma, r.u, r.ok);
             }
             let a = axial_from_springs(&s, &keys);
@@ -717,11 +753,16 @@ struct TrigRow {
 
 impl<'a> GridPlan<'a> {
     fn new(base: &DesignValues, axes: &'a [(usize, &'a [f64])], table: &AxialTable) -> GridPlan<'a> {
+        // A point's row: in the axial table, or without one in the spring packs.
         let mut table_stride = vec![0; axes.len()];
-        let mut stride = 1;
-        for &p in table.positions.iter().rev() {
-            table_stride[p] = stride;
-            stride *= axes[p].1.len();
+        if table.rows.is_some() {
+            let mut stride = 1;
+            for &p in table.positions.iter().rev() {
+                table_stride[p] = stride;
+                stride *= axes[p].1.len();
+            }
+        } else {
+            table_stride.clone_from(&table.pack_strides);
         }
         let angle_axis = (0..axes.len()).find(|&p| axes[p].0 == index::TRACK_ANGLE_DEG);
         let values: &[f64] = match angle_axis {
@@ -762,19 +803,16 @@ impl Job for GridJob<'_, '_> {
         let axes = plan.axes;
         let d = axes.len();
         // Multi-index of the first point, and its row in the axial table.
-        let mut idx = [0usize; MAX_AXES];
-        let mut rest = start;
-        for p in (0..d).rev() {
-            let l = axes[p].1.len();
-            idx[p] = rest % l;
-            rest /= l;
-        }
+        let mut idx = multi_index(start, axes);
         let mut row: usize = (0..d).map(|p| idx[p] * plan.table_stride[p]).sum();
         // The drive keys as lanes; those on an axis are overwritten per point.
         let mut keys: [Lane; N_KEYS] = std::array::from_fn(|k| [base.0[k]; LANES]);
         let mut axial = AxialBlock::default();
         let mut trig = TrigBlock::default();
         let fixed_angle = plan.angle[0];
+        // Without an axial table, the spring packs and the inertia keys of the block.
+        let rows = table.rows.as_deref();
+        let mut springs = SpringBlock::default();
         // The common case: the last axis is a drive axis, so along it the table row and
         // the trigonometry stay the same and the drive values are consecutive.
         let last = d.saturating_sub(1);
@@ -783,14 +821,16 @@ impl Job for GridJob<'_, '_> {
         let mut done = 0;
         while done < len {
             let m = LANES.min(len - done);
-            if last_is_drive && m == LANES && idx[last] + LANES <= axes[last].1.len() {
+            // (A whole block along the last axis has a table: its rows are shared by
+            // that axis's length of points, LANES or more.)
+            if let Some(rows) = rows.filter(|_| last_is_drive && m == LANES && idx[last] + LANES <= axes[last].1.len()) {
                 // A run of whole blocks along the last axis: the table row, the
                 // trigonometry and the other drive keys are those of the run's start.
-                let r = table.rows[row];
                 let t = match plan.angle_axis {
                     Some(p) => plan.angle[idx[p]],
                     None => fixed_angle,
                 };
+                let r = rows[row];
                 axial = AxialBlock {
                     xi: [r.xi; LANES],
                     gamma: [r.gamma; LANES],
@@ -822,15 +862,27 @@ impl Job for GridJob<'_, '_> {
                 continue;
             }
             for lane in 0..m {
-                let r = table.rows[row];
-                axial.xi[lane] = r.xi;
-                axial.gamma[lane] = r.gamma;
-                axial.u[lane] = r.u;
-                axial.f_low[lane] = r.f_low;
-                axial.f_high[lane] = r.f_high;
-                axial.n11[lane] = r.n11;
-                axial.m[lane] = r.m;
-                axial.ok[lane] = r.ok;
+                match rows {
+                    Some(rows) => {
+                        let r = rows[row];
+                        axial.xi[lane] = r.xi;
+                        axial.gamma[lane] = r.gamma;
+                        axial.u[lane] = r.u;
+                        axial.f_low[lane] = r.f_low;
+                        axial.f_high[lane] = r.f_high;
+                        axial.n11[lane] = r.n11;
+                        axial.m[lane] = r.m;
+                        axial.ok[lane] = r.ok;
+                    }
+                    None => {
+                        let r = table.springs[row];
+                        (springs.xi[lane], springs.gamma[lane], springs.u[lane], springs.ok[lane]) = (r.xi, r.gamma, r.u, r.ok);
+                        for &p in &table.inertia_positions {
+                            let (k, a) = axes[p];
+                            keys[k][lane] = a[idx[p]];
+                        }
+                    }
+                }
                 let t = match plan.angle_axis {
                     Some(p) => plan.angle[idx[p]],
                     None => fixed_angle,
@@ -844,6 +896,9 @@ impl Job for GridJob<'_, '_> {
                     keys[k][lane] = a[idx[p]];
                 }
                 row = odometer_step(&mut idx, row, axes, &plan.table_stride, d);
+            }
+            if rows.is_none() {
+                axial = axial_from_springs(&springs, &keys);
             }
             response_block_into::<T>(&axial, &trig, &keys, tile.slot(out));
             tile.len += m;
@@ -1946,6 +2001,36 @@ mod tests {
         grid_vs_points(&[(SPRING_RADIUS, many.clone()), (FREQUENCY_HZ, freq.clone()), (TRACK_ANGLE_DEG, vec![1.0, 2.0])]);
         // Jobs of 8192 points that start inside a run of the last (drive) axis.
         grid_vs_points(&[(SPRING_RADIUS, many), (FREQUENCY_HZ, freq)]);
+    }
+
+    #[test]
+    fn grid_without_an_axial_table_equals_points() {
+        use index::*;
+        // Fewer than a block's points per row of the axial table: the jobs compute the
+        // axial system per block from the spring packs (inertia axes between the
+        // spring axes, a short drive axis, invalid values on both).
+        let axes_values: Vec<(usize, Vec<f64>)> = vec![
+            (MASS, vec![10.0, 14.0, -1.0]),
+            (LEAF_THICKNESS, vec![0.003, 0.004, -0.001, 0.0045]),
+            (RADIUS_OF_GYRATION, vec![0.15, 0.2]),
+            (LEAF_LENGTH, vec![0.1, 0.15, 0.2]),
+            (FREQUENCY_HZ, vec![50.0, 60.0]),
+        ];
+        let points: usize = axes_values.iter().map(|a| a.1.len()).product();
+        let axes: Vec<(usize, &[f64])> = axes_values.iter().map(|(k, v)| (*k, v.as_slice())).collect();
+        assert!(AxialTable::new(&DEFAULT_VALUES, &axes, Torsion::SaintVenant, true, points).rows.is_none());
+        let (_, _, _, valid) = grid_vs_points(&axes_values);
+        assert!(valid.iter().any(|v| *v) && !valid.iter().all(|v| *v));
+        // One row per point, over several jobs; and a short drive axis last.
+        let t: Vec<f64> = (0..300).map(|i| 0.002 + 1e-5 * i as f64).collect();
+        let m: Vec<f64> = (0..40).map(|i| 5.0 + 0.5 * i as f64).collect();
+        grid_vs_points(&[(LEAF_THICKNESS, t.clone()), (MASS, m.clone())]);
+        let f: Vec<f64> = (0..5).map(|i| 50.0 + 10.0 * i as f64).collect();
+        grid_vs_points(&[(LEAF_THICKNESS, t), (MASS, m), (FREQUENCY_HZ, f)]);
+        // The table is built where rows are shared by a block or more.
+        let long: Vec<f64> = (0..8).map(|i| 50.0 + i as f64).collect();
+        let axes: Vec<(usize, &[f64])> = vec![(LEAF_THICKNESS, &axes_values[1].1), (FREQUENCY_HZ, &long)];
+        assert!(AxialTable::new(&DEFAULT_VALUES, &axes, Torsion::SaintVenant, true, 32).rows.is_some());
     }
 
     #[test]
