@@ -549,12 +549,20 @@ impl PassiveTable {
 /// system for every combination of its spring and inertia axes (C order) when each of
 /// those is shared by a block's worth of points or more.
 struct AxialTable {
-    /// Positions in `axes` of the spring and inertia axes, and of the inertia axes.
+    /// Positions in `axes` of the spring and inertia axes, of the inertia axes, and of
+    /// the spring axes.
     positions: Vec<usize>,
     inertia_positions: Vec<usize>,
+    spring_positions: Vec<usize>,
     /// Per grid axis, its stride among the spring axes (0 for the others).
     pack_strides: Vec<usize>,
-    springs: Vec<SpringRow>,
+    /// None when no spring pack is shared by two points (a grid of spring axes alone):
+    /// the jobs compute them per block (such a 10⁶-point grid into reused buffers, two
+    /// threads: 2.9e7 → 3.2e7 points/s, the per-point kernel 3.8e7), and there is no
+    /// axial table either.
+    springs: Option<Vec<SpringRow>>,
+    torsion: Torsion,
+    fixed_ok: bool,
     /// None when the grid has fewer than [`LANES`] points per row: a grid of spring and
     /// inertia axes alone (a design swept at the mains frequency, say) would have a
     /// table as large as itself, new memory that its jobs would only read back row by
@@ -610,10 +618,14 @@ impl AxialTable {
         let positions: Vec<usize> = (0..axes.len()).filter(|&p| is_axial_key(axes[p].0)).collect();
         let (lens, strides, packs) = spring_strides(axes, &positions);
         let features = Features::detect();
-        let mut springs = vec![SpringRow::default(); packs];
-        let spring_axes: Vec<(usize, &[f64])> = (0..positions.len()).filter(|&q| strides[q].is_some()).map(|q| axes[positions[q]]).collect();
-        run_jobs(springs.chunks_mut(JOB).collect(), |j, rows| {
-            features.run(SpringTableJob { base, spring_axes: &spring_axes, torsion, fixed_ok, start: j * JOB, rows });
+        let spring_positions: Vec<usize> = (0..positions.len()).filter(|&q| strides[q].is_some()).map(|q| positions[q]).collect();
+        let springs = (points / packs >= 2).then(|| {
+            let mut springs = vec![SpringRow::default(); packs];
+            let spring_axes: Vec<(usize, &[f64])> = spring_positions.iter().map(|&p| axes[p]).collect();
+            run_jobs(springs.chunks_mut(JOB).collect(), |j, rows| {
+                features.run(SpringTableJob { base, spring_axes: &spring_axes, torsion, fixed_ok, start: j * JOB, rows });
+            });
+            springs
         });
         let inertia_axes: Vec<usize> = (0..positions.len()).filter(|&q| strides[q].is_none()).collect();
         let mut grid_pack_strides = vec![0; axes.len()];
@@ -623,17 +635,17 @@ impl AxialTable {
         let inertia_positions: Vec<usize> = inertia_axes.iter().map(|&q| positions[q]).collect();
         // At most the grid's size, which the caller has allocated outputs for.
         let size: usize = lens.iter().product();
-        let rows = (points / size >= LANES).then(|| {
+        let rows = springs.as_deref().filter(|_| points / size >= LANES).map(|springs| {
             let mut rows = vec![AxialRow::default(); size];
             let table_axes: Vec<(usize, &[f64])> = positions.iter().map(|&p| axes[p]).collect();
             let pack_strides: Vec<usize> = strides.iter().map(|s| s.unwrap_or(0)).collect();
             run_jobs(rows.chunks_mut(JOB).collect(), |j, rows| {
                 let (table_axes, pack_strides, inertia_axes) = (&table_axes[..], &pack_strides[..], &inertia_axes[..]);
-                features.run(TableJob { base, table_axes, pack_strides, inertia_axes, springs: &springs, start: j * JOB, rows });
+                features.run(TableJob { base, table_axes, pack_strides, inertia_axes, springs, start: j * JOB, rows });
             });
             rows
         });
-        AxialTable { positions, inertia_positions, pack_strides: grid_pack_strides, springs, rows }
+        AxialTable { positions, inertia_positions, spring_positions, pack_strides: grid_pack_strides, springs, torsion, fixed_ok, rows }
     }
 }
 
@@ -875,8 +887,18 @@ impl Job for GridJob<'_, '_> {
                         axial.ok[lane] = r.ok;
                     }
                     None => {
-                        let r = table.springs[row];
-                        (springs.xi[lane], springs.gamma[lane], springs.u[lane], springs.ok[lane]) = (r.xi, r.gamma, r.u, r.ok);
+                        match &table.springs {
+                            Some(packs) => {
+                                let r = packs[row];
+                                (springs.xi[lane], springs.gamma[lane], springs.u[lane], springs.ok[lane]) = (r.xi, r.gamma, r.u, r.ok);
+                            }
+                            None => {
+                                for &p in &table.spring_positions {
+                                    let (k, a) = axes[p];
+                                    keys[k][lane] = a[idx[p]];
+                                }
+                            }
+                        }
                         for &p in &table.inertia_positions {
                             let (k, a) = axes[p];
                             keys[k][lane] = a[idx[p]];
@@ -898,7 +920,10 @@ impl Job for GridJob<'_, '_> {
                 row = odometer_step(&mut idx, row, axes, &plan.table_stride, d);
             }
             if rows.is_none() {
-                axial = axial_from_springs(&springs, &keys);
+                axial = match table.springs {
+                    Some(_) => axial_from_springs(&springs, &keys),
+                    None => axial_block::<T>(&keys, table.torsion, table.fixed_ok),
+                };
             }
             response_block_into::<T>(&axial, &trig, &keys, tile.slot(out));
             tile.len += m;
@@ -986,7 +1011,7 @@ fn spring_block<T: LaneGroup>(keys: &[Lane; N_KEYS], torsion: Torsion, fixed_ok:
         let jy = v * w * w * w * twelfth;
         let jt = match torsion {
             Torsion::Polar => v * w * (v * v + w * w) * twelfth,
-            _ => v.zip(w, fastmath::saint_venant_torsion_constant),
+            _ => T::saint_venant_torsion_constant(v, w),
         };
         let inv_l = T::splat(1.0) / l;
         let inv_l3 = inv_l * inv_l * inv_l;
@@ -1225,32 +1250,22 @@ trait LaneGroup: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = S
     fn map(self, f: impl Fn(f64) -> f64) -> Self;
     /// `f` of each lane, two results.
     fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self);
-    /// `f` of the lanes of `self` and `other`.
-    fn zip(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self;
     fn test(self, f: impl Fn(f64) -> bool) -> Self::Mask;
     fn compare(self, other: Self, f: impl Fn(f64, f64) -> bool) -> Self::Mask;
     /// `yes` where `mask` holds, `no` elsewhere.
     fn select(mask: Self::Mask, yes: Self, no: Self) -> Self;
 
-    #[inline(always)]
-    fn sqrt(self) -> Self {
-        self.map(f64::sqrt)
-    }
-
-    #[inline(always)]
-    fn min(self, other: Self) -> Self {
-        self.zip(other, f64::min)
-    }
-
-    #[inline(always)]
-    fn atan2(y: Self, x: Self) -> Self {
-        y.zip(x, fastmath::atan2)
-    }
-
-    #[inline(always)]
-    fn sin_cos_small(self) -> (Self, Self) {
-        self.map2(fastmath::sin_cos_small)
-    }
+    // The elementary functions, each written out per lane in each implementation:
+    // passed as functions through `zip` and `map`, the compiler's AVX2 grid kernel
+    // ran at half the speed (1.7–2.0e7 points/s against 3.0–3.5e7, with masked stores
+    // of the block's results), and in the grid job's larger code the torsion constant
+    // stayed a call of its own compiled without FMA (a library call per multiply-add:
+    // 1.7e7 against 2.9e7 points/s).
+    fn sqrt(self) -> Self;
+    fn min(self, other: Self) -> Self;
+    fn atan2(y: Self, x: Self) -> Self;
+    fn sin_cos_small(self) -> (Self, Self);
+    fn saint_venant_torsion_constant(v: Self, w: Self) -> Self;
 }
 
 impl LaneGroup for f64 {
@@ -1298,11 +1313,6 @@ impl LaneGroup for f64 {
     }
 
     #[inline(always)]
-    fn zip(self, other: f64, f: impl Fn(f64, f64) -> f64) -> f64 {
-        f(self, other)
-    }
-
-    #[inline(always)]
     fn test(self, f: impl Fn(f64) -> bool) -> bool {
         f(self)
     }
@@ -1315,6 +1325,31 @@ impl LaneGroup for f64 {
     #[inline(always)]
     fn select(mask: bool, yes: f64, no: f64) -> f64 {
         if mask { yes } else { no }
+    }
+
+    #[inline(always)]
+    fn sqrt(self) -> f64 {
+        f64::sqrt(self)
+    }
+
+    #[inline(always)]
+    fn min(self, other: f64) -> f64 {
+        f64::min(self, other)
+    }
+
+    #[inline(always)]
+    fn atan2(y: f64, x: f64) -> f64 {
+        fastmath::atan2(y, x)
+    }
+
+    #[inline(always)]
+    fn sin_cos_small(self) -> (f64, f64) {
+        fastmath::sin_cos_small(self)
+    }
+
+    #[inline(always)]
+    fn saint_venant_torsion_constant(v: f64, w: f64) -> f64 {
+        fastmath::saint_venant_torsion_constant(v, w)
     }
 }
 
@@ -1374,11 +1409,6 @@ impl LaneGroup for P {
     }
 
     #[inline(always)]
-    fn zip(self, other: P, f: impl Fn(f64, f64) -> f64) -> P {
-        P([f(self.0[0], other.0[0]), f(self.0[1], other.0[1])])
-    }
-
-    #[inline(always)]
     fn test(self, f: impl Fn(f64) -> bool) -> B {
         B([f(self.0[0]), f(self.0[1])])
     }
@@ -1393,9 +1423,6 @@ impl LaneGroup for P {
         P([if mask.0[0] { yes.0[0] } else { no.0[0] }, if mask.0[1] { yes.0[1] } else { no.0[1] }])
     }
 
-    // These three written out: through the provided methods (the same calls, by way
-    // of `zip` and `map`) the compiler's AVX2 grid kernel ran at half the speed
-    // (1.7–2.0e7 points/s against 3.0–3.5e7), with masked stores of the block's results.
     #[inline(always)]
     fn atan2(y: P, x: P) -> P {
         P([fastmath::atan2(y.0[0], x.0[0]), fastmath::atan2(y.0[1], x.0[1])])
@@ -1409,6 +1436,17 @@ impl LaneGroup for P {
     #[inline(always)]
     fn min(self, other: P) -> P {
         P([self.0[0].min(other.0[0]), self.0[1].min(other.0[1])])
+    }
+
+    #[inline(always)]
+    fn sin_cos_small(self) -> (P, P) {
+        let ((s0, c0), (s1, c1)) = (fastmath::sin_cos_small(self.0[0]), fastmath::sin_cos_small(self.0[1]));
+        (P([s0, s1]), P([c0, c1]))
+    }
+
+    #[inline(always)]
+    fn saint_venant_torsion_constant(v: P, w: P) -> P {
+        P([fastmath::saint_venant_torsion_constant(v.0[0], w.0[0]), fastmath::saint_venant_torsion_constant(v.0[1], w.0[1])])
     }
 }
 
@@ -2027,6 +2065,16 @@ mod tests {
         grid_vs_points(&[(LEAF_THICKNESS, t.clone()), (MASS, m.clone())]);
         let f: Vec<f64> = (0..5).map(|i| 50.0 + 10.0 * i as f64).collect();
         grid_vs_points(&[(LEAF_THICKNESS, t), (MASS, m), (FREQUENCY_HZ, f)]);
+        // No spring pack shared by two points (spring axes alone): no tables at all,
+        // the spring packs per block too; over several jobs, with invalid values.
+        let w: Vec<f64> = (0..40).map(|i| 0.02 + 1e-3 * i as f64).collect();
+        let n_springs: Vec<f64> = vec![3.0, 2.5, 4.0];
+        let thickness: Vec<f64> = (0..90).map(|i| 0.0025 + 3e-5 * i as f64).collect();
+        let axes: Vec<(usize, &[f64])> = vec![(LEAF_WIDTH, &w), (SPRING_COUNT, &n_springs), (LEAF_THICKNESS, &thickness)];
+        let table = AxialTable::new(&DEFAULT_VALUES, &axes, Torsion::SaintVenant, true, w.len() * 3 * thickness.len());
+        assert!(table.springs.is_none() && table.rows.is_none());
+        let (_, _, _, valid) = grid_vs_points(&[(LEAF_WIDTH, w), (SPRING_COUNT, n_springs), (LEAF_THICKNESS, thickness)]);
+        assert!(valid.iter().any(|v| *v) && !valid.iter().all(|v| *v));
         // The table is built where rows are shared by a block or more.
         let long: Vec<f64> = (0..8).map(|i| 50.0 + i as f64).collect();
         let axes: Vec<(usize, &[f64])> = vec![(LEAF_THICKNESS, &axes_values[1].1), (FREQUENCY_HZ, &long)];
