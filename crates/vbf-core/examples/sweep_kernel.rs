@@ -5,6 +5,10 @@
 //!
 //!     RAYON_NUM_THREADS=1 cargo run --release -p vbf-core --example sweep_kernel -- 1000000 [points|grid]
 //!
+//! Without `points` or `grid` it also times two grids at a fixed drive frequency
+//! (spring and mass axes; spring axes alone: 10⁶ points each, no drive axis) against
+//! the per-point kernel on the same points.
+//!
 //! `VARYING_KEYS=k` in the environment varies only the first k of the 20 keys per
 //! point: the same arithmetic with fewer input streams, which measures their cost.
 //! `OUTPUTS=k` writes only the first k of the 14 outputs (and `valid`): the cost of
@@ -109,5 +113,35 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     });
     println!("grid, {} points: {:.3e} points/s", chunk * chunks, (chunk * chunks) as f64 / t);
+    if only.as_deref() == Some("grid") {
+        return Ok(());
+    }
+
+    // A design at a fixed drive frequency (the mains): thickness × length × leaf count ×
+    // mass, 10⁶ points in one call, no drive axis, against the per-point kernel on the
+    // same points; and spring axes alone (the width for the mass).
+    for last in [MASS, LEAF_WIDTH] {
+        let axes = [
+            axis(LEAF_THICKNESS, 0.003, 0.0045, 100), axis(LEAF_LENGTH, 0.1, 0.2, 100), axis(LEAF_COUNT, 2.0, 6.0, 5),
+            if last == MASS { axis(MASS, 8.0, 16.0, 20) } else { axis(LEAF_WIDTH, 0.03, 0.05, 20) },
+        ];
+        let n: usize = axes.iter().map(|a| a.1.len()).product();
+        let grid: Vec<(usize, &[f64])> = axes.iter().map(|(k, v)| (*k, v.as_slice())).collect();
+        let mut columns: Vec<(usize, Vec<f64>)> = axes.iter().map(|(k, _)| (*k, Vec::with_capacity(n))).collect();
+        for p in 0..n {
+            let mut rest = p;
+            for (q, (_, a)) in axes.iter().enumerate().rev() {
+                columns[q].1.push(a[rest % a.len()]);
+                rest /= a.len();
+            }
+        }
+        let columns: Vec<(usize, &[f64])> = columns.iter().map(|(k, v)| (*k, v.as_slice())).collect();
+        let mut values: Vec<Vec<f64>> = (0..N_OUTPUTS).map(|_| vec![0.0; n]).collect();
+        let mut valid = vec![false; n];
+        let t_grid = best_of(5, || evaluate_grid(&base, &grid, outputs(&mut values, &mut valid)).expect("valid axes"));
+        let t_points = best_of(5, || evaluate_points(&base, &columns, outputs(&mut values, &mut valid)).expect("valid columns"));
+        let what = if last == MASS { "spring and mass axes" } else { "spring axes alone" };
+        println!("fixed-frequency grid, {what}, {n} points: {:.3e} points/s (per point on the same points {:.3e})", n as f64 / t_grid, n as f64 / t_points);
+    }
     Ok(())
 }
