@@ -666,8 +666,7 @@ impl Job for SpringTableJob<'_> {
         let SpringTableJob { base, spring_axes, torsion, fixed_ok, start, rows } = self;
         let mut keys: [Lane; N_KEYS] = std::array::from_fn(|k| [base.0[k]; LANES]);
         // The combination's multi-index, last axis fastest: divided out for the first
-        // row, then stepped (an integer division per axis and row had been most of the
-        // table's time).
+        // row, then stepped (not an integer division per axis and row).
         let mut idx = multi_index(start, spring_axes);
         let d = spring_axes.len();
         let mut done = 0;
