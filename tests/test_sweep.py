@@ -1015,6 +1015,17 @@ def test_cli_names_the_sweep_extra_for_a_missing_module(spec, tmp_path, capsys, 
         assert capsys.readouterr().err == "vbf: error: dask is needed for vbf sweep to write Zarr (.zarr): pip install 'vbf[sweep]'\n"
         assert main(["sweep", str(spec), "-o", str(tmp_path / "out.csv")]) == 0  # which needs no dask
         capsys.readouterr()
+    # Each format asks for what it uses; a CSV for none of the sweep extra's packages.
+    for module, ext, fmt in (("netCDF4", "nc", "NetCDF"), ("xarray", "nc", "NetCDF"), ("xarray", "zarr", "Zarr"), ("zarr", "zarr", "Zarr")):
+        with monkeypatch.context() as m:
+            m.setitem(sys.modules, module, None)
+            assert main(["sweep", str(spec), "-o", str(tmp_path / f"out.{ext}")]) == 2
+            assert capsys.readouterr().err == f"vbf: error: {module} is needed for vbf sweep to write {fmt} (.{ext}): pip install 'vbf[sweep]'\n"
+    with monkeypatch.context() as m:
+        for module in ("netCDF4", "xarray", "zarr", "dask", "distributed"):
+            m.setitem(sys.modules, module, None)
+        assert main(["sweep", str(spec), "-o", str(tmp_path / "out.csv")]) == 0
+        capsys.readouterr()
     with monkeypatch.context() as m:
         m.setitem(sys.modules, "distributed", None)
         for extra, why in ((["--engine", "dask"], "with --engine dask"), (["--scheduler", "tcp://127.0.0.1:1"], "with --scheduler")):

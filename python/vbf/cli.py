@@ -114,10 +114,15 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     out = Path(args.output)
     # Every package this run will import, checked before any work: one that the writer
-    # or the engine imports later would fail after the output is created.
-    needed = {"netCDF4": "", "xarray": "", "zarr": ""}
-    if out.suffix.lower() == ".zarr":
-        needed["dask"] = " to write Zarr (.zarr)"  # the store is laid out with dask.array, and read back lazily
+    # or the engine imports later would fail after the output is created. A CSV needs
+    # none of them (it had asked for all three).
+    suffix = out.suffix.lower()
+    needed = {}
+    if suffix == ".nc":
+        needed = {"netCDF4": " to write NetCDF (.nc)", "xarray": " to write NetCDF (.nc)"}  # xarray opens the finished file
+    elif suffix == ".zarr":
+        # The store is laid out with dask.array, and read back lazily.
+        needed = {"xarray": " to write Zarr (.zarr)", "zarr": " to write Zarr (.zarr)", "dask": " to write Zarr (.zarr)"}
     if args.scheduler:
         needed["distributed"] = " with --scheduler"
     elif args.engine == "dask":
