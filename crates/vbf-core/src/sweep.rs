@@ -557,9 +557,9 @@ struct AxialTable {
     /// Per grid axis, its stride among the spring axes (0 for the others).
     pack_strides: Vec<usize>,
     /// None when no spring pack is shared by two points (a grid of spring axes alone):
-    /// the jobs compute them per block (such a 10⁶-point grid into reused buffers, two
-    /// threads: 2.9e7 → 3.2e7 points/s, the per-point kernel 3.8e7), and there is no
-    /// axial table either.
+    /// the jobs compute them per block, along the last axis in runs of whole blocks
+    /// (such a 10⁶-point grid, two threads: 2.9e7 → 3.6–3.8e7 points/s, the per-point
+    /// kernel on the same points 4.1e7), and there is no axial table either.
     springs: Option<Vec<SpringRow>>,
     torsion: Torsion,
     fixed_ok: bool,
@@ -828,6 +828,9 @@ impl Job for GridJob<'_, '_> {
         // the trigonometry stay the same and the drive values are consecutive.
         let last = d.saturating_sub(1);
         let last_is_drive = d > 0 && plan.drive_axes.last() == Some(&last);
+        // Spring axes alone (no tables), the last one a spring axis: along it only that
+        // key changes, and its values are consecutive.
+        let last_is_spring = d > 0 && table.springs.is_none() && table.spring_positions.last() == Some(&last);
         let mut tile = TileWriter::new();
         let mut done = 0;
         while done < len {
@@ -868,6 +871,35 @@ impl Job for GridJob<'_, '_> {
                 if idx[last] == a.len() {
                     // Carry into the axes before the last (its table stride is 0).
                     idx[last] = 0;
+                    row = odometer_step(&mut idx, row, axes, &plan.table_stride, last);
+                }
+                continue;
+            }
+            if last_is_spring && m == LANES && idx[last] + LANES <= axes[last].1.len() {
+                // A run of whole blocks along the last (spring) axis: every other key is
+                // that of the run's start; the spring packs per block, as per point.
+                for p in 0..last {
+                    let (k, a) = axes[p];
+                    keys[k] = [a[idx[p]]; LANES];
+                }
+                let t = match plan.angle_axis {
+                    Some(p) => plan.angle[idx[p]],
+                    None => fixed_angle,
+                };
+                trig = TrigBlock { st: [t.st; LANES], ct: [t.ct; LANES], inv_gct: [t.inv_gct; LANES], ok: [t.ok; LANES] };
+                let (k, a) = axes[last];
+                while done + LANES <= len && idx[last] + LANES <= a.len() {
+                    copy_lanes(&mut keys[k], &a[idx[last]..idx[last] + LANES]);
+                    axial = axial_block::<T>(&keys, table.torsion, table.fixed_ok);
+                    response_block_into::<T>(&axial, &trig, &keys, tile.slot(out));
+                    tile.len += LANES;
+                    idx[last] += LANES;
+                    row += LANES * plan.table_stride[last];
+                    done += LANES;
+                }
+                if idx[last] == a.len() {
+                    idx[last] = 0;
+                    row -= a.len() * plan.table_stride[last];
                     row = odometer_step(&mut idx, row, axes, &plan.table_stride, last);
                 }
                 continue;
