@@ -628,9 +628,10 @@ impl AxialTable {
             springs
         });
         let inertia_axes: Vec<usize> = (0..positions.len()).filter(|&q| strides[q].is_none()).collect();
+        let pack_strides: Vec<usize> = strides.iter().map(|s| s.unwrap_or(0)).collect();
         let mut grid_pack_strides = vec![0; axes.len()];
         for (q, &p) in positions.iter().enumerate() {
-            grid_pack_strides[p] = strides[q].unwrap_or(0);
+            grid_pack_strides[p] = pack_strides[q];
         }
         let inertia_positions: Vec<usize> = inertia_axes.iter().map(|&q| positions[q]).collect();
         // At most the grid's size, which the caller has allocated outputs for.
@@ -638,7 +639,6 @@ impl AxialTable {
         let rows = springs.as_deref().filter(|_| points / size >= LANES).map(|springs| {
             let mut rows = vec![AxialRow::default(); size];
             let table_axes: Vec<(usize, &[f64])> = positions.iter().map(|&p| axes[p]).collect();
-            let pack_strides: Vec<usize> = strides.iter().map(|s| s.unwrap_or(0)).collect();
             run_jobs(rows.chunks_mut(JOB).collect(), |j, rows| {
                 let (table_axes, pack_strides, inertia_axes) = (&table_axes[..], &pack_strides[..], &inertia_axes[..]);
                 features.run(TableJob { base, table_axes, pack_strides, inertia_axes, springs, start: j * JOB, rows });
@@ -763,8 +763,15 @@ struct TrigRow {
 }
 
 impl<'a> GridPlan<'a> {
+    /// The track angle's trigonometry at the grid position `idx`.
+    #[inline(always)]
+    fn trig(&self, idx: &[usize]) -> TrigRow {
+        self.angle[self.angle_axis.map_or(0, |p| idx[p])]
+    }
+
     fn new(base: &DesignValues, axes: &'a [(usize, &'a [f64])], table: &AxialTable) -> GridPlan<'a> {
-        // A point's row: in the axial table, or without one in the spring packs.
+        // A point's row: in the axial table, or without one in the spring packs (with
+        // neither, no row: 0 throughout).
         let mut table_stride = vec![0; axes.len()];
         if table.rows.is_some() {
             let mut stride = 1;
@@ -772,7 +779,7 @@ impl<'a> GridPlan<'a> {
                 table_stride[p] = stride;
                 stride *= axes[p].1.len();
             }
-        } else {
+        } else if table.springs.is_some() {
             table_stride.clone_from(&table.pack_strides);
         }
         let angle_axis = (0..axes.len()).find(|&p| axes[p].0 == index::TRACK_ANGLE_DEG);
@@ -820,7 +827,6 @@ impl Job for GridJob<'_, '_> {
         let mut keys: [Lane; N_KEYS] = std::array::from_fn(|k| [base.0[k]; LANES]);
         let mut axial = AxialBlock::default();
         let mut trig = TrigBlock::default();
-        let fixed_angle = plan.angle[0];
         // Without an axial table, the spring packs and the inertia keys of the block.
         let rows = table.rows.as_deref();
         let mut springs = SpringBlock::default();
@@ -840,10 +846,6 @@ impl Job for GridJob<'_, '_> {
             if let Some(rows) = rows.filter(|_| last_is_drive && m == LANES && idx[last] + LANES <= axes[last].1.len()) {
                 // A run of whole blocks along the last axis: the table row, the
                 // trigonometry and the other drive keys are those of the run's start.
-                let t = match plan.angle_axis {
-                    Some(p) => plan.angle[idx[p]],
-                    None => fixed_angle,
-                };
                 let r = rows[row];
                 axial = AxialBlock {
                     xi: [r.xi; LANES],
@@ -855,7 +857,7 @@ impl Job for GridJob<'_, '_> {
                     m: [r.m; LANES],
                     ok: [r.ok; LANES],
                 };
-                trig = TrigBlock { st: [t.st; LANES], ct: [t.ct; LANES], inv_gct: [t.inv_gct; LANES], ok: [t.ok; LANES] };
+                trig = TrigBlock::splat(plan.trig(&idx));
                 for &p in &plan.drive_axes[..plan.drive_axes.len() - 1] {
                     let (k, a) = axes[p];
                     keys[k] = [a[idx[p]]; LANES];
@@ -882,11 +884,7 @@ impl Job for GridJob<'_, '_> {
                     let (k, a) = axes[p];
                     keys[k] = [a[idx[p]]; LANES];
                 }
-                let t = match plan.angle_axis {
-                    Some(p) => plan.angle[idx[p]],
-                    None => fixed_angle,
-                };
-                trig = TrigBlock { st: [t.st; LANES], ct: [t.ct; LANES], inv_gct: [t.inv_gct; LANES], ok: [t.ok; LANES] };
+                trig = TrigBlock::splat(plan.trig(&idx));
                 let (k, a) = axes[last];
                 while done + LANES <= len && idx[last] + LANES <= a.len() {
                     copy_lanes(&mut keys[k], &a[idx[last]..idx[last] + LANES]);
@@ -894,12 +892,11 @@ impl Job for GridJob<'_, '_> {
                     response_block_into::<T>(&axial, &trig, &keys, tile.slot(out));
                     tile.len += LANES;
                     idx[last] += LANES;
-                    row += LANES * plan.table_stride[last];
                     done += LANES;
                 }
                 if idx[last] == a.len() {
+                    // Carry into the axes before the last (no row to move: no table).
                     idx[last] = 0;
-                    row -= a.len() * plan.table_stride[last];
                     row = odometer_step(&mut idx, row, axes, &plan.table_stride, last);
                 }
                 continue;
@@ -936,10 +933,7 @@ impl Job for GridJob<'_, '_> {
                         }
                     }
                 }
-                let t = match plan.angle_axis {
-                    Some(p) => plan.angle[idx[p]],
-                    None => fixed_angle,
-                };
+                let t = plan.trig(&idx);
                 trig.st[lane] = t.st;
                 trig.ct[lane] = t.ct;
                 trig.inv_gct[lane] = t.inv_gct;
@@ -1123,6 +1117,14 @@ struct TrigBlock {
     ok: [bool; LANES],
 }
 
+impl TrigBlock {
+    /// Every lane the same row.
+    #[inline(always)]
+    fn splat(t: TrigRow) -> TrigBlock {
+        TrigBlock { st: [t.st; LANES], ct: [t.ct; LANES], inv_gct: [t.inv_gct; LANES], ok: [t.ok; LANES] }
+    }
+}
+
 #[inline(always)]
 fn trig_block(angle_deg: &Lane) -> TrigBlock {
     let mut t = TrigBlock::default();
@@ -1242,7 +1244,7 @@ fn response_block_into<T: LaneGroup>(a: &AxialBlock, t: &TrigBlock, keys: &[Lane
         // x·0 is ±0 for a finite x and NaN for ±∞ and NaN, so the sum of the nine
         // products is 0 exactly when all nine are finite (a multiply and an add each
         // instead of a test and a conjunction, and one test).
-        let zeros = values[5..].iter().fold(T::splat(0.0), |sum, &v| sum + v * T::splat(0.0));
+        let zeros = values[5..].iter().fold(zero, |sum, &v| sum + v * zero);
         let ok = ok & zeros.test(|z| z == 0.0);
         for (o, v) in values.into_iter().enumerate() {
             T::select(ok, v, T::splat(f64::NAN)).scatter(&mut out.values[o], j);
