@@ -114,15 +114,12 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     out = Path(args.output)
     # Every package this run will import, checked before any work: one that the writer
-    # or the engine imports later would fail after the output is created. A CSV needs
-    # none of them (it had asked for all three).
+    # or the engine imports later would fail after the output is created. Per output
+    # format: xarray also opens a finished NetCDF file; a Zarr store is laid out with
+    # dask.array and read back lazily; a CSV needs none of them.
     suffix = out.suffix.lower()
-    needed = {}
-    if suffix == ".nc":
-        needed = {"netCDF4": " to write NetCDF (.nc)", "xarray": " to write NetCDF (.nc)"}  # xarray opens the finished file
-    elif suffix == ".zarr":
-        # The store is laid out with dask.array, and read back lazily.
-        needed = {"xarray": " to write Zarr (.zarr)", "zarr": " to write Zarr (.zarr)", "dask": " to write Zarr (.zarr)"}
+    fmt, modules = {".nc": ("NetCDF", ("netCDF4", "xarray")), ".zarr": ("Zarr", ("xarray", "zarr", "dask"))}.get(suffix, ("", ()))
+    needed = {module: f" to write {fmt} ({suffix})" for module in modules}
     if args.scheduler:
         needed["distributed"] = " with --scheduler"
     elif args.engine == "dask":
