@@ -841,61 +841,45 @@ impl Job for GridJob<'_, '_> {
         let mut done = 0;
         while done < len {
             let m = LANES.min(len - done);
-            // (A whole block along the last axis has a table: its rows are shared by
-            // that axis's length of points, LANES or more.)
-            if let Some(rows) = rows.filter(|_| last_is_drive && m == LANES && idx[last] + LANES <= axes[last].1.len()) {
-                // A run of whole blocks along the last axis: the table row, the
-                // trigonometry and the other drive keys are those of the run's start.
-                let r = rows[row];
-                axial = AxialBlock {
-                    xi: [r.xi; LANES],
-                    gamma: [r.gamma; LANES],
-                    u: [r.u; LANES],
-                    f_low: [r.f_low; LANES],
-                    f_high: [r.f_high; LANES],
-                    n11: [r.n11; LANES],
-                    m: [r.m; LANES],
-                    ok: [r.ok; LANES],
-                };
+            // A run of whole blocks along the last axis, when along it only that key
+            // changes: a drive axis over a table's row (a whole block along the last
+            // axis always has a table: its rows are shared by that axis's length of
+            // points, LANES or more), or a spring axis of a grid of spring axes alone,
+            // whose spring packs are then computed per block, as per point. Every other
+            // key, the table row and the trigonometry are those of the run's start.
+            let drive_run = last_is_drive && rows.is_some();
+            if (drive_run || last_is_spring) && m == LANES && idx[last] + LANES <= axes[last].1.len() {
+                if let (true, Some(rows)) = (drive_run, rows) {
+                    let r = rows[row];
+                    axial = AxialBlock {
+                        xi: [r.xi; LANES],
+                        gamma: [r.gamma; LANES],
+                        u: [r.u; LANES],
+                        f_low: [r.f_low; LANES],
+                        f_high: [r.f_high; LANES],
+                        n11: [r.n11; LANES],
+                        m: [r.m; LANES],
+                        ok: [r.ok; LANES],
+                    };
+                }
                 trig = TrigBlock::splat(plan.trig(&idx));
-                for &p in &plan.drive_axes[..plan.drive_axes.len() - 1] {
-                    let (k, a) = axes[p];
-                    keys[k] = [a[idx[p]]; LANES];
-                }
-                let (k, a) = axes[last];
-                while done + LANES <= len && idx[last] + LANES <= a.len() {
-                    copy_lanes(&mut keys[k], &a[idx[last]..idx[last] + LANES]);
-                    response_block_into::<T>(&axial, &trig, &keys, tile.slot(out));
-                    tile.len += LANES;
-                    idx[last] += LANES;
-                    done += LANES;
-                }
-                if idx[last] == a.len() {
-                    // Carry into the axes before the last (its table stride is 0).
-                    idx[last] = 0;
-                    row = odometer_step(&mut idx, row, axes, &plan.table_stride, last);
-                }
-                continue;
-            }
-            if last_is_spring && m == LANES && idx[last] + LANES <= axes[last].1.len() {
-                // A run of whole blocks along the last (spring) axis: every other key is
-                // that of the run's start; the spring packs per block, as per point.
                 for p in 0..last {
                     let (k, a) = axes[p];
                     keys[k] = [a[idx[p]]; LANES];
                 }
-                trig = TrigBlock::splat(plan.trig(&idx));
                 let (k, a) = axes[last];
                 while done + LANES <= len && idx[last] + LANES <= a.len() {
                     copy_lanes(&mut keys[k], &a[idx[last]..idx[last] + LANES]);
-                    axial = axial_block::<T>(&keys, table.torsion, table.fixed_ok);
+                    if !drive_run {
+                        axial = axial_block::<T>(&keys, table.torsion, table.fixed_ok);
+                    }
                     response_block_into::<T>(&axial, &trig, &keys, tile.slot(out));
                     tile.len += LANES;
                     idx[last] += LANES;
                     done += LANES;
                 }
                 if idx[last] == a.len() {
-                    // Carry into the axes before the last (no row to move: no table).
+                    // Carry into the axes before the last (its row stride is 0).
                     idx[last] = 0;
                     row = odometer_step(&mut idx, row, axes, &plan.table_stride, last);
                 }
