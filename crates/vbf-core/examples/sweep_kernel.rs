@@ -12,7 +12,8 @@
 //! `VARYING_KEYS=k` in the environment varies only the first k of the 20 keys per
 //! point: the same arithmetic with fewer input streams, which measures their cost.
 //! `OUTPUTS=k` writes only the first k of the 14 outputs (and `valid`): the cost of
-//! the stores.
+//! the stores. `FREQUENCIES=k` gives the grid k drive frequencies instead of 100 (a
+//! multiple of 8 leaves no partial blocks at the ends of its rows).
 //! `GAP_US=g` also times per-point calls made after g µs of the caller's own work (as
 //! a Python loop between calls), when the pool's workers may have gone to sleep.
 //!
@@ -93,9 +94,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // The grid: thickness × leaf count × length × incline × mass × frequency, one
     // thickness and leaf count per chunk (vbf.grid's default chunking of this grid).
     let axis = |k: usize, lo: f64, hi: f64, m: usize| (k, (0..m).map(|i| lo + (hi - lo) * i as f64 / (m - 1) as f64).collect::<Vec<f64>>());
+    let frequencies: usize = std::env::var("FREQUENCIES").ok().and_then(|s| s.parse().ok()).unwrap_or(100);
     let axes = [
         axis(LEAF_THICKNESS, 0.003, 0.0045, 10), axis(LEAF_COUNT, 2.0, 6.0, 5), axis(LEAF_LENGTH, 0.1, 0.2, 10),
-        axis(INCLINE_DEG, 10.0, 30.0, 10), axis(MASS, 8.0, 16.0, 20), axis(FREQUENCY_HZ, 80.0, 120.0, 100),
+        axis(INCLINE_DEG, 10.0, 30.0, 10), axis(MASS, 8.0, 16.0, 20), axis(FREQUENCY_HZ, 80.0, 120.0, frequencies),
     ];
     let mut base: DesignValues = DEFAULT_VALUES;
     base.0[LEAF_SPACING] = 0.006;

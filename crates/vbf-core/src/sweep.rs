@@ -33,8 +33,9 @@
 //! evaluates the spring pack — ξ, γ, u (the leaf's torsion series, the incline's sine
 //! and cosine, the checks of the spring keys) — once per combination of its spring
 //! axes, the inertia and the natural frequencies once per combination of those and the
-//! bowl-inertia axes, never per frequency or drive value; the track angle's
-//! trigonometry once per value of its axis.
+//! bowl-inertia axes, never per frequency or drive value (along a frequency axis, the
+//! part of the response that does not depend on the frequency once per run); the
+//! track angle's trigonometry once per value of its axis.
 
 // The kernels index several lane arrays with one lane index: the form the vectoriser wants.
 #![allow(clippy::needless_range_loop)]
@@ -868,12 +869,20 @@ impl Job for GridJob<'_, '_> {
                     keys[k] = [a[idx[p]]; LANES];
                 }
                 let (k, a) = axes[last];
+                // Along a frequency axis all but the frequency is the run's: the half of
+                // the response that does not depend on it is computed once for the run.
+                let drive = (drive_run && k == index::FREQUENCY_HZ).then(|| drive_block(&axial, &trig, &keys));
                 while done + LANES <= len && idx[last] + LANES <= a.len() {
                     copy_lanes(&mut keys[k], &a[idx[last]..idx[last] + LANES]);
-                    if !drive_run {
-                        axial = axial_block::<T>(&keys, table.torsion, table.fixed_ok);
+                    match &drive {
+                        Some(drive) => steady_state_into::<T>(&axial, drive, &trig, &keys[k], tile.slot(out)),
+                        None => {
+                            if !drive_run {
+                                axial = axial_block::<T>(&keys, table.torsion, table.fixed_ok);
+                            }
+                            response_block_into::<T>(&axial, &trig, &keys, tile.slot(out));
+                        }
                     }
-                    response_block_into::<T>(&axial, &trig, &keys, tile.slot(out));
                     tile.len += LANES;
                     idx[last] += LANES;
                     done += LANES;
@@ -1141,25 +1150,46 @@ fn response_block<T: LaneGroup>(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_K
 /// [`response_block`] written into `out` (a grid's tile: no copy of the block).
 #[inline(always)]
 fn response_block_into<T: LaneGroup>(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS], out: &mut ResultBlock) {
-    use index::*;
-    for j in 0..LANES / T::WIDTH {
-        let at = |l: &Lane| T::gather(l, j);
-        let (xi, gamma, u, n11, m) = (at(&a.xi), at(&a.gamma), at(&a.u), at(&a.n11), at(&a.m));
-        let radius = at(&keys[TRACK_RADIUS]);
-        let (f, amplitude, pitch, nu) = (at(&keys[FREQUENCY_HZ]), at(&keys[AMPLITUDE]), at(&keys[PITCH]), at(&keys[DAMPING]));
-        let ok = T::gather_mask(&a.ok, j)
-            & T::gather_mask(&t.ok, j)
-            & radius.test(positive)
-            & f.test(positive)
-            & pitch.test(|p| !(p.is_nan() || p == f64::NEG_INFINITY))
-            & amplitude.test(positive)
-            & nu.test(positive);
+    steady_state_into::<T>(a, &drive_block(a, t, keys), t, &keys[index::FREQUENCY_HZ], out);
+}
 
-        // Steady state X = adj(Z) W / det Z, Z = K(1 + iων) − ω²N.
-        let omega = T::splat(2.0 * PI) * f;
-        let wn = omega * nu;
-        let w2 = omega * omega;
-        let infinite = pitch.test(|p| p == f64::INFINITY);
+/// What a lane's steady state needs besides its drive frequency, from the axial system
+/// and the drive and track keys, and whether all of it is valid: the half of
+/// [`response_block`] that does not depend on the frequency. Along a grid's frequency
+/// axis it is the same for every point of a run and computed once for the run (the
+/// benchmark's grid, one thread: +12–20 % with no outputs written, +6 % with all 14;
+/// the per-point kernel, which computes both halves per block, unchanged).
+#[derive(Default)]
+struct DriveBlock {
+    xi: Lane,
+    u: Lane,
+    n11: Lane,
+    m: Lane,
+    /// γ², and det K = ξu − γ².
+    gamma_sq: Lane,
+    det_k: Lane,
+    /// The unit wrench (moment f1, force f2) and γ times each.
+    f1: Lane,
+    f2: Lane,
+    gamma_f1: Lane,
+    gamma_f2: Lane,
+    /// u f1 − γ f2 and ξ f2 − γ f1: the imaginary parts of adj(Z) W over ων.
+    p_im: Lane,
+    q_im: Lane,
+    damping: Lane,
+    /// The drive's amplitude in units of the unit wrench.
+    amplitude: Lane,
+    radius: Lane,
+    ok: [bool; LANES],
+}
+
+#[inline(always)]
+fn drive_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> DriveBlock {
+    use index::*;
+    let mut d = DriveBlock::default();
+    for j in 0..LANES {
+        let (xi, gamma, u) = (a.xi[j], a.gamma[j], a.u[j]);
+        let (radius, amplitude, pitch, nu) = (keys[TRACK_RADIUS][j], keys[AMPLITUDE][j], keys[PITCH][j], keys[DAMPING][j]);
         // The response to a unit wrench (the model is linear: the force, or for a pitch
         // past ±1 m the moment, of one unit; scaled by a power of two, exactly), scaled
         // back at the end: displacements per newton (~1/K) keep the squares of the
@@ -1168,17 +1198,59 @@ fn response_block_into<T: LaneGroup>(a: &AxialBlock, t: &TrigBlock, keys: &[Lane
         // given wrong values and none, as a pitch of 1e84 m did per newton). Cheaper than
         // scaling the motion itself, which lengthened the chain each point waits on (the
         // grid kernel ran 9 % slower on one thread); this depends on the inputs alone.
-        let (s, unscale) = pitch.map2(|p| power_of_two_scale(p.abs().max(1.0)));
-        let f1 = T::select(infinite, T::splat(1.0), pitch * s);
-        let f2 = T::select(infinite, T::splat(0.0), s);
-        let amplitude = T::select(infinite, amplitude, amplitude * unscale);
-        let (z11r, z11i) = (xi - w2 * n11, wn * xi);
-        let (z12r, z12i) = (gamma, wn * gamma);
-        let (z22r, z22i) = (u - w2 * m, wn * u);
-        let det_r = (z11r * z22r - z11i * z22i) - (z12r * z12r - z12i * z12i);
-        let det_i = (z11r * z22i + z11i * z22r) - (z12r * z12i + z12i * z12r);
-        let (p_r, p_i) = (z22r * f1 - z12r * f2, z22i * f1 - z12i * f2);
-        let (q_r, q_i) = (z11r * f2 - z12r * f1, z11i * f2 - z12i * f1);
+        let infinite = pitch == f64::INFINITY;
+        let (s, unscale) = power_of_two_scale(pitch.abs().max(1.0));
+        let (f1, f2) = if infinite { (1.0, 0.0) } else { (pitch * s, s) };
+        d.xi[j] = xi;
+        d.u[j] = u;
+        d.n11[j] = a.n11[j];
+        d.m[j] = a.m[j];
+        d.gamma_sq[j] = gamma * gamma;
+        d.det_k[j] = xi * u - gamma * gamma;
+        d.f1[j] = f1;
+        d.f2[j] = f2;
+        d.gamma_f1[j] = gamma * f1;
+        d.gamma_f2[j] = gamma * f2;
+        d.p_im[j] = u * f1 - gamma * f2;
+        d.q_im[j] = xi * f2 - gamma * f1;
+        d.damping[j] = nu;
+        d.amplitude[j] = if infinite { amplitude } else { amplitude * unscale };
+        d.radius[j] = radius;
+        d.ok[j] = a.ok[j]
+            && t.ok[j]
+            && positive(radius)
+            && !(pitch.is_nan() || pitch == f64::NEG_INFINITY)
+            && positive(amplitude)
+            && positive(nu);
+    }
+    d
+}
+
+/// The steady state, the track ellipse and the throw number of each lane at its drive
+/// frequency: the half of [`response_block`] that depends on it.
+#[inline(always)]
+fn steady_state_into<T: LaneGroup>(a: &AxialBlock, d: &DriveBlock, t: &TrigBlock, frequency_hz: &Lane, out: &mut ResultBlock) {
+    for j in 0..LANES / T::WIDTH {
+        let at = |l: &Lane| T::gather(l, j);
+        let (xi, u, n11, m) = (at(&d.xi), at(&d.u), at(&d.n11), at(&d.m));
+        let (f1, f2, radius, amplitude) = (at(&d.f1), at(&d.f2), at(&d.radius), at(&d.amplitude));
+        let f = at(frequency_hz);
+        let ok = T::gather_mask(&d.ok, j) & f.test(positive);
+
+        // Steady state X = adj(Z) W / det Z, Z = K(1 + iων) − ω²N, N = diag(n11, m),
+        // W = (f1, f2): with z11 = ξ − ω²n11, z22 = u − ω²m (the real parts of Z's
+        // diagonal), det Z = z11 z22 − γ² − (ων)² det K + iων (ξ z22 + u z11 − 2γ²),
+        // adj(Z) W = (z22 f1 − γ f2 + iων (u f1 − γ f2), z11 f2 − γ f1 + iων (ξ f2 − γ f1)).
+        let omega = T::splat(2.0 * PI) * f;
+        let wn = omega * at(&d.damping);
+        let w2 = omega * omega;
+        let gamma_sq = at(&d.gamma_sq);
+        let z11 = xi - w2 * n11;
+        let z22 = u - w2 * m;
+        let det_r = (z11 * z22 - gamma_sq) - wn * wn * at(&d.det_k);
+        let det_i = wn * ((xi * z22 + u * z11) - (gamma_sq + gamma_sq));
+        let (p_r, p_i) = (z22 * f1 - at(&d.gamma_f2), wn * at(&d.p_im));
+        let (q_r, q_i) = (z11 * f2 - at(&d.gamma_f1), wn * at(&d.q_im));
         let inv_norm = T::splat(1.0) / (det_r * det_r + det_i * det_i);
         let th_r = (p_r * det_r + p_i * det_i) * inv_norm;
         let th_i = (p_i * det_r - p_r * det_i) * inv_norm;
@@ -1209,7 +1281,8 @@ fn response_block_into<T: LaneGroup>(a: &AxialBlock, t: &TrigBlock, keys: &[Lane
         let product = (dy_r * z_i - dy_i * z_r).map(f64::abs);
         let semi_minor = (product / semi_major).min(semi_major) * amplitude;
         let semi_major = semi_major * amplitude;
-        let tilt = (half * T::atan2(T::splat(2.0) * syz, syy - szz)).map(|t| if t <= -std::f64::consts::FRAC_PI_2 { t + PI } else { t });
+        // ½ atan2(2 syz, syy − szz), the factors of 2 dropped (exact: atan2 reads a ratio).
+        let tilt = (half * T::atan2(syz, half_difference)).map(|t| if t <= -std::f64::consts::FRAC_PI_2 { t + PI } else { t });
         let moving = semi_major.test(|s| s > 0.0);
         let semi_minor = T::select(moving, semi_minor, zero);
         let tilt = T::select(moving, tilt, zero);
@@ -1218,11 +1291,11 @@ fn response_block_into<T: LaneGroup>(a: &AxialBlock, t: &TrigBlock, keys: &[Lane
         let (st, ct) = (at(&t.st), at(&t.ct));
         let (n_r, n_i) = (z_r * ct - dy_r * st, z_i * ct - dy_i * st);
         let normal_amplitude = (n_r * n_r + n_i * n_i).sqrt() * amplitude;
-        let throw_number = normal_amplitude * omega * omega * at(&t.inv_gct);
+        let throw_number = normal_amplitude * w2 * at(&t.inv_gct);
 
         let values = [
-            xi, gamma, u, at(&a.f_low), at(&a.f_high), theta_amplitude, theta_phase, z_amplitude, z_phase, phase_difference,
-            semi_major, semi_minor, tilt * T::splat(180.0 / PI), throw_number,
+            at(&a.xi), at(&a.gamma), u, at(&a.f_low), at(&a.f_high), theta_amplitude, theta_phase, z_amplitude, z_phase,
+            phase_difference, semi_major, semi_minor, tilt * T::splat(180.0 / PI), throw_number,
         ];
         // Whether the other nine are finite (the first five: in `a.ok`), in one test:
         // x·0 is ±0 for a finite x and NaN for ±∞ and NaN, so the sum of the nine
@@ -1265,8 +1338,6 @@ trait LaneGroup: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = S
     fn scatter_mask(mask: Self::Mask, ok: &mut [bool; LANES], j: usize);
     fn mask(b: bool) -> Self::Mask;
     fn map(self, f: impl Fn(f64) -> f64) -> Self;
-    /// `f` of each lane, two results.
-    fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (Self, Self);
     fn test(self, f: impl Fn(f64) -> bool) -> Self::Mask;
     fn compare(self, other: Self, f: impl Fn(f64, f64) -> bool) -> Self::Mask;
     /// `yes` where `mask` holds, `no` elsewhere.
@@ -1321,11 +1392,6 @@ impl LaneGroup for f64 {
 
     #[inline(always)]
     fn map(self, f: impl Fn(f64) -> f64) -> f64 {
-        f(self)
-    }
-
-    #[inline(always)]
-    fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (f64, f64) {
         f(self)
     }
 
@@ -1417,12 +1483,6 @@ impl LaneGroup for P {
     #[inline(always)]
     fn map(self, f: impl Fn(f64) -> f64) -> P {
         P([f(self.0[0]), f(self.0[1])])
-    }
-
-    #[inline(always)]
-    fn map2(self, f: impl Fn(f64) -> (f64, f64)) -> (P, P) {
-        let (a, b) = (f(self.0[0]), f(self.0[1]));
-        (P([a.0, b.0]), P([a.1, b.1]))
     }
 
     #[inline(always)]
