@@ -587,3 +587,19 @@ def test_leaf_table_whole_float_and_numpy_counts():
 def test_leaf_table_bad_margin_named(margin, exc):
     with pytest.raises(exc, match=r"margin = .*must be a finite number > -1"):
         vbf.leaf_table(DEFAULT, [4], margin=margin)
+
+
+@pytest.mark.parametrize("call", [lambda m: vbf.tune(DEFAULT, "springs.leaf.thickness", margin=m), lambda m: vbf.leaf_table(DEFAULT, [4], margin=m)])
+def test_margin_checked_alike_in_tune_and_leaf_table(call):
+    """One check for both: numpy numbers taken, other types a TypeError, an integer
+    beyond every float a ValueError naming it (it had been an OverflowError)."""
+    with pytest.raises(TypeError, match=r"^margin = 'x': must be a finite number > -1"):
+        call("x")
+    with pytest.raises(TypeError, match=r"^margin = True: must be a finite number > -1"):
+        call(True)
+    with pytest.raises(ValueError, match=r"^margin = 1\.000000e\+400: beyond the range of a floating-point number"):
+        call(10**400)
+    with pytest.raises(ValueError, match=r"^margin = -1\.5: must be a finite number > -1"):
+        call(-1.5)
+    a, b = call(np.float64(0.08)), call(0.08)
+    assert a == b

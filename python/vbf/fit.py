@@ -31,13 +31,13 @@ import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Union
+from typing import Any, Iterable, Mapping, Optional, Sequence, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .design import KEYS, Design, _read_text
-from .model import _frequencies, _real, frequency_response
+from .model import _finite_number, _frequencies, _real, frequency_response
 from .tune import _ZERO_SCALE, _check_key
 
 __all__ = ["DATA_COLUMNS", "FitResult", "Sweep", "fit", "load_sweep", "save_sweep", "synthesize_sweep"]
@@ -223,16 +223,6 @@ def save_sweep(data: Union[Sweep, Mapping[str, ArrayLike]], path: Union[str, Pat
             writer.writerow([repr(float(v[i])) for v in table.values()])
 
 
-def _number(name: str, value: Any, what: str, ok: Callable[[float], bool]) -> float:
-    """A finite real argument satisfying ``ok``, named in the error (bools refused)."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name} = {value!r}: must be a finite number {what}")
-    x = _real(name, value)
-    if not (math.isfinite(x) and ok(x)):
-        raise ValueError(f"{name} = {value!r}: must be a finite number {what}")
-    return x
-
-
 def synthesize_sweep(
     design: Design,
     frequency_hz: ArrayLike,
@@ -260,8 +250,8 @@ def synthesize_sweep(
     bad = ~(np.isfinite(f) & (f > 0))
     if np.any(bad):
         raise ValueError(f"frequency_hz = {float(f[np.argmax(bad)])!r}: frequencies must be finite and > 0 (Hz)")
-    noise = _number("noise", noise, "≥ 0 (relative)", lambda x: x >= 0)
-    phase_noise = noise if phase_noise is None else _number("phase_noise", phase_noise, "≥ 0 rad", lambda x: x >= 0)
+    noise = _finite_number("noise", noise, "≥ 0 (relative)", lambda x: x >= 0)
+    phase_noise = noise if phase_noise is None else _finite_number("phase_noise", phase_noise, "≥ 0 rad", lambda x: x >= 0)
     if seed is not None and (isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer))):
         raise TypeError(f"seed = {seed!r}: must be a non-negative integer or None")
     if seed is not None and seed < 0:
@@ -745,8 +735,8 @@ def fit(
         raise ImportError("scipy is needed for vbf.fit: pip install 'vbf[fit]'", name="scipy") from e
     if not isinstance(design, Design):
         raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
-    relative_error_limit = _number("relative_error_limit", relative_error_limit, "> 0", lambda x: x > 0)
-    max_correlation = _number("max_correlation", max_correlation, "in (0, 1]", lambda x: 0 < x <= 1)
+    relative_error_limit = _finite_number("relative_error_limit", relative_error_limit, "> 0", lambda x: x > 0)
+    max_correlation = _finite_number("max_correlation", max_correlation, "in (0, 1]", lambda x: 0 < x <= 1)
     if isinstance(parameters, str):
         parameters = [parameters]
     parameters = tuple(parameters)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import math
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -51,6 +51,18 @@ def _real(name: str, value: Any) -> float:
         return float(value)
     except OverflowError:  # an int beyond every float (10**400)
         raise ValueError(f"{name} = {_show_int(int(value))}: beyond the range of a floating-point number (±1.8e308)") from None
+
+
+def _finite_number(name: str, value: Any, what: str, ok: Callable[[float], bool]) -> float:
+    """A finite real argument satisfying ``ok`` (a Python or numpy number): TypeError
+    for anything else (bools too), ValueError for NaN, ±inf, an integer beyond every
+    float, or a value ``ok`` refuses; ``what`` says what is asked for."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} = {value!r}: must be a finite number {what}")
+    x = _real(name, value)
+    if not (math.isfinite(x) and ok(x)):
+        raise ValueError(f"{name} = {value!r}: must be a finite number {what}")
+    return x
 
 
 def _frequencies(frequency_hz: Any) -> NDArray[np.float64]:

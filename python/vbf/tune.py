@@ -34,7 +34,7 @@ from typing import Any, Callable, Iterable, Optional, Sequence, Union
 import numpy as np
 
 from .design import KEYS, Design, _did_you_mean
-from .model import analyze
+from .model import _finite_number, analyze
 
 __all__ = [
     "LeafTable",
@@ -697,10 +697,7 @@ def tune(
     if objective == "max-area" and margin is not None:
         raise ValueError('give either a margin or objective="max-area", not both')
     if objective == "margin":
-        margin = 0.08 if margin is None else margin
-        if isinstance(margin, bool) or not isinstance(margin, (int, float)) or not math.isfinite(margin) or margin <= -1.0:
-            raise ValueError(f"margin = {margin!r}: must be a finite number > -1 (f_mode / f_drive - 1)")
-        margin = float(margin)
+        margin = _finite_number("margin", 0.08 if margin is None else margin, "> -1 (f_mode / f_drive - 1)", lambda m: m > -1.0)
         if abs(margin) >= 1.0:  # most often a percentage typed for the fraction
             warnings.warn(f"margin = {margin:g} puts the working mode {100 * abs(margin):g} % {'above' if margin > 0 else 'below'} the drive "
                           f"(the margin is a fraction: 0.08 is 8 %); did you mean {margin / 100:g}?", stacklevel=2)
@@ -1026,11 +1023,7 @@ def leaf_table(design: Design, counts: Optional[Iterable[int]] = None, *, margin
     if info["kind"] != "count":
         raise ValueError(f"{key} is not a count key (springs.leaf.count or springs.count)")
     if margin is not None:
-        if isinstance(margin, bool) or not isinstance(margin, (int, float, np.integer, np.floating)):
-            raise TypeError(f"margin = {margin!r}: must be a finite number > -1 (f_mode / f_drive - 1) or None")
-        if not math.isfinite(margin) or margin <= -1.0:
-            raise ValueError(f"margin = {margin!r}: must be a finite number > -1 (f_mode / f_drive - 1) or None")
-        margin = float(margin)
+        margin = _finite_number("margin", margin, "> -1 (f_mode / f_drive - 1) or None", lambda m: m > -1.0)
     current = int(design[key])
     if counts is None:
         lo = int(info.get("minimum", 1))
