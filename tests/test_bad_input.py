@@ -356,6 +356,29 @@ def test_a_damping_ratio_given_for_the_loss_coefficient_warns(tmp_path, capsys) 
         vbf.Design.from_toml_string(DEFAULT.to_toml().replace("damping = 6e-05", "damping = 6e-04"))
 
 
+def test_feet_damping_given_as_a_loss_factor_warns():
+    # base.feet.damping is ν_f (s, C = ν_f K_f); a loss factor of 0.1 typed for it makes
+    # the damping ratio at the lowest of the twelve modes (12.33 Hz) ν_f ω/2 = 3.87.
+    import warnings
+
+    from vbf.design import PlausibilityWarning
+
+    text = open("examples/designs/on-feet.toml", encoding="utf-8").read()
+    assert "loss_factor = 0.1" in text
+    assert f"{vbf.modes(vbf.Design.from_toml_string(text))[0].min():.2f}" == "12.33"
+    with pytest.warns(PlausibilityWarning) as record:
+        vbf.Design.from_toml_string(text.replace("loss_factor = 0.1", "damping = 0.1"))
+    assert [str(w.message) for w in record] == [
+        "base.feet.damping = 0.1 s is implausible for rubber feet: it is ν_f (C = ν_f K_f), a damping ratio ν_f ω/2 = 3.87 at the "
+        "lowest mode (12.33 Hz); did you mean loss_factor = 0.1 (η, rubber about 0.05 to 0.2), or the damping ratio ζ "
+        "(ν_f = 2ζ/ω = 0.002581 s at that mode)?"
+    ]
+    # A rubber foot's own damping (η = 0.1 as ν_f at the 16.45 Hz bounce: 1e-3 s) does not warn.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        vbf.Design.from_toml_string(text.replace("loss_factor = 0.1", "damping = 1e-3"))
+
+
 def test_inputs_a_fuzzer_found_are_errors_that_name_them(tmp_path, capsys):
     """Each had been a traceback (AttributeError, OverflowError, MemoryError, a read
     that never ends) or a silent inf/NaN, or named a key the caller never gave."""

@@ -349,42 +349,61 @@ def _warn_if_implausible(values: Mapping[str, Any]) -> None:
 _MAX_DAMPING_RATIO = 0.3
 
 
-def _working_mode_hz(flat: dict[str, Any]) -> float | None:
-    """The working mode (Hz) as the analysis picks it: for the symmetric fixed-base
-    model the axial mode nearest the drive, from the sweep kernel's closed form (~10 µs;
-    the full analysis takes 2 ms, on every design file read); otherwise the analysis's.
-    None when the design's values make no model."""
+def _mode_frequencies_hz(flat: dict[str, Any]) -> tuple[float, float | None] | None:
+    """The working mode (Hz) as the analysis picks it, and on a base the lowest of the
+    twelve modes (None on a fixed base): for the symmetric fixed-base model the axial
+    mode nearest the drive from the sweep kernel's closed form (~10 µs; the full
+    analysis takes 2 ms, on every design file read); otherwise the analysis's. None when
+    the design's values make no model."""
     if any(k.startswith(("base.", "springs.stack[")) for k in flat):
-        return float(_core.analyze(flat, 4, 0.5)["resonance"]["_nearest_mode_hz"])
+        result = _core.analyze(flat, 4, 0.5)
+        lowest = float(min(result["modes"]["all_hz"])) if "base" in result and result["base"] is not None else None
+        return float(result["resonance"]["_nearest_mode_hz"]), lowest
     low, high, valid = np.empty(1), np.empty(1), np.zeros(1, dtype=bool)
     _core.sweep_points_into(flat, [], [], ["axial_low_hz", "axial_high_hz"], [low, high], valid)
     if not valid[0]:
         return None
     drive = float(flat["drive.frequency_hz"])
-    return min(float(low[0]), float(high[0]), key=lambda f: abs(f - drive))
+    return min(float(low[0]), float(high[0]), key=lambda f: abs(f - drive)), None
 
 
 def _warn_if_damping_ratio(values: Mapping[str, Any]) -> None:
     """drive.damping is ν (s, C = νK), whose damping ratio at a mode of angular frequency
-    ω is ζ = νω/2; the working mode is the analysis's (on a base not the lowest axial mode)."""
+    ω is ζ = νω/2; the working mode is the analysis's (on a base not the lowest axial
+    mode). The feet's ``damping`` ν_f (C = ν_f K_f) likewise, at the lowest of the twelve
+    modes, where ν_f ω/2 is smallest; typed for it, a loss factor of 0.1 makes that
+    ratio about 4 (examples/designs/on-feet.toml)."""
     import warnings
 
-    nu = float(values["drive.damping"])
     try:
-        hz = _working_mode_hz(dict(values))
+        modes = _mode_frequencies_hz(dict(values))
     except (ValueError, TypeError, KeyError):  # a design the model cannot analyse says so when analysed
         return
-    if hz is None:
+    if modes is None:
         return
-    omega = 2.0 * math.pi * hz
+    working_hz, lowest_hz = modes
+    omega = 2.0 * math.pi * working_hz
+    nu = float(values["drive.damping"])
     zeta = 0.5 * nu * omega
     if math.isfinite(zeta) and zeta > _MAX_DAMPING_RATIO:
         warnings.warn(
             f"drive.damping = {nu:g} s is implausible for a bowl feeder: it is ν (C = νK), a damping ratio νω/2 = {zeta:.3g} "
-            f"at the working mode ({hz:.2f} Hz); did you give the damping ratio ζ? ν = 2ζ/ω = {2.0 * nu / omega:.4g} s for ζ = {nu:g}",
+            f"at the working mode ({working_hz:.2f} Hz); did you give the damping ratio ζ? ν = 2ζ/ω = {2.0 * nu / omega:.4g} s for ζ = {nu:g}",
             PlausibilityWarning,
             stacklevel=4,
         )
+    nu_feet = float(values.get("base.feet.damping", 0.0))
+    if lowest_hz is not None and nu_feet > 0.0:
+        omega = 2.0 * math.pi * lowest_hz
+        zeta = 0.5 * nu_feet * omega
+        if math.isfinite(zeta) and zeta > _MAX_DAMPING_RATIO:
+            warnings.warn(
+                f"base.feet.damping = {nu_feet:g} s is implausible for rubber feet: it is ν_f (C = ν_f K_f), a damping ratio "
+                f"ν_f ω/2 = {zeta:.3g} at the lowest mode ({lowest_hz:.2f} Hz); did you mean "
+                f"loss_factor = {nu_feet:g} (η, rubber about 0.05 to 0.2), or the damping ratio ζ (ν_f = 2ζ/ω = {2.0 * nu_feet / omega:.4g} s at that mode)?",
+                PlausibilityWarning,
+                stacklevel=4,
+            )
 
 
 def _html_table(rows: list[tuple[str, str, str]], caption: str) -> str:
