@@ -429,3 +429,34 @@ def test_inputs_a_fuzzer_found_are_errors_that_name_them(tmp_path, capsys):
     for bad in (None, "0.5", True):
         with pytest.raises(TypeError, match=r"^fraction = .*: expected a real number"):
             vbf.analyze(DEFAULT, fraction=bad)
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda n: vbf._core.analyze(DEFAULT.to_flat(), n),
+        lambda n: vbf._core.circumference(DEFAULT.to_flat(), n),
+        lambda n: vbf._core.tolerance(DEFAULT.to_flat(), 2, 0, n),
+    ],
+)
+def test_counts_given_to_the_compiled_module_are_named(call):
+    """Straight to ``vbf._core`` (the Python wrappers check their own): a negative or
+    huge count had been pyo3's OverflowError, which does not say which argument."""
+    with pytest.raises(ValueError, match=r"^points = -1: must be an integer ≥ 0$"):
+        call(-1)
+    with pytest.raises(ValueError, match=r"^points = 1\.000000e\+400: beyond 2\*\*64 - 1$"):
+        call(10**400)
+    with pytest.raises(TypeError, match=r"^points = True: expected an integer$"):
+        call(True)
+    with pytest.raises(TypeError, match=r"^points = 2\.5: expected an integer$"):
+        call(2.5)
+    call(np.int64(8))
+
+
+def test_tolerance_seed_and_samples_given_to_the_compiled_module_are_named():
+    flat = DEFAULT.to_flat()
+    with pytest.raises(ValueError, match=r"^seed = -1: must be an integer ≥ 0$"):
+        vbf._core.tolerance(flat, 2, -1)
+    with pytest.raises(ValueError, match=r"^samples = -3: must be an integer ≥ 0$"):
+        vbf._core.tolerance(flat, -3)
+    assert vbf._core.tolerance(flat, 2, 2**64 - 1)["valid"].shape == (2,)

@@ -19,6 +19,40 @@ fn value_error(e: VbfError) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
+/// A whole-number argument (`None`: its default), named in the error. pyo3's own
+/// conversion to an unsigned integer refuses a negative or huge one with an
+/// OverflowError that does not say which argument, and takes `True` for 1; ranges
+/// beyond "≥ 0" are the core's to check.
+fn count_arg(name: &str, value: Option<&Bound<'_, PyAny>>, default: u64) -> PyResult<u64> {
+    let Some(v) = value else { return Ok(default) };
+    if v.is_instance_of::<PyBool>() {
+        return Err(PyTypeError::new_err(format!("{name} = {v}: expected an integer")));
+    }
+    match v.extract::<u64>() {
+        Ok(n) => Ok(n),
+        Err(e) if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(v.py()) => {
+            // An int (a numpy integer too): negative, or beyond 2**64 − 1 (shown short,
+            // as 1.000000e+400, not its 401 digits).
+            let text = v.str().map(|s| s.to_string()).unwrap_or_else(|_| "an integer beyond 2**64 - 1".to_string());
+            let (sign, digits) = text.strip_prefix('-').map_or(("", text.as_str()), |d| ("-", d));
+            let shown = if digits.len() > 20 && digits.bytes().all(|b| b.is_ascii_digit()) {
+                format!("{sign}{}.{}e+{}", &digits[..1], &digits[1..7], digits.len() - 1)
+            } else {
+                text.clone()
+            };
+            let rule = if sign.is_empty() { "beyond 2**64 - 1" } else { "must be an integer ≥ 0" };
+            Err(PyValueError::new_err(format!("{name} = {shown}: {rule}")))
+        }
+        Err(_) => Err(PyTypeError::new_err(format!("{name} = {}: expected an integer", v.repr().map_or_else(|_| "?".to_string(), |r| r.to_string())))),
+    }
+}
+
+/// [`count_arg`] as a `usize`.
+fn usize_arg(name: &str, value: Option<&Bound<'_, PyAny>>, default: usize) -> PyResult<usize> {
+    let n = count_arg(name, value, default as u64)?;
+    usize::try_from(n).map_err(|_| PyValueError::new_err(format!("{name} = {n}: beyond this machine's sizes")))
+}
+
 /// A contiguous f64 copy of an array-like argument, with its shape.
 fn array_arg(name: &str, a: &Bound<'_, PyAny>) -> PyResult<(Vec<f64>, Vec<usize>)> {
     let arr: PyReadonlyArrayDyn<'_, f64> = a.extract().map_err(|_| {
@@ -386,8 +420,9 @@ fn complex(c: C64) -> Complex64 {
 /// under keys beginning with an underscore; "circumference" and "base" sections for
 /// designs with unequal stacks or a base.
 #[pyfunction]
-#[pyo3(signature = (design, points = 72, fraction = 0.5))]
-fn analyze<'py>(py: Python<'py>, design: &Bound<'py, PyDict>, points: usize, fraction: f64) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (design, points = None, fraction = 0.5), text_signature = "(design, points=72, fraction=0.5)")]
+fn analyze<'py>(py: Python<'py>, design: &Bound<'py, PyDict>, points: Option<&Bound<'py, PyAny>>, fraction: f64) -> PyResult<Bound<'py, PyDict>> {
+    let points = usize_arg("points", points, 72)?;
     let full = full_design(design)?;
     let options = vbf_core::analysis::AroundOptions { points, fraction };
     let a = py.detach(|| vbf_core::analysis::analyze_full(&full, options)).map_err(value_error)?;

@@ -1,7 +1,7 @@
 //! Bindings of the off-axis capabilities: the track around the circumference, the base on
 //! feet, tolerance studies, and the modes of the full model.
 
-use crate::{array_arg, complex, dmatrix_to_py, full_design, to_array, value_error};
+use crate::{array_arg, complex, count_arg, dmatrix_to_py, full_design, to_array, usize_arg, value_error};
 use numpy::Complex64;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -49,8 +49,9 @@ pub(crate) fn base_dict<'py>(py: Python<'py>, b: &BaseResponse) -> PyResult<Boun
 
 /// The track at `points` azimuths at the drive frequency, and its dead spots.
 #[pyfunction]
-#[pyo3(signature = (design, points = 72, fraction = 0.5))]
-fn circumference<'py>(py: Python<'py>, design: &Bound<'py, PyDict>, points: usize, fraction: f64) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (design, points = None, fraction = 0.5), text_signature = "(design, points=72, fraction=0.5)")]
+fn circumference<'py>(py: Python<'py>, design: &Bound<'py, PyDict>, points: Option<&Bound<'py, PyAny>>, fraction: f64) -> PyResult<Bound<'py, PyDict>> {
+    let points = usize_arg("points", points, 72)?;
     let full = full_design(design)?;
     let d = &full.design;
     let model = Model::from_full(&full).map_err(value_error)?;
@@ -106,8 +107,15 @@ fn design_matrices<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResul
 
 /// Monte Carlo over the design's `[tolerances]`: per-sample arrays.
 #[pyfunction]
-#[pyo3(signature = (design, samples, seed = 0, points = 72))]
-fn tolerance<'py>(py: Python<'py>, design: &Bound<'py, PyDict>, samples: usize, seed: u64, points: usize) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (design, samples, seed = None, points = None), text_signature = "(design, samples, seed=0, points=72)")]
+fn tolerance<'py>(
+    py: Python<'py>,
+    design: &Bound<'py, PyDict>,
+    samples: &Bound<'py, PyAny>,
+    seed: Option<&Bound<'py, PyAny>>,
+    points: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (samples, seed, points) = (usize_arg("samples", Some(samples), 0)?, count_arg("seed", seed, 0)?, usize_arg("points", points, 72)?);
     let full = full_design(design)?;
     let runs = py.detach(|| vbf_core::tolerance::run(&full, samples, seed, points)).map_err(value_error)?;
     let out = PyDict::new(py);
