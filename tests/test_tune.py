@@ -427,9 +427,67 @@ def test_count_keys_on_feet_and_keys_that_cannot_be_tuned() -> None:
     # From 7 to 8 leaves the nearest axial mode jumps from the springs' to the feet's:
     # the margin crosses the target there without reaching it, which is no solution.
     assert r.other_solutions == ()
-    for key, table in [("base.feet.stiffness_along", "[base]"), ("springs.stack[2].leaf.thickness", "[[springs.stack]]")]:
-        with pytest.raises(ValueError, match=rf"{re.escape(key)}: the keys of a design's {re.escape(table)} table cannot be tuned"):
-            vbf.tune(on_feet, key, margin=0.08)
+    valid = ", ".join(numeric_keys(on_feet))
+    with pytest.raises(ValueError, match=r"^tolerances\.radius\.normal: the keys of a design's \[tolerances\] table cannot be tuned \(they describe"):
+        vbf.tune(on_feet, "tolerances.radius.normal", margin=0.08)
+    with pytest.raises(ValueError, match=r"^base\.mass: the design has no \[base\] table; give it in the design file to have it tuned; numeric keys: bowl\.mass"):
+        vbf.tune(DEFAULT, "base.mass", margin=0.08)
+    with pytest.raises(ValueError, match=r"^base\.feet\.damping: the design's \[base\] table does not give it; give it in the design file to have it differentiated"):
+        vbf.sensitivities(on_feet, keys=["base.feet.damping"])
+    with pytest.raises(ValueError, match=r"^springs\.stack\[1\]\.leaf\.thickness: the design's \[\[springs\.stack\]\] entry does not give it \(the stack takes the \[springs\] value\)"):
+        vbf.tune(on_feet, "springs.stack[1].leaf.thickness")
+    with pytest.raises(ValueError, match=rf"^unknown key 'base\.feet\.stiffness'.*; numeric keys: {re.escape(valid)}$"):
+        vbf.tune(on_feet, "base.feet.stiffness")
+    with pytest.raises(ValueError, match=r'^springs\.stack\[2\]\.leaf\.torsion is not numeric \(one of "saint-venant", "polar"\)'):
+        vbf.tune(on_feet.replace(**{"springs.stack[2].leaf.torsion": "polar"}), "springs.stack[2].leaf.torsion")
+
+
+def test_keys_of_the_base_and_stack_tables_are_tuned_differentiated_tabulated_and_fitted() -> None:
+    """A design's [base] and [[springs.stack]] keys as its own: tuned (the result checked
+    by a new analysis), differentiated (against a central difference of analyses),
+    tabulated (the feet's count) and fitted (recovered from a synthetic sweep)."""
+    on_feet = vbf.Design.from_toml("examples/designs/on-feet.toml")
+    names = numeric_keys(on_feet)
+    assert "springs.stack[2].leaf.thickness" in names and "base.feet.stiffness_along" in names and "base.feet.damping" not in names
+    key = "springs.stack[2].leaf.thickness"
+    r = vbf.tune(on_feet, key, margin=0.28)
+    assert abs(r.margin - 0.28) < 1e-9
+    assert abs(vbf.analyze(on_feet.replace(**{key: r.value})).resonance["margin"] - 0.28) < 1e-9
+    r = vbf.tune(on_feet, "base.mass", objective="max-area")
+    area = lambda m: vbf.analyze(on_feet.replace(**{"base.mass": m})).track["area"]  # noqa: E731
+    assert area(r.value) >= max(area(r.value * 0.99), area(r.value * 1.01))
+    s = vbf.sensitivities(on_feet, keys=["base.mass", key])
+    for k, h in [("base.mass", 0.03), (key, 4e-7)]:
+        x = float(on_feet[k])
+        f = lambda v: vbf.analyze(on_feet.replace(**{k: v})).resonance["_nearest_mode_hz"]  # noqa: E731
+        assert s[k].mode_derivative == pytest.approx((f(x + h) - f(x - h)) / (2 * h), rel=1e-4)
+        assert s[k].unit == ("kg" if k == "base.mass" else "m")
+    assert k in s.report()
+    t = vbf.leaf_table(on_feet, range(3, 7), key="base.feet.count")
+    assert [row.count for row in t.rows] == [3, 4, 5, 6] and t.current == 4 and "  feet  " in t.report()
+    data = vbf.synthesize_sweep(on_feet, np.linspace(90.0, 140.0, 40))
+    fit = vbf.fit(on_feet.replace(**{"base.mass": 27.0, key: 0.0041}), data, parameters=["base.mass", key])
+    assert fit.estimates["base.mass"] == pytest.approx(30.0, rel=1e-9) and fit.estimates[key] == pytest.approx(0.0042, rel=1e-9)
+    assert "  springs.stack[2].leaf.thickness       0.0041" in fit.report()
+
+
+def test_the_table_keys_tune_knows_are_those_the_model_reads() -> None:
+    """tune's list of [base] keys and pattern of [[springs.stack]] keys mirror
+    crates/vbf-core/src/layout.rs: each is a key a design may give."""
+    from vbf.tune import _BASE_KEYS, _STACK_KEY
+
+    flat = vbf.Design.from_toml("examples/designs/on-feet.toml").to_flat()
+    for key in _BASE_KEYS:
+        if key not in flat:  # the feet's viscous damping, instead of their loss factor
+            vbf.Design({k: v for k, v in flat.items() if k != "base.feet.loss_factor"} | {key: 1e-3})
+    stack = {"azimuth_deg": 121.0, "radius": 0.17, "incline_deg": 20.0, "height": 0.0, "leaf.length": 0.15, "leaf.thickness": 0.004,
+             "leaf.width": 0.05, "leaf.count": 4, "leaf.spacing": 0.0045, "leaf.youngs_modulus": 2.0e11, "leaf.shear_modulus": 7.9e10,
+             "leaf.torsion": "polar"}
+    for field, value in stack.items():
+        assert _STACK_KEY.fullmatch(f"springs.stack[0].{field}")
+        vbf.Design(flat | {f"springs.stack[0].{field}": value})
+    with pytest.raises(ValueError, match="base.feet.stiffness"):
+        vbf.Design(flat | {"base.feet.stiffness": 1e5})
 
 
 def test_sensitivities_of_one_key_given_as_a_string_and_keys_that_move_nothing() -> None:

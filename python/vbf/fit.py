@@ -36,9 +36,9 @@ from typing import Any, Iterable, Mapping, Optional, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .design import KEYS, Design, _read_text
+from .design import Design, _read_text
 from .model import _finite_number, _frequencies, _real, frequency_response
-from .tune import _ZERO_SCALE, _check_key
+from .tune import _ZERO_SCALE, _check_key, _info
 
 __all__ = ["DATA_COLUMNS", "FitResult", "Sweep", "fit", "load_sweep", "save_sweep", "synthesize_sweep"]
 
@@ -50,7 +50,6 @@ DATA_COLUMNS: dict[str, str] = {
     "phase_difference": "rad",
 }
 _AMPLITUDES = ("theta_amplitude", "z_amplitude", "track_amplitude")
-_KEY_BY_NAME = {k["name"]: k for k in KEYS}
 DEFAULT_PARAMETERS = ("drive.damping", "bowl.radius_of_gyration")
 
 
@@ -297,7 +296,7 @@ class _Parameter:
     def scale(self) -> float:
         if self.start != 0:
             return abs(self.start)
-        return _ZERO_SCALE.get(_KEY_BY_NAME[self.key]["unit"], 1.0)
+        return _ZERO_SCALE.get(_info(self.key)["unit"], 1.0)
 
 
 def _valid(design: Design, key: str, value: float) -> bool:
@@ -428,18 +427,19 @@ class FitResult:
         s = self.sweep
         f = s.frequency_hz
         cols = ", ".join(f"{c}{' ± std' if c in s.stds else ''}" for c in s.columns)
+        w = max([28, *map(len, self.parameters)])  # a stack's key is longer than the design file's
         lines = [
             f"vbf fit: {len(f)} frequencies ({f.min():g} to {f.max():g} Hz) from {s.source}: {cols}",
             "",
-            f"  {'parameter':<28} {'start':>12} {'estimate':>14} {'std. error':>12} {'relative':>9}  unit",
+            f"  {'parameter':<{w}} {'start':>12} {'estimate':>14} {'std. error':>12} {'relative':>9}  unit",
         ]
         for k in self.parameters:
-            unit = _KEY_BY_NAME[k]["unit"]
+            unit = _info(k)["unit"]
             if k in self.undetermined:
-                lines.append(f"  {k:<28} {self.start[k]:12.6g} {'UNDETERMINED':>14} {'':>12} {'':>9}  {unit}")
+                lines.append(f"  {k:<{w}} {self.start[k]:12.6g} {'UNDETERMINED':>14} {'':>12} {'':>9}  {unit}")
             else:
                 lines.append(
-                    f"  {k:<28} {self.start[k]:12.6g} {self.estimates[k]:14.8g} {self.standard_errors[k]:12.3g} {100 * self.relative_errors[k]:8.3g}%  {unit}"
+                    f"  {k:<{w}} {self.start[k]:12.6g} {self.estimates[k]:14.8g} {self.standard_errors[k]:12.3g} {100 * self.relative_errors[k]:8.3g}%  {unit}"
                 )
         for k in self.undetermined:
             lines.append(f"  ! {k}: undetermined by these data ({self.reasons[k]}); held at its start value {self.start[k]:g}")
@@ -448,7 +448,7 @@ class FitResult:
             lines += ["", "  correlation"]
             idx = [self.parameters.index(k) for k in free]
             for i, k in zip(idx, free):
-                lines.append(f"    {k:<28} " + " ".join(f"{self.correlation[i, j]:+8.4f}" for j in idx))
+                lines.append(f"    {k:<{w}} " + " ".join(f"{self.correlation[i, j]:+8.4f}" for j in idx))
         lines.append("")
         if not math.isfinite(self.chi2):
             lines.append("  nothing fitted: every parameter is undetermined by these data")

@@ -27,6 +27,7 @@ Note: ``vbf.tune`` is this module's function; import the module's other names wi
 from __future__ import annotations
 
 import math
+import re
 import warnings
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Optional, Sequence, Union
@@ -34,6 +35,7 @@ from typing import Any, Callable, Iterable, Optional, Sequence, Union
 import numpy as np
 
 from .design import KEYS, Design, _did_you_mean
+from .design import _unit as _design_unit
 from .model import _finite_number, analyze
 
 __all__ = [
@@ -73,23 +75,61 @@ def _is_numeric(info: dict[str, Any], design: Optional[Design]) -> bool:
     return design is not None and info["name"] in design and not info["name"].startswith("part.")
 
 
+#: The optional tables whose keys a design may carry beyond the design file's own
+#: (``[base]``: the base on its feet; ``[[springs.stack]]``: one stack's overrides), and
+#: their keys, as crates/vbf-core/src/layout.rs reads them.
+_TABLE_PREFIXES = ("base.", "springs.stack[")
+_BASE_KEYS = tuple(f"base.{k}" for k in ("mass", "radius_of_gyration", "radius_of_gyration_tilt", "com_height")) + tuple(
+    f"base.feet.{k}" for k in ("count", "radius", "height", "stiffness_along", "stiffness_across", "loss_factor", "damping")
+)
+_STACK_KEY = re.compile(
+    r"springs\.stack\[\d+\]\.(azimuth_deg|radius|incline_deg|height|leaf\.(length|thickness|width|count|spacing|youngs_modulus|shear_modulus|torsion))"
+)
+
+
+def _key_info(key: str) -> Optional[dict[str, Any]]:
+    """A key's description: the design file's (``vbf._core.keys()``), or for a key of the
+    ``[base]`` and ``[[springs.stack]]`` tables one made from its name (its unit as a
+    design file prints it; counts with the minimum the model checks: 3 feet, 1 leaf)."""
+    info = _KEY_BY_NAME.get(key)
+    if info is not None or not (key in _BASE_KEYS or _STACK_KEY.fullmatch(key)):
+        return info
+    leaf = key.rsplit(".", 1)[-1]
+    if leaf == "torsion":
+        return {"name": key, "kind": "choice", "choices": _KEY_BY_NAME["springs.leaf.torsion"]["choices"], "optional": True}
+    info = {"name": key, "kind": "count" if leaf == "count" else "real", "unit": _design_unit(key), "optional": True}
+    if leaf == "count":
+        info["minimum"] = 3 if key == "base.feet.count" else 1
+    return info
+
+
 def numeric_keys(design: Optional[Design] = None) -> tuple[str, ...]:
     """The keys :func:`tune`, :func:`sensitivities` and :func:`vbf.fit` accept: every
     real, count and pitch key of the design file (not the torsion choice, not the
-    optional ``part.*`` keys)."""
-    return tuple(k["name"] for k in KEYS if _is_numeric(k, design))
+    optional ``part.*`` keys), and the numeric keys of the design's ``[base]`` and
+    ``[[springs.stack]]`` tables."""
+    keys = [k["name"] for k in KEYS if _is_numeric(k, design)]
+    if design is not None:
+        for key in design.to_flat():
+            info = _key_info(key) if key.startswith(_TABLE_PREFIXES) else None
+            if info is not None and _is_numeric(info, design):
+                keys.append(key)
+    return tuple(keys)
 
 
 def _check_key(design: Design, key: Any, purpose: str = "tuned") -> dict[str, Any]:
     """The key's description, or a ValueError naming the key and the valid ones."""
     valid = ", ".join(numeric_keys(design))
-    if isinstance(key, str) and key in design and key.startswith(("base.", "springs.stack[", "tolerances.")):
-        table = "[springs.stack]" if key.startswith("springs.stack[") else key.split(".")[0]
-        raise ValueError(f"{key}: the keys of a design's [{table}] table cannot be {purpose} (only those of [bowl], [springs] "
-                         f"and [drive]); numeric keys: {valid}")
-    if not isinstance(key, str) or key not in _KEY_BY_NAME:
+    if isinstance(key, str) and key in design and key.startswith("tolerances."):
+        raise ValueError(f"{key}: the keys of a design's [tolerances] table cannot be {purpose} (they describe the spread "
+                         f"of a batch, not the design); numeric keys: {valid}")
+    info = _key_info(key) if isinstance(key, str) else None
+    if info is not None and key.startswith(_TABLE_PREFIXES) and key not in design and info["kind"] != "choice":
+        where = ("the design has no [base] table" if not any(k.startswith("base.") for k in design.to_flat()) else "the design's [base] table does not give it") \
+            if key.startswith("base.") else "the design's [[springs.stack]] entry does not give it (the stack takes the [springs] value)"
+        raise ValueError(f"{key}: {where}; give it in the design file to have it {purpose}; numeric keys: {valid}")
+    if info is None or (info.get("optional") and key.startswith(_TABLE_PREFIXES) and key not in design):
         raise ValueError(f"unknown key {key!r}{_did_you_mean(key, numeric_keys(design))}; numeric keys: {valid}")
-    info = _KEY_BY_NAME[key]
     if info["kind"] == "choice":
         choices = ", ".join(f'"{c}"' for c in info["choices"])
         raise ValueError(f"{key} is not numeric (one of {choices}): it cannot be {purpose}; numeric keys: {valid}")
@@ -99,12 +139,19 @@ def _check_key(design: Design, key: Any, purpose: str = "tuned") -> dict[str, An
 
 
 def _unit(key: str) -> str:
-    return _KEY_BY_NAME[key]["unit"]
+    return str(_info(key)["unit"])
+
+
+def _info(key: str) -> dict[str, Any]:
+    """:func:`_key_info` of a key already checked."""
+    info = _key_info(key)
+    assert info is not None, key
+    return info
 
 
 def _fmt(value: float, key: Optional[str] = None, digits: int = 6) -> str:
     """A value as the user reads it: whole numbers of count keys as integers."""
-    if key is not None and _KEY_BY_NAME[key]["kind"] == "count":
+    if key is not None and _info(key)["kind"] == "count":
         return str(int(value))
     if isinstance(value, float) and math.isinf(value):
         return "inf"
@@ -154,7 +201,7 @@ class _Evaluator:
     def __init__(self, design: Design, key: str, keep_gap: bool = False) -> None:
         self.design = design
         self.key = key
-        self.count = _KEY_BY_NAME[key]["kind"] == "count"
+        self.count = _info(key)["kind"] == "count"
         self.keep_gap = keep_gap and key == "springs.leaf.thickness"
         self.gap = float(design["springs.leaf.spacing"]) - float(design["springs.leaf.thickness"])
         self.evaluations = 0
@@ -320,7 +367,7 @@ def _scale(key: str, value: float) -> float:
 
 
 def _grid(key: str, start: float, bounds: Optional[tuple[float, float]], zero_valid: bool = False) -> list[float]:
-    kind = _KEY_BY_NAME[key]["kind"]
+    kind = _info(key)["kind"]
     if bounds is not None:
         lo, hi = bounds
         if kind == "count":
@@ -338,7 +385,7 @@ def _grid(key: str, start: float, bounds: Optional[tuple[float, float]], zero_va
             values = sorted([*values, float(start)])
         return values
     if kind == "count":
-        minimum = int(_KEY_BY_NAME[key].get("minimum", 1))
+        minimum = int(_info(key).get("minimum", 1))
         top = max(10 * int(start), minimum + 9)
         return [float(n) for n in range(minimum, top + 1)]
     s = _scale(key, start)
@@ -768,7 +815,7 @@ def _check_bounds(key: str, bounds: Any) -> tuple[float, float]:
         raise ValueError(f"{key}: bounds = ({lo:g}, {hi:g}): must be finite with low < high")
     # Each whole number, or 24 values a decade, is a model evaluation: keep the scan
     # to seconds (and its list in memory: a count range of 10⁹ had exhausted it).
-    if _KEY_BY_NAME[key]["kind"] == "count":
+    if _info(key)["kind"] == "count":
         if math.floor(hi) - math.ceil(lo) + 1 > _MAX_COUNTS:
             raise ValueError(f"{key}: bounds = ({lo:g}, {hi:g}): more than {_MAX_COUNTS} whole numbers: narrow them")
         if math.floor(hi) < math.ceil(lo):
@@ -986,7 +1033,7 @@ class LeafTable:
 
     def report(self) -> str:
         best = self.closest()
-        name = "leaves" if self.key == "springs.leaf.count" else "stacks"
+        name = "leaves" if self.key.endswith("leaf.count") else "feet" if self.key == "base.feet.count" else "stacks"
         head = f"{self.key} at a drive of {self.drive_hz:g} Hz"
         if self.target is not None:
             head += f" (target margin {100 * self.target:+g} %)"
@@ -1011,7 +1058,7 @@ def leaf_table(design: Design, counts: Optional[Iterable[int]] = None, *, margin
     working-mode frequency (Hz), the margin and the stroke (2 × semi-major axis of the
     track ellipse at the drive frequency, m), as a technician tunes by adding or
     removing leaves. ``margin`` marks the row nearest that target; ``key`` may also be
-    ``springs.count``.
+    ``springs.count``, a stack's ``springs.stack[i].leaf.count``, or ``base.feet.count``.
 
     >>> t = leaf_table(Design.default(), range(3, 6))
     >>> [r.count for r in t.rows]
@@ -1021,7 +1068,7 @@ def leaf_table(design: Design, counts: Optional[Iterable[int]] = None, *, margin
         raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
     info = _check_key(design, key, "tabulated")
     if info["kind"] != "count":
-        raise ValueError(f"{key} is not a count key (springs.leaf.count or springs.count)")
+        raise ValueError(f"{key} is not a count key (springs.leaf.count, springs.count, or on a base base.feet.count)")
     if margin is not None:
         margin = _finite_number("margin", margin, "> -1 (f_mode / f_drive - 1) or None", lambda m: m > -1.0)
     current = int(design[key])
@@ -1088,17 +1135,18 @@ class Sensitivities:
 
     def report(self) -> str:
         by = "working-mode frequency" if self.sort == "frequency" else "stroke"
+        w = max([30, *(len(r.key) for r in self.rows)])  # a stack's key is longer than the design file's
         lines = [
             f"Sensitivities at the drive {self.drive_hz:g} Hz: working mode {self.mode_hz:.4f} Hz, stroke {self.stroke * 1e3:.5g} mm",
             f"sorted by the elasticity of the {by} (% change per 1 % change of the key)",
             "",
-            f"  {'key':<30} {'value':>14} {'unit':<4} {'d f_mode/dx':>12} {'elast.':>9} {'d stroke/dx':>12} {'elast.':>9}  method",
+            f"  {'key':<{w}} {'value':>14} {'unit':<4} {'d f_mode/dx':>12} {'elast.':>9} {'d stroke/dx':>12} {'elast.':>9}  method",
         ]
         for r in self.rows:
             e_f = "—" if math.isnan(r.mode_elasticity) else f"{r.mode_elasticity:+9.4f}"
             e_s = "—" if math.isnan(r.stroke_elasticity) else f"{r.stroke_elasticity:+9.3f}"
             lines.append(
-                f"  {r.key:<30} {_fmt(r.value, r.key, 6).split(' ')[0]:>14} {r.unit:<4} {r.mode_derivative:12.4e} {e_f:>9} {r.stroke_derivative:12.4e} {e_s:>9}  {r.method}"
+                f"  {r.key:<{w}} {_fmt(r.value, r.key, 6).split(' ')[0]:>14} {r.unit:<4} {r.mode_derivative:12.4e} {e_f:>9} {r.stroke_derivative:12.4e} {e_s:>9}  {r.method}"
             )
         lines.append("")
         lines.append("  d f_mode/dx in Hz and d stroke/dx in m per unit of the key (per whole step for counts);")
