@@ -436,6 +436,8 @@ def test_count_keys_on_feet_and_keys_that_cannot_be_tuned() -> None:
         vbf.sensitivities(on_feet, keys=["base.feet.damping"])
     with pytest.raises(ValueError, match=r"^springs\.stack\[1\]\.leaf\.thickness: the design's \[\[springs\.stack\]\] entry does not give it \(the stack takes the \[springs\] value\)"):
         vbf.tune(on_feet, "springs.stack[1].leaf.thickness")
+    with pytest.raises(ValueError, match=r"^springs\.stack\[3\]\.radius: the design has 3 stacks \(springs\.count\), numbered from 0; numeric keys: bowl\.mass"):
+        vbf.tune(on_feet, "springs.stack[3].radius")
     with pytest.raises(ValueError, match=rf"^unknown key 'base\.feet\.stiffness'.*; numeric keys: {re.escape(valid)}$"):
         vbf.tune(on_feet, "base.feet.stiffness")
     with pytest.raises(ValueError, match=r'^springs\.stack\[2\]\.leaf\.torsion is not numeric \(one of "saint-venant", "polar"\)'):

@@ -124,15 +124,22 @@ def _check_key(design: Design, key: Any, purpose: str = "tuned") -> dict[str, An
         raise ValueError(f"{key}: the keys of a design's [tolerances] table cannot be {purpose} (they describe the spread "
                          f"of a batch, not the design); numeric keys: {valid}")
     info = _key_info(key) if isinstance(key, str) else None
-    if info is not None and key.startswith(_TABLE_PREFIXES) and key not in design and info["kind"] != "choice":
-        where = ("the design has no [base] table" if not any(k.startswith("base.") for k in design.to_flat()) else "the design's [base] table does not give it") \
-            if key.startswith("base.") else "the design's [[springs.stack]] entry does not give it (the stack takes the [springs] value)"
-        raise ValueError(f"{key}: {where}; give it in the design file to have it {purpose}; numeric keys: {valid}")
-    if info is None or (info.get("optional") and key.startswith(_TABLE_PREFIXES) and key not in design):
+    if info is None:
         raise ValueError(f"unknown key {key!r}{_did_you_mean(key, numeric_keys(design))}; numeric keys: {valid}")
     if info["kind"] == "choice":
         choices = ", ".join(f'"{c}"' for c in info["choices"])
         raise ValueError(f"{key} is not numeric (one of {choices}): it cannot be {purpose}; numeric keys: {valid}")
+    if key.startswith(_TABLE_PREFIXES) and key not in design:
+        stacks = int(design["springs.count"])
+        if not key.startswith("base.") and int(key[len("springs.stack["):].split("]")[0]) >= stacks:
+            raise ValueError(f"{key}: the design has {stacks} stacks (springs.count), numbered from 0; numeric keys: {valid}")
+        if not key.startswith("base."):
+            why = "the design's [[springs.stack]] entry does not give it (the stack takes the [springs] value)"
+        elif any(k.startswith("base.") for k in design.to_flat()):
+            why = "the design's [base] table does not give it"
+        else:
+            why = "the design has no [base] table"
+        raise ValueError(f"{key}: {why}; give it in the design file to have it {purpose}; numeric keys: {valid}")
     if not _is_numeric(info, design):
         raise ValueError(f"{key} does not enter the bowl's dynamics (an optional table's key): it cannot be {purpose}; numeric keys: {valid}")
     return info
