@@ -451,8 +451,14 @@ def test_the_feed_of_an_asymmetric_design_says_it_is_at_azimuth_0(tmp_path, caps
     path.write_text(d.to_toml())
     assert main(["feed", str(path)]) == 0
     out = capsys.readouterr().out.splitlines()
-    assert out[0] == "at azimuth 0° only (Γ 0.810 to 2.038 around the track: the feed differs elsewhere)"
+    assert out[0] == "at azimuth 0° only (Γ 0.810 to 2.038 around the track: the feed differs elsewhere; --around simulates every azimuth)"
     assert out[-1].startswith("throw number            0.810  (at azimuth 0°; A_n/g_n;")
+    # Around the bowl: the parts hop up the track on the far side and slide down it near 0°.
+    assert main(["feed", str(path), "--around"]) == 0
+    out = capsys.readouterr().out
+    assert "around the track (72 azimuths, every 5°): the parts do not move up the track at 260°–100°" in out
+    assert "(the parts do not go round)" in out and re.search(r"-18\.384 mm/s at its slowest \(0°\), 44\.878 at its fastest", out)
+    assert re.search(r"  180\.0° +44\.878 +2\.038  hop", out)
     assert main(["feed", str(path), "--json"]) == 0  # --json says where, too
     assert json.loads(capsys.readouterr().out)["azimuth_deg"] == 0.0
     # A symmetric design has one track motion all round: no azimuth to name.
@@ -559,3 +565,59 @@ def test_convey_trace_takes_one_case_named():
     with pytest.raises(TypeError, match=r"^initial_phase_deg = 'x': must be a single number"):
         convey_trace(5e-5, 2e-5, 0.0, 100.0, 3.0, 0.3, 0.25, initial_phase_deg="x")
     assert len(convey_trace(np.array(5e-5), 2e-5, 0.0, 100.0, 3.0, 0.3, 0.25, cycles=2)["time"]) > 0
+
+
+ON_FEET = Path(__file__).resolve().parent.parent / "examples" / "designs" / "on-feet.toml"
+PART = {"part.mu_static": 0.5, "part.mu_kinetic": 0.4, "part.length": 0.02, "part.gap": 0.005}
+
+
+def test_feed_around_a_symmetric_bowl_is_the_feed_at_azimuth_0_everywhere():
+    d = vbf.Design.from_toml(PUZZLES)
+    r, at_0 = vbf.feed_around(d, 12), vbf.convey_design(d)
+    np.testing.assert_allclose(r["velocity_mm_s"], at_0["velocity_mm_s"], rtol=1e-12)
+    assert list(r["azimuth_deg"]) == [30.0 * k for k in range(12)]
+    # The puzzle's parts slide down the track: they go nowhere round, and pass nothing.
+    assert r["stalls_deg"] == list(r["azimuth_deg"]) and r["parts_per_minute"] == 0.0 and math.isnan(r["transit_velocity_mm_s"])
+
+
+def test_feed_around_an_asymmetric_bowl():
+    """On feet, with one stack thicker: the track motion per azimuth is the circumference's
+    (azimuth 0 exactly the analysis's), each azimuth's feed the simulation of its motion,
+    and the summary follows from the per-azimuth velocities."""
+    d = vbf.Design.from_toml(ON_FEET).replace(**PART, **{"springs.stack[2].leaf.thickness": 0.0055, "drive.amplitude": 400.0})
+    r = vbf.feed_around(d, 36)
+    at_0 = vbf.convey_design(d)
+    for key in ("tangential_amplitude", "normal_amplitude"):
+        assert r[key][0] == pytest.approx(at_0[key], rel=1e-12)
+    assert r["phase_deg"][0] == pytest.approx(at_0["phase_deg"], abs=1e-9)
+    assert r["velocity_mm_s"][0] == pytest.approx(at_0["velocity_mm_s"], rel=1e-9)
+    c = vbf.offaxis.circumference(d, 36)
+    np.testing.assert_allclose(r["tangential_amplitude"], c["along_amplitude"], rtol=1e-12)
+    np.testing.assert_allclose(r["throw_number"], c["throw_number"], rtol=1e-12)
+    k = 20  # an azimuth away from 0, simulated directly
+    direct = vbf.convey(r["tangential_amplitude"][k], r["normal_amplitude"][k], r["phase_deg"][k], 100.0, 3.0, 0.5, 0.4, 0.0)
+    assert r["velocity_mm_s"][k] == pytest.approx(1e3 * float(direct["mean_velocity"]), rel=1e-12)
+    v = r["velocity_mm_s"]
+    assert np.ptp(v) > 1e-3 * np.mean(v)  # the stacks' asymmetry shows in the feed
+    assert r["min_velocity_mm_s"] == v.min() and r["max_velocity_mm_s"] == v.max() and r["min_azimuth_deg"] == r["azimuth_deg"][np.argmin(v)]
+    assert r["transit_velocity_mm_s"] == pytest.approx(len(v) / np.sum(1 / v), rel=1e-12)
+    assert v.min() < r["transit_velocity_mm_s"] < v.max()
+    assert r["parts_per_minute"] == pytest.approx(60 * 1e-3 * v.min() / 0.025, rel=1e-12) and r["stalls_deg"] == []
+
+
+def test_feed_around_on_the_command_line(tmp_path, capsys):
+    path = tmp_path / "feet.toml"
+    path.write_text(vbf.Design.from_toml(ON_FEET).replace(**PART).to_toml())
+    assert main(["feed", str(path), "--around", "24"]) == 0
+    out = capsys.readouterr().out
+    assert "around the track (24 azimuths, every 15°): the parts move up the track everywhere" in out
+    assert re.search(r"transit velocity +\d+\.\d{3} mm/s", out) and out.count("  slide") >= 12
+    assert main(["feed", str(path), "--around", "8", "--json"]) == 0
+    around = json.loads(capsys.readouterr().out)["around"]
+    assert len(around["velocity_mm_s"]) == 8 and around["stalls_deg"] == []
+    assert main(["feed", str(path), "--around", "2"]) == 2
+    assert "vbf: error: --around 2: must be an integer in [4, 1000000]" in capsys.readouterr().err
+    with pytest.raises(ValueError, match=r"^cycles = 0: must be an integer in \[1, 1000000\]$"):
+        vbf.feed_around(vbf.Design.from_toml(PUZZLES), 8, cycles=0)
+    with pytest.raises(ValueError, match="no \\[part\\] table"):
+        vbf.feed_around(vbf.Design.default())

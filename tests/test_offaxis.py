@@ -126,6 +126,10 @@ def test_circumference_equals_the_reference(design: vbf.Design) -> None:
     np.testing.assert_allclose(got["semi_minor_3d"], want["semi_minor_3d"], rtol=0, atol=tol * scale)
     np.testing.assert_allclose(got["throw_number"], want["throw_number"], rtol=tol, atol=tol * 1e-3 * np.max(want["throw_number"]))
     assert close(got["worst_ratio"], want["worst_ratio"], rel=tol)
+    # The complex along-track and normal displacements (whose phase the feed around the
+    # track simulates with), not only their sizes.
+    for key in ("_along", "_normal"):
+        np.testing.assert_allclose(got[key], want[key], rtol=tol, atol=tol * 1e-3 * scale)
 
 
 @given(unequal().filter(lambda d: d.get("base.mass") is not None), st.floats(5.0, 500.0))

@@ -7,7 +7,7 @@
 """
 
 from . import _core, offaxis  # offaxis: vbf.offaxis.tolerance(...) after `import vbf`, as docs/off-axis.md writes it
-from .convey import convey, convey_design
+from .convey import convey, convey_design, feed_around
 from .design import KEYS, Design
 from .fit import FitResult, fit, synthesize_sweep
 from .model import (
@@ -46,6 +46,7 @@ __all__ = [
     "coadjoint",
     "convey",
     "convey_design",
+    "feed_around",
     "drive_wrench",
     "fit",
     "frequency_response",

@@ -267,14 +267,20 @@ def _cmd_feed(args: argparse.Namespace) -> int:
     analysis = analyze(design)
     with _options(cycles="--cycles"):
         r = convey_design(analysis, cycles=args.cycles)
+    around = None
+    if args.around is not None:
+        from .convey import feed_around
+
+        with _options(points="--around", cycles="--cycles"):
+            around = feed_around(design, args.around, cycles=args.cycles)
     if args.json:
-        print(_json(r))
+        print(_json(r if around is None else {**r, "around": around}))
     else:
         note = azimuth_note(analysis.circumference)
         if note:
             # The track motion is taken at azimuth 0°; on an asymmetric bowl the feed
             # elsewhere differs (analyze's Parts section gives Γ around the track).
-            print(f"at azimuth 0° only (Γ {note})")
+            print(f"at azimuth 0° only (Γ {note}{'; --around simulates every azimuth' if around is None else ''})")
         mu_k, tan_t = design["part.mu_kinetic"], abs(math.tan(math.radians(r["track_angle_deg"])))
         if r["regime"] == "runaway":
             print("feed velocity            none: the part slides down the slope ever faster (no steady state)")
@@ -290,6 +296,8 @@ def _cmd_feed(args: argparse.Namespace) -> int:
         print(f"in flight          {100 * r['flight_fraction']:9.1f} % of the time")
         print(f"throw number       {r['throw_number']:10.3f}  ({'at azimuth 0°; ' if note else ''}A_n/g_n; track motion a_t {r['tangential_amplitude'] * 1e3:.4f} mm, "
               f"a_n {r['normal_amplitude'] * 1e3:.4f} mm, δ {r['phase_deg']:.2f}°)")
+        if around is not None:
+            print("\n".join(_around_lines(around)))
     if figure:
         from .plot_convey import CURVE_POINTS, plot_feed_map
 
@@ -302,6 +310,46 @@ def _cmd_feed(args: argparse.Namespace) -> int:
         if not args.json:
             print(f"\nmap written to {figure}")
     return 0
+
+
+def _azimuth_ranges(azimuths: list[float], step: float) -> str:
+    """Equally spaced azimuths (deg, ascending) as ranges, a range through 0° joined:
+    [0, 5, 10, 350, 355] → "350°–10°"."""
+    runs: list[list[float]] = []
+    for x in azimuths:
+        if runs and abs(x - runs[-1][-1] - step) < 1e-6:
+            runs[-1].append(x)
+        else:
+            runs.append([x])
+    if len(runs) > 1 and runs[0][0] == 0.0 and abs(runs[-1][-1] + step - 360.0) < 1e-6:
+        runs[0] = runs.pop() + runs[0]
+    return ", ".join(f"{r[0]:g}°–{r[-1]:g}°" if len(r) > 1 else f"{r[0]:g}°" for r in runs)
+
+
+def _around_lines(a: dict) -> list[str]:
+    """The ``vbf feed --around`` section: the circumference's summary, then every 30°."""
+    n = len(a["azimuth_deg"])
+    v = a["velocity_mm_s"]
+    stalls = a["stalls_deg"]
+    if not stalls:
+        moving = "the parts move up the track everywhere"
+    elif len(stalls) == n:
+        moving = "the parts move up the track nowhere"
+    else:
+        moving = f"the parts do not move up the track at {_azimuth_ranges(stalls, 360 / n)}"
+    lines = [
+        "",
+        f"around the track ({n} azimuths, every {360 / n:g}°): {moving}",
+        f"  velocity           {a['min_velocity_mm_s']:10.3f} mm/s at its slowest ({a['min_azimuth_deg']:g}°), {a['max_velocity_mm_s']:.3f} at its fastest",
+        f"  transit velocity   {a['transit_velocity_mm_s']:10.3f} mm/s (circumference over the time a part takes round)" if not stalls
+        else "  transit velocity          — (the parts do not go round)",
+        f"  parts per minute   {a['parts_per_minute']:10.1f}  (what the slowest section passes, parts nose to tail with their gap)",
+        "  azimuth   velocity mm/s   throw number  regime",
+    ]
+    step = max(1, round(n / 12))
+    for i in range(0, n, step):
+        lines.append(f"  {a['azimuth_deg'][i]:6.1f}°  {v[i]:14.3f}  {a['throw_number'][i]:13.3f}  {a['regime'][i]}")
+    return lines
 
 
 def _add_mains_arguments(p: argparse.ArgumentParser) -> None:
@@ -483,6 +531,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--map-axes", choices=["drive", "throw"], default="drive", help="map over drive amplitude × frequency (default) or throw number × vibration angle")
     p.add_argument("--resolution", type=int, default=81, metavar="N", help="map points along the amplitude axis (default 81); the curve beside it has N amplitudes, at least 600")
     p.add_argument("--cycles", type=int, default=1000, metavar="N", help="cycle budget of the simulation, and of each case of --map (default 1000)")
+    p.add_argument("--around", nargs="?", type=int, const=72, metavar="N", help="also simulate the feed at N azimuths around the track (default 72): slowest section, transit speed, stalls")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(run=_cmd_feed)
     p = sub.add_parser("tune", help="tune one key to a margin above the drive (or to maximal track area); --leaves, --sensitivities")

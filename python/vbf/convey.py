@@ -27,7 +27,7 @@ from . import _core
 from .design import Design, _python_value, _show
 from .model import _real
 
-__all__ = ["convey", "convey_design", "convey_trace", "track_motion", "REGIMES", "STANDARD_GRAVITY"]
+__all__ = ["convey", "convey_design", "convey_trace", "feed_around", "track_motion", "REGIMES", "STANDARD_GRAVITY"]
 
 #: g, m/s² (the conventional value, as in the core).
 STANDARD_GRAVITY = 9.80665
@@ -303,6 +303,69 @@ def convey_design(design: Any, *, cycles: int = 1000, initial_phase_deg: float =
         "backward_fraction": float(r["backward_fraction"]),
         "flight_fraction": float(r["flight_fraction"]),
         **motion,
+    }
+
+
+def feed_around(design: Design, points: int = 72, *, cycles: int = 1000) -> dict[str, Any]:
+    """The feed at ``points`` azimuths around the track (a design with a ``[part]``
+    table): where stacks differ or the bowl stands on a base, the track moves
+    differently at every azimuth (:func:`vbf.offaxis.circumference`), and so do the parts.
+
+    Each azimuth is simulated as :func:`convey_design` simulates azimuth 0, with the
+    track motion there (the along-track and normal displacements and their phase).
+    Returns arrays per azimuth, ``azimuth_deg``, ``velocity_mm_s``, ``regime``,
+    ``throw_number``, ``tangential_amplitude``, ``normal_amplitude`` (m),
+    ``phase_deg``; and over the circumference:
+
+    - ``transit_velocity_mm_s``: the circumference over the time a part takes to go
+      round, 1/mean(1/v) (the mean of 1/v over the equally spaced azimuths, the time per
+      unit length); NaN unless the parts move up the track everywhere;
+    - ``min_velocity_mm_s`` (at ``min_azimuth_deg``) and ``max_velocity_mm_s``;
+    - ``parts_per_minute``: 60·v_min/(part.length + part.gap), what the slowest section
+      passes when parts queue up to it nose to tail with their gap (a steady stream's
+      flow is the same at every azimuth, and nowhere more than that section lets
+      through); 0 when they stall somewhere;
+    - ``stalls_deg``: the azimuths where the parts do not move up the track (v ≤ 0, or a
+      runaway down it).
+
+    >>> d = Design.default().replace(**{"part.mu_static": 0.3, "part.mu_kinetic": 0.25, "part.length": 0.02})
+    >>> r = feed_around(d, points=4)
+    >>> bool(abs(r["min_velocity_mm_s"] - r["max_velocity_mm_s"]) < 1e-9)   # a symmetric bowl
+    True
+    """
+    from .offaxis import circumference
+
+    if not isinstance(design, Design):
+        raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
+    part = part_of(design)
+    if isinstance(cycles, bool) or not isinstance(cycles, (int, np.integer)) or not 1 <= cycles <= 1_000_000:
+        raise ValueError(f"cycles = {cycles!r}: must be an integer in [1, 1000000]")
+    c = circumference(design, points)
+    along, normal = np.asarray(c["_along"]), np.asarray(c["_normal"])
+    moving = (np.abs(along) > 0) & (np.abs(normal) > 0)
+    # δ = arg D_n − arg D_t, as track_motion (0 where either does not move).
+    phase = np.where(moving, np.degrees(np.angle(normal * np.conj(along))), 0.0)
+    f, theta = float(design["drive.frequency_hz"]), float(design["bowl.track_angle_deg"])
+    r = convey(np.abs(along), np.abs(normal), phase, f, theta, part["mu_static"], part["mu_kinetic"], part["restitution"],
+               part_length=part["length"], gap=part["gap"], cycles=cycles)
+    v = 1e3 * np.asarray(r["mean_velocity"], dtype=float)
+    up = np.isfinite(v) & (v > 0)
+    slowest = int(np.argmin(np.where(np.isfinite(v), v, -np.inf)))
+    azimuth = np.round(np.asarray(c["azimuth_deg"]), 9)  # 15°, not 14.999999999999998
+    return {
+        "azimuth_deg": azimuth,
+        "velocity_mm_s": v,
+        "regime": r["regime"],
+        "throw_number": np.asarray(c["throw_number"]),
+        "tangential_amplitude": np.abs(along),
+        "normal_amplitude": np.abs(normal),
+        "phase_deg": phase,
+        "transit_velocity_mm_s": float(1.0 / np.mean(1.0 / v)) if up.all() else math.nan,
+        "min_velocity_mm_s": float(v[slowest]),
+        "min_azimuth_deg": float(azimuth[slowest]),
+        "max_velocity_mm_s": float(np.max(np.where(np.isfinite(v), v, -np.inf))),
+        "parts_per_minute": 60.0 * 1e-3 * float(v[slowest]) / (part["length"] + part["gap"]) if up.all() else 0.0,
+        "stalls_deg": [float(a) for a in azimuth[~up]],
     }
 
 

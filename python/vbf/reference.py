@@ -1175,4 +1175,6 @@ def circumference(design, points=72, fraction=0.5):
         "dead_spots_deg": azimuth_deg[along < fraction * mean],
         "throw_min": float(np.min(throw)),
         "throw_max": float(np.max(throw)),
+        "_along": D_t,
+        "_normal": D_n,
     }

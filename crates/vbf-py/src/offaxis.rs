@@ -25,6 +25,9 @@ pub(crate) fn circumference_dict<'py>(py: Python<'py>, c: &Circumference) -> PyR
     d.set_item("throw_number", to_array(py, col(&|p| p.throw_number), &[n])?)?;
     let disp: Vec<Complex64> = c.points.iter().flat_map(|p| p.displacement.iter().map(|x| complex(*x)).collect::<Vec<_>>()).collect();
     d.set_item("_displacement", to_array(py, disp, &[n, 3])?)?;
+    // The complex along-track and normal displacements, whose phase the feed needs.
+    d.set_item("_along", to_array(py, c.points.iter().map(|p| complex(p.along)).collect::<Vec<_>>(), &[n])?)?;
+    d.set_item("_normal", to_array(py, c.points.iter().map(|p| complex(p.normal)).collect::<Vec<_>>(), &[n])?)?;
     d.set_item("mean_along_amplitude", c.mean_along)?;
     d.set_item("worst_ratio", c.worst_ratio)?;
     d.set_item("dead_spot_fraction", c.fraction)?;
