@@ -1192,3 +1192,17 @@ def test_a_range_across_float64s_span_has_no_overflow_warning():
         assert np.isfinite(S._axis_from_spec("bowl.mass", {"start": -1.79e308, "stop": 1.79e308, "num": 4})).all()
         r = vbf.sweep(BASE, {"bowl.mass": axis})
     assert not r["valid"][0]  # a negative mass: an invalid point, not a warning
+
+
+def test_outputs_come_in_the_order_asked_for():
+    """Once each, in the order given (they had come in the kernel's order), and the same
+    values whatever the order."""
+    params = {"bowl.mass": np.array([10.0, 12.0]), "drive.frequency_hz": np.array([95.0, 105.0])}
+    got = vbf.sweep(BASE, params, outputs=["throw_number", "xi", "throw_number", "u"])
+    assert list(got) == ["throw_number", "xi", "u", "valid"]
+    every = vbf.sweep(BASE, params)
+    for name in ("throw_number", "xi", "u"):
+        assert np.array_equal(got[name], every[name])
+    pytest.importorskip("xarray")
+    ds = vbf.grid(BASE, params, outputs=["u", "semi_major"])
+    assert list(ds.data_vars) == ["u", "semi_major", "valid"]

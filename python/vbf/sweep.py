@@ -112,8 +112,7 @@ def _check_outputs(outputs: Sequence[str] | str | None) -> list[str]:
     for o in names:
         if not isinstance(o, str) or o not in _OUTPUT_INFO:
             raise ValueError(f"unknown output {o!r}{_did_you_mean(o, OUTPUTS)}; valid outputs: {', '.join(OUTPUTS)}")
-    wanted = set(names)
-    return [o for o in OUTPUTS if o in wanted]  # core order, no duplicates
+    return list(dict.fromkeys(names))  # in the order asked for, once each
 
 
 def _numeric(name: str, value: ArrayLike) -> NDArray[np.float64]:
