@@ -320,7 +320,8 @@ def feed_around(design: Design, points: int = 72, *, cycles: int = 1000) -> dict
     - ``transit_velocity_mm_s``: the circumference over the time a part takes to go
       round, 1/mean(1/v) (the mean of 1/v over the equally spaced azimuths, the time per
       unit length); NaN unless the parts move up the track everywhere;
-    - ``min_velocity_mm_s`` (at ``min_azimuth_deg``) and ``max_velocity_mm_s``;
+    - ``min_velocity_mm_s`` (at ``min_azimuth_deg``; NaN where a part runs away down
+      the track, as :func:`convey` has it) and ``max_velocity_mm_s``;
     - ``parts_per_minute``: 60·v_min/(part.length + part.gap), what the slowest section
       passes when parts queue up to it nose to tail with their gap (a steady stream's
       flow is the same at every azimuth, and nowhere more than that section lets
@@ -363,7 +364,7 @@ def feed_around(design: Design, points: int = 72, *, cycles: int = 1000) -> dict
         "transit_velocity_mm_s": float(1.0 / np.mean(1.0 / v)) if up.all() else math.nan,
         "min_velocity_mm_s": float(v[slowest]),
         "min_azimuth_deg": float(azimuth[slowest]),
-        "max_velocity_mm_s": float(np.max(np.where(np.isfinite(v), v, -np.inf))),
+        "max_velocity_mm_s": float(np.max(v[np.isfinite(v)])) if np.isfinite(v).any() else math.nan,
         "parts_per_minute": 60.0 * 1e-3 * float(v[slowest]) / (part["length"] + part["gap"]) if up.all() else 0.0,
         "stalls_deg": [float(a) for a in azimuth[~up]],
     }

@@ -392,6 +392,8 @@ def _warn_if_damping_ratio(values: Mapping[str, Any]) -> None:
             PlausibilityWarning,
             stacklevel=4,
         )
+    # Rubber's loss factor is about 0.05 to 0.2 (docs/off-axis.md), a damping ratio η/2 of
+    # 0.025 to 0.1 at resonance: past the same 0.3 no rubber foot is that damped.
     nu_feet = float(values.get("base.feet.damping", 0.0))
     if lowest_hz is not None and nu_feet > 0.0:
         omega = 2.0 * math.pi * lowest_hz
