@@ -447,6 +447,9 @@ def test_the_feed_of_an_asymmetric_design_says_it_is_at_azimuth_0(tmp_path, caps
     feed = report[report.index("\nFeed"):]
     assert feed.startswith("\nFeed at azimuth 0° (part μs 0.3, μk 0.25")
     assert "  throw number Γ               0.810  at azimuth 0°, 0.810 to 2.038 around the track: the feed differs elsewhere" in feed
+    assert "  around the track        the parts do not move up the track at 260°–100° (72 azimuths; vbf feed --around)" in feed
+    around = vbf.analyze(d).feed["around"]
+    assert around["points"] == 72 and around["parts_per_minute"] == 0.0 and around["max_velocity_mm_s"] == pytest.approx(44.878, abs=1e-3)
     path = tmp_path / "one-stack-at-10deg.toml"
     path.write_text(d.to_toml())
     assert main(["feed", str(path)]) == 0
@@ -463,6 +466,7 @@ def test_the_feed_of_an_asymmetric_design_says_it_is_at_azimuth_0(tmp_path, caps
     assert json.loads(capsys.readouterr().out)["azimuth_deg"] == 0.0
     # A symmetric design has one track motion all round: no azimuth to name.
     assert "azimuth" not in vbf.analyze(vbf.Design.from_toml(PUZZLES)).report()
+    assert "around" not in vbf.analyze(vbf.Design.from_toml(PUZZLES)).feed
     assert main(["feed", str(PUZZLES)]) == 0
     assert "azimuth" not in capsys.readouterr().out
 
@@ -608,6 +612,8 @@ def test_feed_around_an_asymmetric_bowl():
 def test_feed_around_on_the_command_line(tmp_path, capsys):
     path = tmp_path / "feet.toml"
     path.write_text(vbf.Design.from_toml(ON_FEET).replace(**PART).to_toml())
+    report = vbf.analyze(vbf.Design.from_toml(path)).report()
+    assert re.search(r"  around the track +0\.\d{3} mm/s at its slowest \(\d+°\), 0\.\d{3} at its fastest; \d\.\d parts per minute through the slowest section", report)
     assert main(["feed", str(path), "--around", "24"]) == 0
     out = capsys.readouterr().out
     assert "around the track (24 azimuths, every 15°): the parts move up the track everywhere" in out

@@ -312,22 +312,10 @@ def _cmd_feed(args: argparse.Namespace) -> int:
     return 0
 
 
-def _azimuth_ranges(azimuths: list[float], step: float) -> str:
-    """Equally spaced azimuths (deg, ascending) as ranges, a range through 0° joined:
-    [0, 5, 10, 350, 355] → "350°–10°"."""
-    runs: list[list[float]] = []
-    for x in azimuths:
-        if runs and abs(x - runs[-1][-1] - step) < 1e-6:
-            runs[-1].append(x)
-        else:
-            runs.append([x])
-    if len(runs) > 1 and runs[0][0] == 0.0 and abs(runs[-1][-1] + step - 360.0) < 1e-6:
-        runs[0] = runs.pop() + runs[0]
-    return ", ".join(f"{r[0]:g}°–{r[-1]:g}°" if len(r) > 1 else f"{r[0]:g}°" for r in runs)
-
-
 def _around_lines(a: dict) -> list[str]:
     """The ``vbf feed --around`` section: the circumference's summary, then every 30°."""
+    from .convey import azimuth_ranges
+
     n = len(a["azimuth_deg"])
     v = a["velocity_mm_s"]
     stalls = a["stalls_deg"]
@@ -336,7 +324,7 @@ def _around_lines(a: dict) -> list[str]:
     elif len(stalls) == n:
         moving = "the parts move up the track nowhere"
     else:
-        moving = f"the parts do not move up the track at {_azimuth_ranges(stalls, 360 / n)}"
+        moving = f"the parts do not move up the track at {azimuth_ranges(stalls, 360 / n)}"
     lines = [
         "",
         f"around the track ({n} azimuths, every {360 / n:g}°): {moving}",

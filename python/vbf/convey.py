@@ -370,6 +370,20 @@ def feed_around(design: Design, points: int = 72, *, cycles: int = 1000) -> dict
     }
 
 
+def azimuth_ranges(azimuths: list[float], step: float) -> str:
+    """Equally spaced azimuths (deg, ascending) as ranges, a range through 0° joined:
+    [0, 5, 10, 350, 355] → "350°–10°"."""
+    runs: list[list[float]] = []
+    for x in azimuths:
+        if runs and abs(x - runs[-1][-1] - step) < 1e-6:
+            runs[-1].append(x)
+        else:
+            runs.append([x])
+    if len(runs) > 1 and runs[0][0] == 0.0 and abs(runs[-1][-1] + step - 360.0) < 1e-6:
+        runs[0] = runs.pop() + runs[0]
+    return ", ".join(f"{r[0]:g}°–{r[-1]:g}°" if len(r) > 1 else f"{r[0]:g}°" for r in runs)
+
+
 def feed_section(analysis: Any) -> dict[str, Any] | None:
     """The ``feed`` section of ``vbf analyze`` (None without a ``[part]`` table)."""
     if analysis.design.get("part.mu_static") is None:
@@ -379,7 +393,14 @@ def feed_section(analysis: Any) -> dict[str, Any] | None:
     except ValueError as e:  # the rest of the analysis stands without it
         return {"error": str(e)}
     keys = ("velocity_mm_s", "parts_per_minute", "regime", "period", "slide_fraction", "backward_fraction", "flight_fraction")
-    return {k: r[k] for k in keys}
+    section = {k: r[k] for k in keys}
+    if analysis.circumference is not None:
+        # The track moves differently around the bowl: so does the feed (at the
+        # circumference's azimuths; vbf feed --around for every azimuth's numbers).
+        a = feed_around(analysis.design, len(analysis.circumference["azimuth_deg"]))
+        around = ("transit_velocity_mm_s", "min_velocity_mm_s", "min_azimuth_deg", "max_velocity_mm_s", "parts_per_minute", "stalls_deg")
+        section["around"] = {k: a[k] for k in around} | {"points": len(a["azimuth_deg"])}
+    return section
 
 
 def azimuth_note(circumference: dict[str, Any] | None) -> str:
@@ -413,4 +434,17 @@ def feed_report(feed: dict[str, Any], design: Design, circumference: dict[str, A
         f"  sliding / in flight     {100 * feed['slide_fraction']:9.1f} % / {100 * feed['flight_fraction']:.1f} % of the time"
         f" (backward {100 * feed['backward_fraction']:.1f} %)",
         *([f"  throw number Γ          {circumference['throw_number'][0]:10.3f}  at azimuth 0°, {note}"] if note and circumference is not None else []),
+        *(_around_summary(feed["around"]) if "around" in feed else []),
+    ]
+
+
+def _around_summary(a: dict[str, Any]) -> list[str]:
+    """The Feed section's lines for the feed around the track (``vbf feed --around``)."""
+    n, stalls = a["points"], a["stalls_deg"]
+    if stalls:
+        where = "anywhere" if len(stalls) == n else f"at {azimuth_ranges(stalls, 360 / n)}"
+        return [f"  around the track        the parts do not move up the track {where} ({n} azimuths; vbf feed --around)"]
+    return [
+        f"  around the track        {a['min_velocity_mm_s']:10.3f} mm/s at its slowest ({a['min_azimuth_deg']:g}°), {a['max_velocity_mm_s']:.3f} at its fastest;"
+        f" {a['parts_per_minute']:.1f} parts per minute through the slowest section"
     ]
