@@ -5,6 +5,7 @@ before any work, the dask engine, resumable and never half-written output."""
 from __future__ import annotations
 
 import math
+import re
 import sys
 import time
 import warnings
@@ -759,6 +760,42 @@ def test_cli_interrupt_and_resume(spec, tmp_path, capsys, monkeypatch):
     fail_at[0] = 2
     assert main(["sweep", str(spec), "-o", str(tmp_path / "out.nc")]) == 130
     assert not list(tmp_path.glob("out.nc*"))
+
+
+def test_a_resumed_run_merges_the_logged_summaries_of_finished_chunks(spec, tmp_path, capsys, monkeypatch):
+    """Each finished chunk's summary is logged with it: a resumed run merges those (it had
+    read every finished chunk back, as long as computing it), and reads a chunk back only
+    for another objective than it was logged for. The summary is the same either way."""
+    whole = tmp_path / "whole.zarr"
+    assert main(["sweep", str(spec), "-o", str(whole)]) == 0
+    fresh = capsys.readouterr().out
+    assert main(["sweep", str(spec), "-o", str(tmp_path / "max.zarr"), "--objective", "max:semi_major"]) == 0
+    fresh_max = capsys.readouterr().out
+    real, calls = S._evaluate, []
+
+    def stop_at_the_third(*args):
+        calls.append(1)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(*args)
+
+    reads = []
+    real_read = S._ZarrWriter.read
+    monkeypatch.setattr(S._ZarrWriter, "read", lambda self, slices: reads.append(slices) or real_read(self, slices))
+    for objective, want, read_back in ([], fresh, 0), (["--objective", "max:semi_major"], fresh_max, 2):
+        out = tmp_path / f"out{len(objective)}.zarr"
+        calls.clear()
+        monkeypatch.setattr(S, "_evaluate", stop_at_the_third)
+        assert main(["sweep", str(spec), "-o", str(out)]) == 130
+        capsys.readouterr()
+        monkeypatch.setattr(S, "_evaluate", real)
+        reads.clear()
+        assert main(["sweep", str(spec), "-o", str(out), "--resume", *objective]) == 0
+        assert len(reads) == read_back  # two chunks were done before the stop
+        unclocked = lambda text: re.sub(r" in [\d.]+ s", "", text)  # noqa: E731
+        got = capsys.readouterr().out.replace(str(out), "OUT")
+        assert unclocked(got) == unclocked(want.replace(str(whole if not objective else tmp_path / "max.zarr"), "OUT"))
+        assert "best by" in got and "165 points (33 invalid)" in got
 
 
 def test_cli_an_error_after_finished_chunks_says_how_to_resume(spec, tmp_path, capsys, monkeypatch):

@@ -656,7 +656,7 @@ class _MemoryWriter:
         size = math.prod(lengths)
         return {name: arr.reshape(-1)[start : start + size] for name, arr in self.data.items()}
 
-    def write(self, cid: tuple[int, ...], slices: tuple[slice, ...], block: Mapping[str, NDArray[Any]]) -> None:
+    def write(self, cid: tuple[int, ...], slices: tuple[slice, ...], block: Mapping[str, NDArray[Any]], part: Any = None, objective: Any = None) -> None:
         for name, arr in block.items():
             dst = self.data[name][slices]
             if not np.shares_memory(dst, arr):
@@ -707,6 +707,10 @@ def _write_zarr_region(store: str, keys: list[str], slices: tuple[slice, ...], b
     ds.to_zarr(store, region=dict(zip(keys, slices)), consolidated=False)
 
 
+#: The longest chunk summary (characters of JSON) a Zarr run logs for its resumption.
+_MAX_LOGGED_SUMMARY = 1 << 16
+
+
 class _ZarrWriter:
     """Streams chunks into ``PATH.partial`` (one Zarr chunk per grid chunk), records each
     finished chunk in ``PATH.partial.log`` beside it, and renames it to ``PATH`` at the end."""
@@ -721,6 +725,7 @@ class _ZarrWriter:
         self.resumed = False
         self._stored: Any = None  # the store as read back by `read`
         self._log: Any = None  # the open log, once the store is there
+        self._summaries: dict[tuple[int, ...], str] = {}  # finished chunks' logged summaries
         if resume and self.tmp.exists():
             try:
                 attrs = xr.open_zarr(self.tmp, consolidated=False).attrs
@@ -733,9 +738,14 @@ class _ZarrWriter:
                 )
             if self.log.exists():
                 for line in self.log.read_text().splitlines():
-                    parts = line.strip().split(",")
+                    # "i,j,k", and after a tab the objective and the chunk's summary.
+                    index, _, summary = line.strip().partition("\t")
+                    parts = index.split(",")
                     if len(parts) == len(plan.shape) and all(p.isdigit() for p in parts):
-                        self.done.add(tuple(int(p) for p in parts))
+                        cid = tuple(int(p) for p in parts)
+                        self.done.add(cid)
+                        if summary:
+                            self._summaries[cid] = summary
             self.resumed = True
         else:
             _remove(self.tmp)
@@ -754,14 +764,36 @@ class _ZarrWriter:
             self.abort()  # a fresh store half made (a full disk, Ctrl-C) is removed
             raise
 
-    def write(self, cid: tuple[int, ...], slices: tuple[slice, ...], block: Mapping[str, NDArray[Any]]) -> None:
+    def write(self, cid: tuple[int, ...], slices: tuple[slice, ...], block: Mapping[str, NDArray[Any]], part: "Summary | None" = None,
+              objective: "Objective | None" = None) -> None:
         _write_zarr_region(str(self.tmp), self.plan.keys, slices, block)
-        self.mark_done(cid)
+        self.mark_done(cid, part, objective)
 
-    def mark_done(self, cid: tuple[int, ...]) -> None:
-        self._log.write(",".join(map(str, cid)) + "\n")
+    def mark_done(self, cid: tuple[int, ...], part: "Summary | None" = None, objective: "Objective | None" = None) -> None:
+        """Logs a finished chunk, with its summary under the objective it was made for,
+        so that a resumed run merges it instead of reading the chunk back."""
+        line = ",".join(map(str, cid))
+        if part is not None and objective is not None:
+            summary = json.dumps([objective.key(), part.to_json()], allow_nan=True)
+            # About 1 kB for the default 5 best; a --top of thousands is read back instead
+            # of growing the log by megabytes a chunk.
+            if len(summary) <= _MAX_LOGGED_SUMMARY:
+                line += "\t" + summary
+        self._log.write(line + "\n")
         self._log.flush()
         self.done.add(cid)
+
+    def logged_summary(self, cid: tuple[int, ...], objective: "Objective") -> "Summary | None":
+        """The summary logged with a finished chunk, if it was made for ``objective``
+        (a resumed run may ask for another: then None, and the chunk is read back)."""
+        text = self._summaries.get(cid)
+        if text is None:
+            return None
+        try:
+            key, part = json.loads(text)
+            return Summary.from_json(part) if key == objective.key() else None
+        except (ValueError, TypeError, KeyError, IndexError):  # a line cut short by the interrupt
+            return None
 
     def read(self, slices: tuple[slice, ...]) -> dict[str, NDArray[Any]]:
         """A finished chunk, read back for the summary of a resumed run: the store opened
@@ -826,7 +858,7 @@ class _NetcdfWriter:
             self.abort()
             raise
 
-    def write(self, cid: tuple[int, ...], slices: tuple[slice, ...], block: Mapping[str, NDArray[Any]]) -> None:
+    def write(self, cid: tuple[int, ...], slices: tuple[slice, ...], block: Mapping[str, NDArray[Any]], part: Any = None, objective: Any = None) -> None:
         for name, arr in block.items():
             self.nc.variables[name][slices] = arr.astype(np.int8) if name == "valid" else arr
         self.done.add(cid)
@@ -871,7 +903,7 @@ class _CsvWriter:
             self.abort()
             raise
 
-    def write(self, cid: tuple[int, ...], slices: tuple[slice, ...], block: Mapping[str, NDArray[Any]]) -> None:
+    def write(self, cid: tuple[int, ...], slices: tuple[slice, ...], block: Mapping[str, NDArray[Any]], part: Any = None, objective: Any = None) -> None:
         index = [i.reshape(-1) for i in np.meshgrid(*[np.arange(s.start, s.stop) for s in slices], indexing="ij")]
         outputs = [block[n].reshape(-1) for n in self.plan.outputs]
         valid = block["valid"].reshape(-1)
@@ -1014,7 +1046,10 @@ def _run(plan: _Plan, writer: Any, engine: Any = None, client: Any = None, progr
         for cid, slices in plan.chunk_list():
             if cid in writer.done:
                 if summary is not None:
-                    summary.merge(objective.partial(writer.read(slices), dict(zip(plan.keys, plan.sub_axes(slices))), plan.base, slices))
+                    part = writer.logged_summary(cid, objective)
+                    if part is None:  # logged by an older vbf, or for another objective
+                        part = objective.partial(writer.read(slices), dict(zip(plan.keys, plan.sub_axes(slices))), plan.base, slices)
+                    summary.merge(part)
                 advance(slices)
             else:
                 pending.append((cid, slices))
@@ -1027,9 +1062,10 @@ def _run(plan: _Plan, writer: Any, engine: Any = None, client: Any = None, progr
                     buffers = buffers or _buffers(plan)
                     into = buffers
                 block = _evaluate(plan.base, plan.keys, sub, plan.outputs, into)
-                writer.write(cid, slices, block)
-                if summary is not None:
-                    summary.merge(objective.partial(block, dict(zip(plan.keys, sub)), plan.base, slices))
+                part = objective.partial(block, dict(zip(plan.keys, sub)), plan.base, slices) if summary is not None else None
+                writer.write(cid, slices, block, part, objective)
+                if part is not None:
+                    summary.merge(part)
                 advance(slices)
         else:
             from distributed import as_completed
@@ -1042,7 +1078,7 @@ def _run(plan: _Plan, writer: Any, engine: Any = None, client: Any = None, progr
                     futures.append(c.submit(_dask_task, plan.base, plan.keys, plan.sub_axes(s), plan.outputs, str(writer.tmp), s, cid, objective, pure=False))
                 for fut in as_completed(futures):
                     cid, part = fut.result()
-                    writer.mark_done(cid)
+                    writer.mark_done(cid, part, objective)
                     if summary is not None:
                         summary.merge(part)
                     advance(by_id[cid])
@@ -1157,6 +1193,11 @@ class Objective:
     top: int = 5
     implicit: bool = False
 
+    def key(self) -> str:
+        """What a chunk's summary depends on, exactly (floats by repr): a logged summary
+        is merged on resume only under the same key."""
+        return json.dumps([self.kind, self.output, self.target, [list(w) for w in self.where], self.top], allow_nan=True)
+
     def needs(self) -> set[str]:
         need = {w[0] for w in self.where}
         if self.kind == "margin":
@@ -1233,6 +1274,16 @@ class Summary:
     best: list[tuple[float, dict[str, float], dict[str, float]]] = field(default_factory=list)
     #: The grid's first invalid point: its index and its axis values.
     first_invalid: tuple[tuple[int, ...], dict[str, float]] | None = None
+
+    def to_json(self) -> list[Any]:
+        """As JSON values (±inf and NaN as JSON's extensions, which Python reads back)."""
+        return [self.top, self.total, self.invalid, self.best, self.first_invalid]
+
+    @classmethod
+    def from_json(cls, data: list[Any]) -> "Summary":
+        top, total, invalid, best, first_invalid = data
+        return cls(int(top), int(total), int(invalid), [(float(score), dict(point), dict(values)) for score, point, values in best],
+                   None if first_invalid is None else (tuple(int(i) for i in first_invalid[0]), dict(first_invalid[1])))
 
     def merge(self, other: "Summary") -> None:
         self.total += other.total
