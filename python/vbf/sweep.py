@@ -707,6 +707,9 @@ def _write_zarr_region(store: str, keys: list[str], slices: tuple[slice, ...], b
     ds.to_zarr(store, region=dict(zip(keys, slices)), consolidated=False)
 
 
+#: How long a stopped dask run waits for its running tasks before it closes the store (s).
+_DASK_STOP_WAIT_S = 10.0
+
 #: The longest chunk summary (characters of JSON) a Zarr run logs for its resumption.
 _MAX_LOGGED_SUMMARY = 1 << 16
 
@@ -1089,6 +1092,13 @@ def _run(plan: _Plan, writer: Any, engine: Any = None, client: Any = None, progr
                 # original error is the one to report.
                 with contextlib.suppress(Exception):
                     c.cancel(futures)
+                # A task already running cannot be stopped: wait (briefly: a chunk takes
+                # about a second) for it to end, so that it does not write into the
+                # store after the run has removed it, leaving a half-made PATH.partial.
+                with contextlib.suppress(Exception):
+                    from distributed import wait
+
+                    wait(futures, timeout=_DASK_STOP_WAIT_S)
                 raise
             finally:
                 close()
