@@ -523,3 +523,19 @@ def test_base_response_numeric_frequencies_accepted():
     d = vbf.Design.from_toml(_ON_FEET)
     assert offaxis.base_response(d, [100.0, 110])["transmissibility"].shape == (2,)
     assert offaxis.base_response(d, np.array([100, 110], dtype=object))["transmissibility"].shape == (2,)
+
+
+@given(unequal())
+def test_the_working_state_tuning_uses_is_the_analysis_s(design: vbf.Design) -> None:
+    """vbf._core.working_state (what tune and sensitivities evaluate, without the
+    resonance search) gives the analysis's numbers, exactly."""
+    try:
+        a = vbf.analyze(design)
+    except ValueError:
+        with pytest.raises(ValueError):
+            vbf._core.working_state(design.to_flat())
+        return
+    s = vbf._core.working_state(design.to_flat())
+    assert s["axial_hz"] == list(a.modes["axial_hz"])
+    assert (s["nearest_mode_hz"], s["margin"]) == (a.resonance["_nearest_mode_hz"], a.resonance["margin"])
+    assert (s["semi_major"], s["semi_minor"], s["area"]) == (a.track["semi_major"], a.track["semi_minor"], a.track["area"])

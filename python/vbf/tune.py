@@ -17,7 +17,9 @@ margin of +0.08 puts the mode 8 % above the drive.
 - :func:`sensitivities` gives the derivative of the working-mode frequency and of the
   stroke with respect to every numeric key, by Richardson-extrapolated differences.
 
-Every number is computed by the Rust core through :func:`vbf.analyze`. Values are in
+Every number is computed by the Rust core: :func:`vbf.analyze`'s working mode, margin
+and track ellipse (``vbf._core.working_state``, without the analysis's search of the
+resonance peak, which tuning does not use; equal to the analysis's, tested). Values are in
 the units of the design file (SI; degrees and Hz only where the key's name says so).
 
 Note: ``vbf.tune`` is this module's function; import the module's other names with
@@ -34,9 +36,10 @@ from typing import Any, Callable, Iterable, Optional, Sequence, Union
 
 import numpy as np
 
+from . import _core
 from .design import KEYS, Design, _did_you_mean
 from .design import _unit as _design_unit
-from .model import _finite_number, analyze
+from .model import _finite_number
 
 __all__ = [
     "LeafTable",
@@ -226,17 +229,19 @@ class _Evaluator:
 
 
 def _state(design: Design, value: float = math.nan) -> _State:
-    a = analyze(design)
-    res, track = a.resonance, a.track
+    # The analysis's numbers, without its search of the resonance peak over frequency,
+    # which tuning does not use: 0.01 ms a design instead of 4 (0.03 instead of 9.5 on
+    # feet), for the hundreds a tune or a table of sensitivities evaluates.
+    a = _core.working_state(design.to_flat())
     state = _State(
         value=value,
         design=design,
         drive_hz=float(design["drive.frequency_hz"]),
-        axial_hz=tuple(float(f) for f in a.modes["axial_hz"]),
-        mode_hz=float(res["_nearest_mode_hz"]),
-        margin=float(res["margin"]),
-        area=float(track["area"]),
-        stroke=2.0 * float(track["semi_major"]),
+        axial_hz=tuple(float(f) for f in a["axial_hz"]),
+        mode_hz=float(a["nearest_mode_hz"]),
+        margin=float(a["margin"]),
+        area=float(a["area"]),
+        stroke=2.0 * float(a["semi_major"]),
     )
     if not all(math.isfinite(x) for x in (state.margin, state.area, state.stroke, *state.axial_hz)):
         raise ValueError(f"{design!r}: the model's results are not finite")

@@ -220,6 +220,48 @@ pub fn analyze_full(full: &FullDesign, options: AroundOptions) -> Result<Analysi
     analyze_model(&model, &full.design, modes, axial_hz, &working_hz, Some(options))
 }
 
+/// What tuning a design needs of it, and no more: the axial modes, the working mode
+/// nearest the drive and the margin to it, and the track ellipse at the drive. The same
+/// numbers as [`analyze_full`]'s `axial_hz`, `resonance` (`nearest_mode_hz`, `margin`)
+/// and `track` (tested), without its search of the peak of ab over frequency, which is
+/// most of an analysis's time (4 ms of 4.2 on the default design, 9.5 on one on feet).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorkingState {
+    pub axial_hz: Vec<f64>,
+    pub nearest_mode_hz: f64,
+    /// f_mode / f_drive − 1
+    pub margin: f64,
+    pub track: Ellipse,
+}
+
+pub fn working_state(full: &FullDesign) -> Result<WorkingState> {
+    let design = &full.design;
+    let (model, axial_hz, working_hz) = if full.is_symmetric() && full.base.is_none() {
+        let model = Model::from_design(design)?;
+        let axial_hz = model.axial().natural_frequencies_hz().to_vec();
+        (model, axial_hz.clone(), axial_hz)
+    } else {
+        let model = Model::from_full(full)?;
+        let modes = model.modes()?;
+        let axial_hz = axial_modes_hz(&model, &modes);
+        if axial_hz.is_empty() {
+            return Err(VbfError::model("no mode of this design moves mainly along and about the axis: it is not a bowl feeder"));
+        }
+        let working_hz = working_modes_hz(&model, &modes);
+        (model, axial_hz, working_hz)
+    };
+    let x = model.steady_state_all(design.drive_omega)?;
+    let track = Response::of(&model, &bowl_twist(&x), design.drive_omega).ellipse();
+    let drive_hz = design.drive_frequency_hz();
+    let nearest_mode_hz = crate::numeric::nearest(working_hz.iter().copied(), drive_hz);
+    let state = WorkingState { axial_hz, nearest_mode_hz, margin: nearest_mode_hz / drive_hz - 1.0, track };
+    let finite = [state.margin, state.track.semi_major, state.track.semi_minor, state.track.tilt].iter().chain(&state.axial_hz).all(|v| v.is_finite());
+    if !finite {
+        return Err(VbfError::model("the design's values overflow the model's arithmetic (a value is far outside any physical range)"));
+    }
+    Ok(state)
+}
+
 /// The analysis of `model`, whose `modes` its caller has solved (for the axial modes).
 fn analyze_model(
     model: &Model,
@@ -360,6 +402,24 @@ mod tests {
         assert!((full[5] - reduced[1]).norm() < 1e-12 * reduced[1].norm());
         for i in [0, 1, 3, 4] {
             assert!(full[i].norm() < 1e-12 * reduced[0].norm());
+        }
+    }
+
+    #[test]
+    fn working_state_is_the_analysis_s() {
+        use crate::layout::FullDesign;
+        let values = crate::design::DEFAULT_VALUES;
+        let mut feet = values.to_pairs();
+        feet.extend([
+            ("base.mass", 30.0), ("base.radius_of_gyration", 0.2), ("base.radius_of_gyration_tilt", 0.2), ("base.com_height", -0.08),
+            ("base.feet.count", 4.0), ("base.feet.radius", 0.2), ("base.feet.height", -0.15), ("base.feet.stiffness_along", 2e5),
+            ("base.feet.stiffness_across", 1e5), ("base.feet.loss_factor", 0.1), ("springs.stack[2].leaf.thickness", 0.0042),
+        ].map(|(k, v)| (k, crate::design::Value::Number(v))));
+        for full in [FullDesign::from_pairs(values.to_pairs()).unwrap(), FullDesign::from_pairs(feet).unwrap()] {
+            let (state, a) = (working_state(&full).unwrap(), analyze_full(&full, AroundOptions::default()).unwrap());
+            assert_eq!(state.axial_hz, a.axial_hz);
+            assert_eq!((state.nearest_mode_hz, state.margin), (a.resonance.nearest_mode_hz, a.resonance.margin));
+            assert_eq!(state.track, a.track);
         }
     }
 

@@ -416,6 +416,23 @@ fn complex(c: C64) -> Complex64 {
     Complex64::new(c.re, c.im)
 }
 
+/// What tuning needs of a design (`vbf_core::analysis::working_state`): `axial_hz`,
+/// `nearest_mode_hz`, `margin`, and the track ellipse at the drive (`semi_major`,
+/// `semi_minor`, `area`): analyze's numbers without its search of the resonance peak.
+#[pyfunction]
+fn working_state<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyDict>> {
+    let full = full_design(design)?;
+    let s = py.detach(|| vbf_core::analysis::working_state(&full)).map_err(value_error)?;
+    let out = PyDict::new(py);
+    out.set_item("axial_hz", s.axial_hz)?;
+    out.set_item("nearest_mode_hz", s.nearest_mode_hz)?;
+    out.set_item("margin", s.margin)?;
+    out.set_item("semi_major", s.track.semi_major)?;
+    out.set_item("semi_minor", s.track.semi_minor)?;
+    out.set_item("area", s.track.area)?;
+    Ok(out)
+}
+
 /// Everything `vbf analyze` reports, as nested dicts (the `--json` layout) plus extras
 /// under keys beginning with an underscore; "circumference" and "base" sections for
 /// designs with unequal stacks or a base.
@@ -527,6 +544,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(modes, m)?)?;
     m.add_function(wrap_pyfunction!(steady_state, m)?)?;
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
+    m.add_function(wrap_pyfunction!(working_state, m)?)?;
     m.add_function(wrap_pyfunction!(frequency_response, m)?)?;
     offaxis::register(m)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_outputs, m)?)?;
