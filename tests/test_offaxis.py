@@ -525,10 +525,11 @@ def test_base_response_numeric_frequencies_accepted():
     assert offaxis.base_response(d, np.array([100, 110], dtype=object))["transmissibility"].shape == (2,)
 
 
-@given(unequal())
+@given(st.one_of(designs(), unequal()))
 def test_the_working_state_tuning_uses_is_the_analysis_s(design: vbf.Design) -> None:
     """vbf._core.working_state (what tune and sensitivities evaluate, without the
-    resonance search) gives the analysis's numbers, exactly."""
+    resonance search) gives the analysis's numbers, exactly: on the symmetric fixed-base
+    model, with unequal stacks and on a base."""
     try:
         a = vbf.analyze(design)
     except ValueError:

@@ -663,19 +663,3 @@ def test_margin_checked_alike_in_tune_and_leaf_table(call):
         call(-1.5)
     a, b = call(np.float64(0.08)), call(0.08)
     assert a == b
-
-
-@given(designs())
-@settings(max_examples=40, deadline=None)
-def test_the_working_state_tuning_uses_is_the_analysis_s(design) -> None:
-    """On the symmetric fixed-base model too (tests/test_offaxis.py: stacks and bases)."""
-    try:
-        a = vbf.analyze(design)
-    except ValueError:
-        with pytest.raises(ValueError):
-            vbf._core.working_state(design.to_flat())
-        return
-    s = vbf._core.working_state(design.to_flat())
-    assert s["axial_hz"] == list(a.modes["axial_hz"])
-    assert (s["nearest_mode_hz"], s["margin"], s["area"], s["semi_major"]) == (
-        a.resonance["_nearest_mode_hz"], a.resonance["margin"], a.track["area"], a.track["semi_major"])

@@ -210,6 +210,13 @@ pub fn analyze_full(full: &FullDesign, options: AroundOptions) -> Result<Analysi
     if full.is_symmetric() && full.base.is_none() {
         return analyze(&full.design);
     }
+    let (model, modes, axial_hz, working_hz) = full_model(full)?;
+    analyze_model(&model, &full.design, modes, axial_hz, &working_hz, Some(options))
+}
+
+/// The model of a design with unequal stacks or a base, its modes, and its axial and
+/// working modes (Hz).
+fn full_model(full: &FullDesign) -> Result<(Model, Modes, Vec<f64>, Vec<f64>)> {
     let model = Model::from_full(full)?;
     let modes = model.modes()?;
     let axial_hz = axial_modes_hz(&model, &modes);
@@ -217,7 +224,7 @@ pub fn analyze_full(full: &FullDesign, options: AroundOptions) -> Result<Analysi
         return Err(VbfError::model("no mode of this design moves mainly along and about the axis: it is not a bowl feeder"));
     }
     let working_hz = working_modes_hz(&model, &modes);
-    analyze_model(&model, &full.design, modes, axial_hz, &working_hz, Some(options))
+    Ok((model, modes, axial_hz, working_hz))
 }
 
 /// What tuning a design needs of it, and no more: the axial modes, the working mode
@@ -241,13 +248,7 @@ pub fn working_state(full: &FullDesign) -> Result<WorkingState> {
         let axial_hz = model.axial().natural_frequencies_hz().to_vec();
         (model, axial_hz.clone(), axial_hz)
     } else {
-        let model = Model::from_full(full)?;
-        let modes = model.modes()?;
-        let axial_hz = axial_modes_hz(&model, &modes);
-        if axial_hz.is_empty() {
-            return Err(VbfError::model("no mode of this design moves mainly along and about the axis: it is not a bowl feeder"));
-        }
-        let working_hz = working_modes_hz(&model, &modes);
+        let (model, _, axial_hz, working_hz) = full_model(full)?;
         (model, axial_hz, working_hz)
     };
     let x = model.steady_state_all(design.drive_omega)?;
