@@ -623,6 +623,12 @@ def test_feed_around_on_the_command_line(tmp_path, capsys):
     assert len(around["velocity_mm_s"]) == 8 and around["stalls_deg"] == []
     assert main(["feed", str(path), "--around", "2"]) == 2
     assert "vbf: error: --around 2: must be an integer in [4, 1000000]" in capsys.readouterr().err
+    pytest.importorskip("matplotlib")
+    figure = tmp_path / "around.png"
+    assert main(["feed", str(path), "--around-plot", str(figure)]) == 0
+    assert f"feed around the track drawn in {figure}" in capsys.readouterr().out and figure.stat().st_size > 10_000
+    assert main(["feed", str(path), "--around-plot", str(tmp_path / "around.xyz")]) == 2
+    assert "--around-plot" in capsys.readouterr().err and not (tmp_path / "around.xyz").exists()
     with pytest.raises(ValueError, match=r"^cycles = 0: must be an integer in \[1, 1000000\]$"):
         vbf.feed_around(vbf.Design.from_toml(PUZZLES), 8, cycles=0)
     with pytest.raises(ValueError, match="no \\[part\\] table"):

@@ -261,6 +261,7 @@ def _cmd_feed(args: argparse.Namespace) -> int:
     from .model import analyze
 
     figure = _figure_path(args.map, "--map")
+    around_figure = _figure_path(args.around_plot, "--around-plot")
     design = _load(args.design)  # an empty [part] is refused as it is read
     if not 4 <= args.resolution <= 1000:
         raise UsageError(f"--resolution {args.resolution}: must be an integer in [4, 1000]")
@@ -298,6 +299,13 @@ def _cmd_feed(args: argparse.Namespace) -> int:
               f"a_n {r['normal_amplitude'] * 1e3:.4f} mm, δ {r['phase_deg']:.2f}°)")
         if around is not None:
             print("\n".join(_around_lines(around)))
+    if around_figure:
+        from .plot_convey import plot_feed_around
+
+        with _options(points="--around", cycles="--cycles"):
+            plot_feed_around(design, around_figure, points=args.around or 180, cycles=args.cycles)
+        if not args.json:
+            print(f"\nfeed around the track drawn in {around_figure}")
     if figure:
         from .plot_convey import CURVE_POINTS, plot_feed_map
 
@@ -520,6 +528,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resolution", type=int, default=81, metavar="N", help="map points along the amplitude axis (default 81); the curve beside it has N amplitudes, at least 600")
     p.add_argument("--cycles", type=int, default=1000, metavar="N", help="cycle budget of the simulation, and of each case of --map (default 1000)")
     p.add_argument("--around", nargs="?", type=int, const=72, metavar="N", help="also simulate the feed at N azimuths around the track (default 72): slowest section, transit speed, stalls")
+    p.add_argument("--around-plot", metavar="FILE.png", help="draw the feed velocity and the throw number around the track (at 180 azimuths, or --around N)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(run=_cmd_feed)
     p = sub.add_parser("tune", help="tune one key to a margin above the drive (or to maximal track area); --leaves, --sensitivities")

@@ -199,3 +199,43 @@ def plot_feed_map(design: Design, path: Union[str, Path], *, axes: str = "drive"
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return {"map": m, "sweep": sweep}
+
+
+def plot_feed_around(design: Design, path: Union[str, Path], *, points: int = 180, cycles: int = 1000) -> dict[str, Any]:
+    """The feed velocity and the throw number around the track (:func:`vbf.feed_around`),
+    against the azimuth, with the sections where the parts do not move up the track
+    shaded; returns what it drew."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .convey import feed_around
+
+    a = feed_around(design, points, cycles=cycles)
+    phi, v = a["azimuth_deg"], a["velocity_mm_s"]
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    ax.plot(phi, v, color="tab:blue", label="feed velocity")
+    ax.axhline(0.0, color="k", lw=0.8)
+    step = 360.0 / len(phi)
+    for x, up in zip(phi, np.isfinite(v) & (v > 0)):
+        if not up:
+            ax.axvspan(x - step / 2, x + step / 2, color="tab:red", alpha=0.12, lw=0)
+    ax.set_xlabel("azimuth, deg")
+    ax.set_ylabel("feed velocity, mm/s (up the track > 0)")
+    ax.set_xlim(0.0, 360.0)
+    ax.set_xticks(np.arange(0, 361, 45))
+    twin = ax.twinx()
+    twin.plot(phi, a["throw_number"], color="tab:orange", lw=1, label="throw number Γ")
+    twin.axhline(1.0, color="tab:orange", ls="--", lw=0.8)
+    twin.set_ylabel("throw number Γ (parts hop above 1)")
+    summary = ("parts per minute %.1f through the slowest section (%.3g mm/s at %g°)" % (a["parts_per_minute"], a["min_velocity_mm_s"], a["min_azimuth_deg"])
+               if not a["stalls_deg"] else "shaded: the parts do not move up the track")
+    ax.set_title(f"Feed around the track, {design['drive.frequency_hz']:g} Hz: {summary}", fontsize=10)
+    lines = ax.get_lines()[:1] + twin.get_lines()[:1]
+    ax.legend(lines, [line.get_label() for line in lines], loc="upper right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return a
+
