@@ -1153,18 +1153,14 @@ fn response_block_into<T: LaneGroup>(a: &AxialBlock, t: &TrigBlock, keys: &[Lane
     steady_state_into::<T>(a, &drive_block(a, t, keys), t, &keys[index::FREQUENCY_HZ], out);
 }
 
-/// What a lane's steady state needs besides its drive frequency, from the axial system
-/// and the drive and track keys, and whether all of it is valid: the half of
+/// What a lane's steady state needs besides its drive frequency and its axial system,
+/// from that system and the drive and track keys, and whether all of it is valid: the half of
 /// [`response_block`] that does not depend on the frequency. Along a grid's frequency
 /// axis it is the same for every point of a run and computed once for the run (the
 /// benchmark's grid, one thread: +12–20 % with no outputs written, +6 % with all 14;
 /// the per-point kernel, which computes both halves per block, unchanged).
 #[derive(Default)]
 struct DriveBlock {
-    xi: Lane,
-    u: Lane,
-    n11: Lane,
-    m: Lane,
     /// γ², and det K = ξu − γ².
     gamma_sq: Lane,
     det_k: Lane,
@@ -1201,10 +1197,6 @@ fn drive_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> DriveBlo
         let infinite = pitch == f64::INFINITY;
         let (s, unscale) = power_of_two_scale(pitch.abs().max(1.0));
         let (f1, f2) = if infinite { (1.0, 0.0) } else { (pitch * s, s) };
-        d.xi[j] = xi;
-        d.u[j] = u;
-        d.n11[j] = a.n11[j];
-        d.m[j] = a.m[j];
         d.gamma_sq[j] = gamma * gamma;
         d.det_k[j] = xi * u - gamma * gamma;
         d.f1[j] = f1;
@@ -1232,7 +1224,7 @@ fn drive_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> DriveBlo
 fn steady_state_into<T: LaneGroup>(a: &AxialBlock, d: &DriveBlock, t: &TrigBlock, frequency_hz: &Lane, out: &mut ResultBlock) {
     for j in 0..LANES / T::WIDTH {
         let at = |l: &Lane| T::gather(l, j);
-        let (xi, u, n11, m) = (at(&d.xi), at(&d.u), at(&d.n11), at(&d.m));
+        let (xi, u, n11, m) = (at(&a.xi), at(&a.u), at(&a.n11), at(&a.m));
         let (f1, f2, radius, amplitude) = (at(&d.f1), at(&d.f2), at(&d.radius), at(&d.amplitude));
         let f = at(frequency_hz);
         let ok = T::gather_mask(&d.ok, j) & f.test(positive);
