@@ -125,12 +125,19 @@ impl BaseResponse {
 
 /// The paper's symmetric, fixed-base design.
 pub fn analyze(design: &Design) -> Result<Analysis> {
+    let (model, axial_hz) = symmetric_model(design)?;
+    let modes = model.modes()?;
+    analyze_model(&model, design, modes, axial_hz.clone(), &axial_hz, None)
+}
+
+/// The symmetric fixed-base model and its two axial modes (Hz), in closed form: on this
+/// model they are the working modes too.
+fn symmetric_model(design: &Design) -> Result<(Model, Vec<f64>)> {
     let model = Model::from_design(design)?;
     let axial_hz = model.axial().natural_frequencies_hz().to_vec();
-    let working_hz = axial_hz.clone();
-    let modes = model.modes()?;
-    analyze_model(&model, design, modes, axial_hz, &working_hz, None)
+    Ok((model, axial_hz))
 }
+
 
 /// Options of the circumference report.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -244,8 +251,7 @@ pub struct WorkingState {
 pub fn working_state(full: &FullDesign) -> Result<WorkingState> {
     let design = &full.design;
     let (model, axial_hz, working_hz) = if full.is_symmetric() && full.base.is_none() {
-        let model = Model::from_design(design)?;
-        let axial_hz = model.axial().natural_frequencies_hz().to_vec();
+        let (model, axial_hz) = symmetric_model(design)?;
         (model, axial_hz.clone(), axial_hz)
     } else {
         let (model, _, axial_hz, working_hz) = full_model(full)?;
@@ -258,7 +264,7 @@ pub fn working_state(full: &FullDesign) -> Result<WorkingState> {
     let state = WorkingState { axial_hz, nearest_mode_hz, margin: nearest_mode_hz / drive_hz - 1.0, track };
     let finite = [state.margin, state.track.semi_major, state.track.semi_minor, state.track.tilt].iter().chain(&state.axial_hz).all(|v| v.is_finite());
     if !finite {
-        return Err(VbfError::model("the design's values overflow the model's arithmetic (a value is far outside any physical range)"));
+        return Err(VbfError::overflow());
     }
     Ok(state)
 }
@@ -322,7 +328,7 @@ impl Analysis {
         if finite {
             Ok(())
         } else {
-            Err(VbfError::model("the design's values overflow the model's arithmetic (a value is far outside any physical range)"))
+            Err(VbfError::overflow())
         }
     }
 }

@@ -32,6 +32,10 @@ impl VbfError {
     pub fn shape(name: &str, message: impl Into<String>) -> Self {
         VbfError::Shape { name: name.to_string(), message: message.into() }
     }
+    /// A design's model overflowed the arithmetic: a value far outside any physical range.
+    pub fn overflow() -> Self {
+        VbfError::model("the design's values overflow the model's arithmetic (a value is far outside any physical range)")
+    }
 }
 
 impl fmt::Display for VbfError {

@@ -192,7 +192,7 @@ fn finite_design_matrix<const R: usize, const C: usize>(m: nalgebra::SMatrix<f64
     if m.iter().all(|x| x.is_finite()) {
         Ok(m)
     } else {
-        Err(PyValueError::new_err("the design's values overflow the model's arithmetic (a value is far outside any physical range)"))
+        Err(value_error(VbfError::overflow()))
     }
 }
 
