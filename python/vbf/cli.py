@@ -269,19 +269,19 @@ def _cmd_feed(args: argparse.Namespace) -> int:
     with _options(cycles="--cycles"):
         r = convey_design(analysis, cycles=args.cycles)
     around = None
-    if args.around is not None:
+    if args.around is not None or around_figure:
         from .convey import feed_around
 
         with _options(points="--around", cycles="--cycles"):
-            around = feed_around(design, args.around, cycles=args.cycles)
+            around = feed_around(design, args.around or 180, cycles=args.cycles)
     if args.json:
-        print(_json(r if around is None else {**r, "around": around}))
+        print(_json(r if args.around is None else {**r, "around": around}))
     else:
         note = azimuth_note(analysis.circumference)
         if note:
             # The track motion is taken at azimuth 0°; on an asymmetric bowl the feed
             # elsewhere differs (analyze's Parts section gives Γ around the track).
-            print(f"at azimuth 0° only (Γ {note}{'; --around simulates every azimuth' if around is None else ''})")
+            print(f"at azimuth 0° only (Γ {note}{'; --around simulates every azimuth' if args.around is None else ''})")
         mu_k, tan_t = design["part.mu_kinetic"], abs(math.tan(math.radians(r["track_angle_deg"])))
         if r["regime"] == "runaway":
             print("feed velocity            none: the part slides down the slope ever faster (no steady state)")
@@ -297,13 +297,12 @@ def _cmd_feed(args: argparse.Namespace) -> int:
         print(f"in flight          {100 * r['flight_fraction']:9.1f} % of the time")
         print(f"throw number       {r['throw_number']:10.3f}  ({'at azimuth 0°; ' if note else ''}A_n/g_n; track motion a_t {r['tangential_amplitude'] * 1e3:.4f} mm, "
               f"a_n {r['normal_amplitude'] * 1e3:.4f} mm, δ {r['phase_deg']:.2f}°)")
-        if around is not None:
+        if args.around is not None:
             print("\n".join(_around_lines(around)))
     if around_figure:
         from .plot_convey import plot_feed_around
 
-        with _options(points="--around", cycles="--cycles"):
-            plot_feed_around(design, around_figure, points=args.around or 180, cycles=args.cycles)
+        plot_feed_around(design, around_figure, around=around)  # the feed just simulated, not again
         if not args.json:
             print(f"\nfeed around the track drawn in {around_figure}")
     if figure:
@@ -322,20 +321,14 @@ def _cmd_feed(args: argparse.Namespace) -> int:
 
 def _around_lines(a: dict) -> list[str]:
     """The ``vbf feed --around`` section: the circumference's summary, then every 30°."""
-    from .convey import azimuth_ranges
+    from .convey import stalls_note
 
     n = len(a["azimuth_deg"])
     v = a["velocity_mm_s"]
     stalls = a["stalls_deg"]
-    if not stalls:
-        moving = "the parts move up the track everywhere"
-    elif len(stalls) == n:
-        moving = "the parts move up the track nowhere"
-    else:
-        moving = f"the parts do not move up the track at {azimuth_ranges(stalls, 360 / n)}"
     lines = [
         "",
-        f"around the track ({n} azimuths, every {360 / n:g}°): {moving}",
+        f"around the track ({n} azimuths, every {360 / n:g}°): {stalls_note(stalls, n)}",
         f"  velocity           {a['min_velocity_mm_s']:10.3f} mm/s at its slowest ({a['min_azimuth_deg']:g}°), {a['max_velocity_mm_s']:.3f} at its fastest",
         f"  transit velocity   {a['transit_velocity_mm_s']:10.3f} mm/s (circumference over the time a part takes round)" if not stalls
         else "  transit velocity          — (the parts do not go round)",

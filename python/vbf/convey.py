@@ -240,6 +240,15 @@ def part_of(design: Design) -> dict[str, float]:
     return {k: float(design[f"part.{k}"]) for k in ("mu_static", "mu_kinetic", "restitution", "length", "gap")}
 
 
+def _cycles(cycles: Any) -> Any:
+    """A simulation's cycle budget, checked under its own name (the core's refusal would
+    be reported as one of the track motion: it had blamed the drive for ``cycles = 0``)."""
+    cycles = _python_value(cycles)
+    if isinstance(cycles, bool) or not isinstance(cycles, (int, np.integer)) or not 1 <= cycles <= 1_000_000:
+        raise ValueError(f"cycles = {cycles!r}: must be an integer in [1, 1000000]")
+    return cycles
+
+
 def convey_design(design: Any, *, cycles: int = 1000, initial_phase_deg: float = 0.0) -> dict[str, Any]:
     """Feed rate of a design: the track motion from the bowl model, the part from the
     design's ``[part]`` table (a ValueError when it has none).
@@ -263,11 +272,9 @@ def convey_design(design: Any, *, cycles: int = 1000, initial_phase_deg: float =
     part = part_of(d)
     # The options are checked here, under their own names: the core's refusal below is
     # reported as one of the track motion (it had blamed the drive for `cycles = 0`).
-    initial_phase_deg, cycles = _python_value(initial_phase_deg), _python_value(cycles)
+    initial_phase_deg, cycles = _python_value(initial_phase_deg), _cycles(cycles)
     if isinstance(initial_phase_deg, bool) or not isinstance(initial_phase_deg, (int, float, np.integer, np.floating)) or not math.isfinite(initial_phase_deg):
         raise ValueError(f"initial_phase_deg = {initial_phase_deg!r}: must be a finite number (degrees)")
-    if isinstance(cycles, bool) or not isinstance(cycles, (int, np.integer)) or not 1 <= cycles <= 1_000_000:
-        raise ValueError(f"cycles = {cycles!r}: must be an integer in [1, 1000000]")
     motion = track_motion(design)
     try:
         r = convey(
@@ -339,8 +346,7 @@ def feed_around(design: Design, points: int = 72, *, cycles: int = 1000) -> dict
     if not isinstance(design, Design):
         raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
     part = part_of(design)
-    if isinstance(cycles, bool) or not isinstance(cycles, (int, np.integer)) or not 1 <= cycles <= 1_000_000:
-        raise ValueError(f"cycles = {cycles!r}: must be an integer in [1, 1000000]")
+    cycles = _cycles(cycles)
     c = circumference(design, points)
     along, normal = np.asarray(c["_along"]), np.asarray(c["_normal"])
     moving = (np.abs(along) > 0) & (np.abs(normal) > 0)
@@ -370,7 +376,17 @@ def feed_around(design: Design, points: int = 72, *, cycles: int = 1000) -> dict
     }
 
 
-def azimuth_ranges(azimuths: list[float], step: float) -> str:
+def stalls_note(stalls: list[float], points: int) -> str:
+    """Where the parts do not move up the track (``feed_around``'s ``stalls_deg`` of
+    ``points`` azimuths), as the reports say it."""
+    if not stalls:
+        return "the parts move up the track everywhere"
+    if len(stalls) == points:
+        return "the parts move up the track nowhere"
+    return f"the parts do not move up the track at {_azimuth_ranges(stalls, 360 / points)}"
+
+
+def _azimuth_ranges(azimuths: list[float], step: float) -> str:
     """Equally spaced azimuths (deg, ascending) as ranges, a range through 0° joined:
     [0, 5, 10, 350, 355] → "350°–10°"."""
     runs: list[list[float]] = []
@@ -442,8 +458,7 @@ def _around_summary(a: dict[str, Any]) -> list[str]:
     """The Feed section's lines for the feed around the track (``vbf feed --around``)."""
     n, stalls = a["points"], a["stalls_deg"]
     if stalls:
-        where = "anywhere" if len(stalls) == n else f"at {azimuth_ranges(stalls, 360 / n)}"
-        return [f"  around the track        the parts do not move up the track {where} ({n} azimuths; vbf feed --around)"]
+        return [f"  around the track        {stalls_note(stalls, n)} ({n} azimuths; vbf feed --around)"]
     return [
         f"  around the track        {a['min_velocity_mm_s']:10.3f} mm/s at its slowest ({a['min_azimuth_deg']:g}°), {a['max_velocity_mm_s']:.3f} at its fastest;"
         f" {a['parts_per_minute']:.1f} parts per minute through the slowest section"

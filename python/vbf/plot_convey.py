@@ -201,8 +201,9 @@ def plot_feed_map(design: Design, path: Union[str, Path], *, axes: str = "drive"
     return {"map": m, "sweep": sweep}
 
 
-def plot_feed_around(design: Design, path: Union[str, Path], *, points: int = 180, cycles: int = 1000) -> dict[str, Any]:
-    """The feed velocity and the throw number around the track (:func:`vbf.feed_around`),
+def plot_feed_around(design: Design, path: Union[str, Path], *, points: int = 180, cycles: int = 1000, around: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The feed velocity and the throw number around the track (:func:`vbf.feed_around`
+    of ``design`` at ``points`` azimuths, or ``around``, its result already at hand),
     against the azimuth, with the sections where the parts do not move up the track
     shaded; returns what it drew."""
     import matplotlib
@@ -212,7 +213,7 @@ def plot_feed_around(design: Design, path: Union[str, Path], *, points: int = 18
 
     from .convey import feed_around
 
-    a = feed_around(design, points, cycles=cycles)
+    a = feed_around(design, points, cycles=cycles) if around is None else around
     phi, v = a["azimuth_deg"], a["velocity_mm_s"]
     fig, ax = plt.subplots(figsize=(9, 4.5))
     ax.plot(phi, v, color="tab:blue", label="feed velocity")
