@@ -349,22 +349,14 @@ def _warn_if_implausible(values: Mapping[str, Any]) -> None:
 _MAX_DAMPING_RATIO = 0.3
 
 
-def _mode_frequencies_hz(flat: dict[str, Any]) -> tuple[float, float | None] | None:
+def _mode_frequencies_hz(flat: dict[str, Any]) -> tuple[float, float | None]:
     """The working mode (Hz) as the analysis picks it, and on a base the lowest of the
-    twelve modes (None on a fixed base): for the symmetric fixed-base model the axial
-    mode nearest the drive from the sweep kernel's closed form (~10 µs; the full
-    analysis takes 2 ms, on every design file read); otherwise the analysis's. None when
-    the design's values make no model."""
-    if any(k.startswith(("base.", "springs.stack[")) for k in flat):
-        result = _core.analyze(flat, 4, 0.5)
-        lowest = float(min(result["modes"]["all_hz"])) if "base" in result and result["base"] is not None else None
-        return float(result["resonance"]["_nearest_mode_hz"]), lowest
-    low, high, valid = np.empty(1), np.empty(1), np.zeros(1, dtype=bool)
-    _core.sweep_points_into(flat, [], [], ["axial_low_hz", "axial_high_hz"], [low, high], valid)
-    if not valid[0]:
-        return None
-    drive = float(flat["drive.frequency_hz"])
-    return min(float(low[0]), float(high[0]), key=lambda f: abs(f - drive)), None
+    twelve modes (None on a fixed base): the analysis's numbers without its search of
+    the resonance peak (0.01–0.1 ms, on every design file read; the full analysis had
+    taken 10 ms on a base). A ValueError when the design's values make no model."""
+    working_hz = float(_core.working_state(flat)["nearest_mode_hz"])
+    lowest_hz = float(np.min(_core.design_modes(flat)[0])) if any(k.startswith("base.") for k in flat) else None
+    return working_hz, lowest_hz
 
 
 def _warn_if_damping_ratio(values: Mapping[str, Any]) -> None:
@@ -376,12 +368,9 @@ def _warn_if_damping_ratio(values: Mapping[str, Any]) -> None:
     import warnings
 
     try:
-        modes = _mode_frequencies_hz(dict(values))
+        working_hz, lowest_hz = _mode_frequencies_hz(dict(values))
     except (ValueError, TypeError, KeyError):  # a design the model cannot analyse says so when analysed
         return
-    if modes is None:
-        return
-    working_hz, lowest_hz = modes
     omega = 2.0 * math.pi * working_hz
     nu = float(values["drive.damping"])
     zeta = 0.5 * nu * omega

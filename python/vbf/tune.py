@@ -133,15 +133,14 @@ def _check_key(design: Design, key: Any, purpose: str = "tuned") -> dict[str, An
         choices = ", ".join(f'"{c}"' for c in info["choices"])
         raise ValueError(f"{key} is not numeric (one of {choices}): it cannot be {purpose}; numeric keys: {valid}")
     if key.startswith(_TABLE_PREFIXES) and key not in design:
-        stacks = int(design["springs.count"])
-        if not key.startswith("base.") and int(key[len("springs.stack["):].split("]")[0]) >= stacks:
-            raise ValueError(f"{key}: the design has {stacks} stacks (springs.count), numbered from 0; numeric keys: {valid}")
-        if not key.startswith("base."):
-            why = "the design's [[springs.stack]] entry does not give it (the stack takes the [springs] value)"
-        elif any(k.startswith("base.") for k in design.to_flat()):
-            why = "the design's [base] table does not give it"
+        if key.startswith("base."):
+            has_base = any(k.startswith("base.") for k in design.to_flat())
+            why = "the design's [base] table does not give it" if has_base else "the design has no [base] table"
         else:
-            why = "the design has no [base] table"
+            stacks = int(design["springs.count"])
+            if int(key[len("springs.stack["):].split("]")[0]) >= stacks:
+                raise ValueError(f"{key}: the design has {stacks} stacks (springs.count), numbered from 0; numeric keys: {valid}")
+            why = "the design's [[springs.stack]] entry does not give it (the stack takes the [springs] value)"
         raise ValueError(f"{key}: {why}; give it in the design file to have it {purpose}; numeric keys: {valid}")
     if not _is_numeric(info, design):
         raise ValueError(f"{key} does not enter the bowl's dynamics (an optional table's key): it cannot be {purpose}; numeric keys: {valid}")
