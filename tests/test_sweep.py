@@ -268,7 +268,10 @@ def test_both_paths_read_outputs_and_refuse_designs_alike():
         with pytest.raises(ValueError) as e:
             vbf.sweep(on_feet, params, outputs=["nope"])
         messages.add(str(e.value))
-    assert len(messages) == 1 and "sweeps evaluate the symmetric, fixed-base model" in messages.pop()
+    assert len(messages) == 1 and messages.pop().startswith("unknown output 'nope'")
+    # A design with tables: the one-pass path leaves it to the general one (the general model's sweep).
+    a, b = (vbf.sweep(on_feet, params) for params in ({"bowl.mass": mass}, MappingProxyType({"bowl.mass": mass})))
+    assert a["valid"].all() and all(np.array_equal(a[k], b[k]) for k in a)
 
 
 def _unaligned(values):
@@ -435,7 +438,7 @@ def test_bad_input_is_refused_before_any_work(tmp_path):
         vbf.sweep(BASE, {"bowl.colour": [1.0]})
     with pytest.raises(ValueError, match="a choice, not a number"):
         vbf.sweep(BASE, {"springs.leaf.torsion": [0.0]})
-    with pytest.raises(ValueError, match=r"unknown parameter 'base\.mass' \(sweeps evaluate the symmetric, fixed-base model"):
+    with pytest.raises(ValueError, match=r"^base\.mass: the design has no \[base\] table"):
         vbf.grid(BASE, {"base.mass": [30.0]})
     with pytest.raises(ValueError, match=r"bowl\.mass has shape \(3,\), drive\.frequency_hz has shape \(4,\)"):
         vbf.sweep(BASE, {"bowl.mass": [1.0, 2.0, 3.0], "drive.frequency_hz": [1.0, 2.0, 3.0, 4.0]})
@@ -1001,48 +1004,6 @@ def test_a_zarr_run_stopped_before_its_first_chunk_leaves_nothing_after_it_keeps
     with pytest.raises(RuntimeError, match="a bug"):
         vbf.grid(BASE, AXES, chunk=27, store=tmp_path / "h.zarr")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["feeder.toml", "g.zarr", "spec.toml"]
-
-
-ON_FEET = Path(__file__).resolve().parents[1] / "examples" / "designs" / "on-feet.toml"
-UNSWEPT = (": sweeps evaluate the symmetric, fixed-base model; remove the [[springs.stack]] and [base] tables "
-           "(use vbf.analyze or vbf tolerance for those designs)")
-
-
-def test_a_design_with_stacks_or_a_base_is_refused_before_any_work(tmp_path, capsys, monkeypatch):
-    design = vbf.Design.from_toml(ON_FEET)
-
-    def evaluate(*args):
-        raise AssertionError("a chunk was evaluated (and the output created) before the design was refused")
-
-    monkeypatch.setattr(S, "_evaluate", evaluate)
-    spec = tmp_path / "spec.toml"
-    spec.write_text(f'design = "{ON_FEET.as_posix()}"\n[axes]\n"bowl.mass" = [10.0, 11.0]\n')
-    for out in ("out.zarr", "out.nc", "out.csv"):
-        assert main(["sweep", str(spec), "-o", str(tmp_path / out)]) == 2
-        assert capsys.readouterr().err == f"vbf: error: springs.stack[2].leaf.thickness{UNSWEPT}\n"
-    with pytest.raises(ValueError) as e:
-        vbf.grid(design, {"bowl.mass": [10.0, 11.0]}, store=tmp_path / "api.nc")
-    assert str(e.value) == f"springs.stack[2].leaf.thickness{UNSWEPT}"
-    # vbf.sweep the same, on the general path and the one-pass one; why_invalid too.
-    for call in (lambda: vbf.sweep(design, {"bowl.mass": [10.0, 11.0]}), lambda: vbf.sweep(design, {"bowl.mass": np.array([10.0, 11.0])}),
-                 lambda: vbf.why_invalid(design, {"bowl.mass": 10.0})):
-        with pytest.raises(ValueError) as e:
-            call()
-        assert str(e.value) == f"springs.stack[2].leaf.thickness{UNSWEPT}"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.toml"]
-    # A [base] alone is refused too; [tolerances] do not change the nominal design, and are set aside.
-    tables = design.to_dict()
-    del tables["springs"]["stack"]
-    with pytest.raises(ValueError, match=r"^base\.mass: sweeps evaluate the symmetric, fixed-base model"):
-        vbf.grid(vbf.Design.from_dict(tables), {"bowl.mass": [10.0, 11.0]}, store=tmp_path / "api.nc")
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.toml"]
-    del tables["base"]
-    monkeypatch.undo()
-    with_tolerances = vbf.Design.from_dict(tables)
-    assert any(k.startswith("tolerances.") for k in with_tolerances.to_flat())
-    del tables["tolerances"]
-    got, want = (vbf.sweep(d, {"bowl.mass": [10.0, 11.0]}) for d in (with_tolerances, vbf.Design.from_dict(tables)))
-    assert got["valid"].all() and all(np.array_equal(got[k], want[k]) for k in want)
 
 
 def test_cli_names_the_sweep_extra_for_a_missing_module(spec, tmp_path, capsys, monkeypatch):

@@ -476,7 +476,7 @@ def test_keys_of_the_base_and_stack_tables_are_tuned_differentiated_tabulated_an
 def test_the_table_keys_tune_knows_are_those_the_model_reads() -> None:
     """tune's list of [base] keys and pattern of [[springs.stack]] keys mirror
     crates/vbf-core/src/layout.rs: each is a key a design may give."""
-    from vbf.tune import _BASE_KEYS, _STACK_KEY
+    from vbf.design import _BASE_KEYS, _STACK_KEY
 
     flat = vbf.Design.from_toml("examples/designs/on-feet.toml").to_flat()
     for key in _BASE_KEYS:

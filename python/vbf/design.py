@@ -414,6 +414,34 @@ def _unit(name: str) -> str:
     return {"mass": "kg", "stiffness_along": "N/m", "stiffness_across": "N/m", "damping": "s", "youngs_modulus": "Pa", "shear_modulus": "Pa", "count": "", "loss_factor": "", "torsion": ""}.get(leaf, "m")
 
 
+#: The optional tables whose keys a design may carry beyond the design file's own
+#: (``[base]``: the base on its feet; ``[[springs.stack]]``: one stack's overrides), and
+#: their keys, as crates/vbf-core/src/layout.rs reads them.
+_TABLE_PREFIXES = ("base.", "springs.stack[")
+_BASE_KEYS = tuple(f"base.{k}" for k in ("mass", "radius_of_gyration", "radius_of_gyration_tilt", "com_height")) + tuple(
+    f"base.feet.{k}" for k in ("count", "radius", "height", "stiffness_along", "stiffness_across", "loss_factor", "damping")
+)
+_STACK_KEY = re.compile(
+    r"springs\.stack\[\d+\]\.(azimuth_deg|radius|incline_deg|height|leaf\.(length|thickness|width|count|spacing|youngs_modulus|shear_modulus|torsion))"
+)
+
+
+def _key_info(key: str) -> Union[dict[str, Any], None]:
+    """A key's description: the design file's (``vbf._core.keys()``), or for a key of the
+    ``[base]`` and ``[[springs.stack]]`` tables one made from its name (its unit as a
+    design file prints it; counts with the minimum the model checks: 3 feet, 1 leaf)."""
+    info = _KEY_BY_NAME.get(key)
+    if info is not None or not (key in _BASE_KEYS or _STACK_KEY.fullmatch(key)):
+        return info
+    leaf = key.rsplit(".", 1)[-1]
+    if leaf == "torsion":
+        return {"name": key, "kind": "choice", "choices": _KEY_BY_NAME["springs.leaf.torsion"]["choices"], "optional": True}
+    info = {"name": key, "kind": "count" if leaf == "count" else "real", "unit": _unit(key), "optional": True}
+    if leaf == "count":
+        info["minimum"] = 3 if key == "base.feet.count" else 1
+    return info
+
+
 def _comment(path: list[str], key: str) -> str:
     info = _KEY_BY_NAME.get(".".join(path + [key]))
     if info is None:

@@ -58,6 +58,7 @@ __all__ = [
     "track_ellipse",
     "hop",
     "frequency_response",
+    "sweep_point",
     "resonance",
     "analyze",
     "circumference",
@@ -834,6 +835,21 @@ def _mode_sets(N, K):
     return all_hz, axial_hz, shapes
 
 
+def _working_hz(design, N, K):
+    """The working modes of the full model (N, K), Hz ascending: the axial modes; on
+    feet the half of them (rounded up) with the largest share of their potential energy
+    φᵀKφ in the springs (the rest is in the feet, φ_baseᵀ K_f φ_base); the other half
+    bounce on the feet."""
+    all_hz, shapes = modes(N, K)
+    axial = np.flatnonzero(axial_participation(N, shapes) >= 0.5)
+    if not _has_base(design):
+        return all_hz[axial]
+    K_f = feet_stiffness(design)
+    share = np.array([1.0 - (phi[6:] @ K_f @ phi[6:]) / (phi @ K @ phi) for phi in shapes.T])
+    ranked = axial[np.argsort(-share[axial], kind="stable")]
+    return all_hz[np.sort(ranked[: (axial.size + 1) // 2])]
+
+
 def _ellipse_product(dq):
     """``ab = |det P| = |Im(conj(dy) dz)|`` from track displacements (..., 3), m²."""
     return np.abs((np.conj(dq[..., 1]) * dq[..., 2]).imag)
@@ -975,16 +991,8 @@ def _resonance_general(design):
     r = frequency_response(design, f_res)
     if float(r["ab"]) <= 1e-15 * float(abs(r["dy"]) ** 2 + abs(r["dz"]) ** 2):
         f_res = math.nan
-    # The working modes: on feet, the half of the axial modes (rounded up) with the
-    # largest share of their potential energy φᵀKφ in the springs (the rest is in the
-    # feet, φ_baseᵀ K_f φ_base); the other half bounce on the feet.
     if _has_base(design) and axial_hz.size:
-        _, shapes = modes(N, K)
-        K_f = feet_stiffness(design)
-        share = np.array([1.0 - (phi[6:] @ K_f @ phi[6:]) / (phi @ K @ phi) for phi in shapes.T])
-        axial = np.flatnonzero(axial_participation(N, shapes) >= 0.5)
-        ranked = axial[np.argsort(-share[axial], kind="stable")]
-        reference_hz = all_hz[np.sort(ranked[: (axial.size + 1) // 2])]
+        reference_hz = _working_hz(design, N, K)
     f_drive = float(design["drive"]["frequency_hz"])
     f_mode = float(reference_hz[int(np.argmin(np.abs(reference_hz - f_drive)))])
     return {
@@ -1052,6 +1060,51 @@ def _wrap_phase(angle):
     return angle
 
 
+def _drive_state(design):
+    """(f_drive, ω, track angle, N, K, all_hz, axial_hz, the bowl's twist X, the track
+    displacement dq) of a design: the symmetric fixed-base model's, whose axial modes are
+    the reduced 2-DOF system's, or the full model's."""
+    f_drive = float(design["drive"]["frequency_hz"])
+    omega = 2.0 * math.pi * f_drive
+    track_angle = math.radians(design["bowl"]["track_angle_deg"])
+    if _is_symmetric_fixed(design):
+        N, K, W, nu = _full_system(design)
+        N2, K2, _ = reduced_system(design)
+        axial_hz, _ = modes(N2, K2)
+        all_hz, _ = modes(N, K)
+        X = steady_state(N, K, W, nu, omega)
+    else:
+        N, K, _, _, _ = full_matrices(design)
+        all_hz, axial_hz, _ = _mode_sets(N, K)
+        X = full_steady_state(design, omega)[:6]
+    return f_drive, omega, track_angle, N, K, all_hz, axial_hz, X, track_displacement(design, X)
+
+
+def sweep_point(design):
+    """The outputs of ``vbf.sweep`` for one design (a design dict, tables included), by
+    name: ξ, γ, u of the springs; ``axial_low_hz`` and ``axial_high_hz``, the lowest
+    and highest working mode (the axial modes, of the reduced system for the symmetric
+    fixed-base design; on feet the springs' half of them, see :func:`_working_hz`); the
+    bowl's motion, the track ellipse and the throw number at the drive.
+
+    :param design: design dict (angles in degrees, frequencies in Hz)
+    :return: dict of Python floats, keyed as ``vbf.sweep``'s outputs
+    """
+    _, omega, track_angle, N, K, _, axial_hz, X, dq = _drive_state(design)
+    working_hz = axial_hz if _is_symmetric_fixed(design) else _working_hz(design, N, K)
+    theta, z = X[2], X[5]
+    phi1, phi2 = float(np.angle(theta)), float(np.angle(z))
+    e = track_ellipse(dq[1], dq[2])
+    return {
+        "xi": float(K[2, 2]), "gamma": float(K[2, 5]), "u": float(K[5, 5]),
+        "axial_low_hz": float(np.min(working_hz)), "axial_high_hz": float(np.max(working_hz)),
+        "theta_amplitude": float(abs(theta)), "theta_phase": phi1, "z_amplitude": float(abs(z)), "z_phase": phi2,
+        "phase_difference": _wrap_phase(phi2 - phi1),
+        "semi_major": float(e["semi_major"]), "semi_minor": float(e["semi_minor"]), "tilt_deg": float(e["tilt_deg"]),
+        "throw_number": float(hop(dq[1], dq[2], track_angle, omega)["throw_number"]),
+    }
+
+
 def analyze(design):
     """Full analysis of a design: stiffness, inertia, modes, response, track, resonance, hop.
 
@@ -1066,21 +1119,7 @@ def analyze(design):
     :param design: design dict (angles in degrees, frequencies in Hz)
     :return: nested dict of Python floats / nested lists (see module docs of the project)
     """
-    f_drive = float(design["drive"]["frequency_hz"])
-    omega = 2.0 * math.pi * f_drive
-    track_angle = math.radians(design["bowl"]["track_angle_deg"])
-
-    if _is_symmetric_fixed(design):
-        N, K, W, nu = _full_system(design)
-        N2, K2, _ = reduced_system(design)
-        axial_hz, _ = modes(N2, K2)
-        all_hz, _ = modes(N, K)
-        X = steady_state(N, K, W, nu, omega)
-    else:
-        N, K, _, _, _ = full_matrices(design)
-        all_hz, axial_hz, _ = _mode_sets(N, K)
-        X = full_steady_state(design, omega)[:6]
-    dq = track_displacement(design, X)
+    f_drive, omega, track_angle, N, K, all_hz, axial_hz, X, dq = _drive_state(design)
     theta, z = X[2], X[5]
     phi1, phi2 = float(np.angle(theta)), float(np.angle(z))
 

@@ -35,7 +35,7 @@ import sys
 import threading
 import time
 import warnings
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Union
@@ -44,7 +44,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .design import KEYS, Design, _did_you_mean, _show, _show_int
+from .design import _TABLE_PREFIXES, KEYS, Design, _did_you_mean, _key_info, _show, _show_int
 
 __all__ = ["OUTPUTS", "PARAMETERS", "grid", "sweep", "why_invalid"]
 
@@ -64,43 +64,65 @@ _FLOAT64, _BOOL = np.dtype(np.float64), np.dtype(bool)
 #: chunks per variable), small enough that reused buffers stay in cache.
 DEFAULT_CHUNK_POINTS = 1 << 18
 
+#: The same for a design with ``[[springs.stack]]`` or ``[base]`` tables, whose points
+#: the general model evaluates at ~10⁴ a second a core: a chunk in about a second on two
+#: cores, so that a progress bar moves and an interrupted run loses little.
+FULL_MODEL_CHUNK_POINTS = 1 << 15
+
 Progress = Union[bool, Callable[[int, int], None], None]
 
 
 # ---------------------------------------------------------------------------- checks
 
 
-#: Key prefixes of the tables the sweeps' symmetric, fixed-base model has no place for.
-_UNSWEPT_TABLES = ("springs.stack[", "base.")
-
-
 def _design(design: Design) -> dict[str, Any]:
     if not isinstance(design, Design):
         raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
-    flat = design.to_flat()
-    # Refused here, before any work: the binding refuses them too, but only when the
-    # first chunk runs, after a grid's store has been created. The message is the
-    # binding's. Runs on every call, hence map over the keys (1.5 µs for a default
-    # design); tolerances.* keys are fine (the binding sets them aside).
-    if any(map(str.startswith, flat, itertools.repeat(_UNSWEPT_TABLES))):
-        key = next(k for k in flat if k.startswith(_UNSWEPT_TABLES))
-        raise ValueError(f"{key}: sweeps evaluate the symmetric, fixed-base model; remove the [[springs.stack]] and [base] tables "
-                         "(use vbf.analyze or vbf tolerance for those designs)")
-    return flat
+    return design.to_flat()
+
+
+def _is_full(flat: Mapping[str, Any], keys: Iterable[str]) -> bool:
+    """Whether a sweep of ``keys`` over the design needs the general model: the design
+    has a ``[[springs.stack]]`` or ``[base]`` table, or a key is one of theirs
+    (``vbf_core::sweep_full::needs_full_model``). Runs on every call, hence map over the
+    keys (1.5 µs for a default design)."""
+    return any(map(str.startswith, itertools.chain(flat, keys), itertools.repeat(_TABLE_PREFIXES)))
 
 
 def _check_parameter(name: Any) -> str:
     if not isinstance(name, str):
         raise TypeError(f"parameter names must be dotted design keys (strings), got {name!r}")
     if name not in _PARAMETER_SET:
-        if name == "springs.leaf.torsion":
+        info = _key_info(name) if name.startswith(_TABLE_PREFIXES) else None
+        if info is not None and info["kind"] != "choice":
+            return name  # a [base] or [[springs.stack]] key: the general model's
+        if name == "springs.leaf.torsion" or info is not None:
             why = " (a choice, not a number: set it on the design)"
-        elif name.startswith(("base.", "springs.stack[", "tolerances.")):
-            why = " (sweeps evaluate the symmetric, fixed-base model, without [base], [[springs.stack]] or [tolerances] tables)"
+        elif name.startswith("tolerances."):
+            why = " (a [tolerances] key describes the spread of a batch, not a design: vbf tolerance samples it)"
         else:
             why = _did_you_mean(name, PARAMETERS)
-        raise ValueError(f"unknown parameter {name!r}{why}; valid parameters: {', '.join(PARAMETERS)}")
+        raise ValueError(f"unknown parameter {name!r}{why}; valid parameters: {', '.join(PARAMETERS)}, "
+                         "and the numeric keys of the design's [base] and [[springs.stack]] tables "
+                         "(base.mass, base.feet.stiffness_along, springs.stack[i].leaf.thickness, ...)")
     return name
+
+
+def _check_tables(flat: Mapping[str, Any], keys: Sequence[str]) -> None:
+    """Refuses, before any work, a swept table key that would make every point invalid:
+    a ``[base]`` key of a design without that table or that its table does not give
+    (``base.feet.damping`` where it gives the loss factor), a stack past
+    ``springs.count`` (unless the count is swept too: then per point)."""
+    for key in keys:
+        if key.startswith("base.") and key not in flat:
+            has_base = any(k.startswith("base.") for k in flat)
+            why = ("the design's [base] table does not give it (a table gives base.feet.loss_factor or base.feet.damping, not both)"
+                   if has_base else "the design has no [base] table: give one, with all its keys, in the design")
+            raise ValueError(f"{key}: {why}")
+        if key.startswith("springs.stack[") and "springs.count" not in keys:
+            stacks = int(flat["springs.count"])
+            if int(key[len("springs.stack["):].split("]")[0]) >= stacks:
+                raise ValueError(f"{key}: the design has {stacks} stacks (springs.count), numbered from 0")
 
 
 def _check_outputs(outputs: Sequence[str] | str | None) -> list[str]:
@@ -353,8 +375,9 @@ def sweep(
     """The outputs of the designs ``design`` with the keys in ``params`` replaced, per point.
 
     :param design: the fixed values (a :class:`vbf.Design`)
-    :param params: dotted design keys (any of :data:`PARAMETERS`) → arrays in the design
-        file's units (degrees, Hz, …) that broadcast together by numpy's rules
+    :param params: dotted design keys (any of :data:`PARAMETERS`, and the numeric keys
+        of the ``[base]`` and ``[[springs.stack]]`` tables) → arrays in the design file's
+        units (degrees, Hz, …) that broadcast together by numpy's rules
     :param outputs: names from :data:`OUTPUTS` (default: all, or the names in ``out``)
     :param out: arrays to write into instead of fresh ones, as returned by an earlier
         call: ``{output: float64 array, "valid": bool array}``, each C-contiguous and of
@@ -370,7 +393,11 @@ def sweep(
         broadcast, ``out`` arrays missing or of the wrong shape or layout
     :raises TypeError: arrays that are not real numbers, ``out`` arrays of the wrong dtype
 
-    Values equal :func:`vbf.analyze` of the same design to 1e-10 relative.
+    Values equal :func:`vbf.analyze` of the same design to 1e-10 relative. A design
+    with ``[[springs.stack]]`` or ``[base]`` tables, or a sweep of their keys, is
+    evaluated point by point through the general model (~10⁵ points a second instead of
+    ~10⁷; ``axial_low_hz`` and ``axial_high_hz`` are then the lowest and highest working
+    mode): docs/sweeps.md.
 
     >>> from vbf import Design
     >>> r = sweep(Design.default(), {"springs.leaf.count": [3, 4, 5]}, outputs=["axial_low_hz"])
@@ -395,6 +422,7 @@ def sweep(
         outputs = [name for name in out if name != "valid"]
     names = _check_outputs(outputs)
     arrays = {_check_parameter(k): _numeric(k, v) for k, v in params.items()}
+    _check_tables(base, list(arrays))
     shape = _broadcast_shape(arrays)
     n = math.prod(shape)
     if n * 8 * (len(arrays) + len(names) + 1) >= 2**30:  # at most this much new memory; below, no check
@@ -454,7 +482,7 @@ def _common_call(design: Design, params: dict[str, Any], outputs: Sequence[str] 
     if type(first) is not np.ndarray or first.ndim != 1 or first.shape[0] == 0:
         return None
     n = first.shape[0]
-    base = _design(design)  # its refusals first, as in the general path
+    base = _design(design)  # its TypeError first, as in the general path
     if out is None:
         names = _check_outputs(outputs)
         if n * 8 * (len(params) + len(names) + 1) >= 2**30:  # the general path checks the memory
@@ -497,11 +525,12 @@ def _check_axes(axes: Mapping[str, ArrayLike]) -> dict[str, NDArray[np.float64]]
     return out
 
 
-def _chunk_shape(shape: tuple[int, ...], keys: list[str], chunk: Any) -> tuple[int, ...]:
-    """Chunk lengths per dimension. An int is a number of points: the trailing
-    dimensions are taken whole while they fit, so chunks are contiguous in C order."""
+def _chunk_shape(shape: tuple[int, ...], keys: list[str], chunk: Any, default: int = DEFAULT_CHUNK_POINTS) -> tuple[int, ...]:
+    """Chunk lengths per dimension. An int is a number of points (``default`` when
+    ``chunk`` is None): the trailing dimensions are taken whole while they fit, so chunks
+    are contiguous in C order."""
     if chunk is None or (isinstance(chunk, (int, np.integer)) and not isinstance(chunk, bool)):
-        budget = DEFAULT_CHUNK_POINTS if chunk is None else int(chunk)
+        budget = default if chunk is None else int(chunk)
         if budget < 1:
             raise ValueError(f"chunk = {chunk}: must be ≥ 1 point")
         cs = [1] * len(shape)
@@ -611,8 +640,9 @@ def _variable_attrs(name: str) -> dict[str, str]:
 
 
 def _coord_attrs(key: str) -> dict[str, str]:
-    info = _KEY_INFO[key]
-    return {"units": info["unit"], "long_name": info["description"]}
+    info = _key_info(key)
+    assert info is not None  # checked by _check_parameter
+    return {"units": info["unit"], "long_name": info.get("description", f"{key}, as in the design file")}
 
 
 def _dataset_attrs(plan: _Plan) -> dict[str, Any]:
@@ -1130,8 +1160,10 @@ def _plan(design: Design, axes: Mapping[str, ArrayLike], outputs: Sequence[str] 
     names = _check_outputs(outputs)
     arrays = _check_axes(axes)
     keys = list(arrays)
+    _check_tables(base, keys)
     shape = tuple(len(a) for a in arrays.values())
-    return _Plan(base, arrays, names, _chunk_shape(shape, keys, chunk))
+    default = FULL_MODEL_CHUNK_POINTS if _is_full(base, keys) else DEFAULT_CHUNK_POINTS
+    return _Plan(base, arrays, names, _chunk_shape(shape, keys, chunk, default))
 
 
 def grid(
@@ -1149,11 +1181,12 @@ def grid(
     """The outputs over the outer product of ``axes``, as an :class:`xarray.Dataset`.
 
     :param design: the fixed values (a :class:`vbf.Design`)
-    :param axes: dotted design keys → 1-D arrays (file units); one dimension per key, in
-        this order (C order: the last varies fastest)
+    :param axes: dotted design keys (as :func:`sweep`'s parameters) → 1-D arrays (file
+        units); one dimension per key, in this order (C order: the last varies fastest)
     :param outputs: names from :data:`OUTPUTS` (default: all); ``valid`` is always there
-    :param chunk: points per chunk (default 2**18; the trailing dimensions are kept
-        whole), or chunk lengths per axis (a mapping or a sequence)
+    :param chunk: points per chunk (default 2**18, or 2**15 for the general model; the
+        trailing dimensions are kept whole), or chunk lengths per axis (a mapping or a
+        sequence)
     :param progress: True for a bar on stderr, or a callable ``(done, total)`` points
     :param engine: None (this process, the kernel's threads), ``"dask"`` (chunks as dask
         tasks on ``client``, the current client, or a new local cluster of processes;

@@ -29,7 +29,6 @@ Note: ``vbf.tune`` is this module's function; import the module's other names wi
 from __future__ import annotations
 
 import math
-import re
 import warnings
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable, Optional, Sequence, Union
@@ -37,8 +36,7 @@ from typing import Any, Callable, Iterable, Optional, Sequence, Union
 import numpy as np
 
 from . import _core
-from .design import KEYS, Design, _did_you_mean
-from .design import _unit as _design_unit
+from .design import _TABLE_PREFIXES, KEYS, Design, _did_you_mean, _key_info
 from .model import _finite_number
 
 __all__ = [
@@ -54,7 +52,6 @@ __all__ = [
 ]
 
 _EPS = 2.220446049250313e-16
-_KEY_BY_NAME = {k["name"]: k for k in KEYS}
 #: Scan: this many points per decade, from 1/10 to 10 times the current value.
 _PER_DECADE = 24
 #: The widest search a range may ask for: whole numbers of a count key, decades of another.
@@ -76,34 +73,6 @@ def _is_numeric(info: dict[str, Any], design: Optional[Design]) -> bool:
     # An optional table's key counts when the design has it, except the part on the
     # track, which does not enter the bowl's dynamics.
     return design is not None and info["name"] in design and not info["name"].startswith("part.")
-
-
-#: The optional tables whose keys a design may carry beyond the design file's own
-#: (``[base]``: the base on its feet; ``[[springs.stack]]``: one stack's overrides), and
-#: their keys, as crates/vbf-core/src/layout.rs reads them.
-_TABLE_PREFIXES = ("base.", "springs.stack[")
-_BASE_KEYS = tuple(f"base.{k}" for k in ("mass", "radius_of_gyration", "radius_of_gyration_tilt", "com_height")) + tuple(
-    f"base.feet.{k}" for k in ("count", "radius", "height", "stiffness_along", "stiffness_across", "loss_factor", "damping")
-)
-_STACK_KEY = re.compile(
-    r"springs\.stack\[\d+\]\.(azimuth_deg|radius|incline_deg|height|leaf\.(length|thickness|width|count|spacing|youngs_modulus|shear_modulus|torsion))"
-)
-
-
-def _key_info(key: str) -> Optional[dict[str, Any]]:
-    """A key's description: the design file's (``vbf._core.keys()``), or for a key of the
-    ``[base]`` and ``[[springs.stack]]`` tables one made from its name (its unit as a
-    design file prints it; counts with the minimum the model checks: 3 feet, 1 leaf)."""
-    info = _KEY_BY_NAME.get(key)
-    if info is not None or not (key in _BASE_KEYS or _STACK_KEY.fullmatch(key)):
-        return info
-    leaf = key.rsplit(".", 1)[-1]
-    if leaf == "torsion":
-        return {"name": key, "kind": "choice", "choices": _KEY_BY_NAME["springs.leaf.torsion"]["choices"], "optional": True}
-    info = {"name": key, "kind": "count" if leaf == "count" else "real", "unit": _design_unit(key), "optional": True}
-    if leaf == "count":
-        info["minimum"] = 3 if key == "base.feet.count" else 1
-    return info
 
 
 def numeric_keys(design: Optional[Design] = None) -> tuple[str, ...]:

@@ -234,18 +234,29 @@ fn full_model(full: &FullDesign) -> Result<(Model, Modes, Vec<f64>, Vec<f64>)> {
     Ok((model, modes, axial_hz, working_hz))
 }
 
-/// What tuning a design needs of it, and no more: the axial modes, the working mode
-/// nearest the drive and the margin to it, and the track ellipse at the drive. The same
-/// numbers as [`analyze_full`]'s `axial_hz`, `resonance` (`nearest_mode_hz`, `margin`)
-/// and `track` (tested), without its search of the peak of ab over frequency, which is
-/// most of an analysis's time (4 ms of 4.2 on the default design, 9.5 on one on feet).
+/// What tuning and sweeping a design need of it, and no more: the axial and working
+/// modes, the working mode nearest the drive and the margin to it, and the steady state
+/// at the drive (the bowl's motion, the track ellipse, the throw number). The same
+/// numbers as [`analyze_full`]'s `axial_hz`, `resonance` (`nearest_mode_hz`, `margin`),
+/// `response`, `track` and `hop` (tested), without its search of the peak of ab over
+/// frequency, which is most of an analysis's time (4 ms of 4.2 on the default design,
+/// 9.5 on one on feet).
 #[derive(Debug, Clone, PartialEq)]
 pub struct WorkingState {
+    /// ξ = K₃₃, γ = K₃₆, u = K₆₆ of the springs (1-based).
+    pub xi: f64,
+    pub gamma: f64,
+    pub u: f64,
     pub axial_hz: Vec<f64>,
+    /// The modes a drive is tuned against ([`working_modes_hz`]), ascending: the axial
+    /// modes, or on feet those of the springs.
+    pub working_hz: Vec<f64>,
     pub nearest_mode_hz: f64,
     /// f_mode / f_drive − 1
     pub margin: f64,
+    pub response: Response,
     pub track: Ellipse,
+    pub throw_number: f64,
 }
 
 pub fn working_state(full: &FullDesign) -> Result<WorkingState> {
@@ -258,12 +269,30 @@ pub fn working_state(full: &FullDesign) -> Result<WorkingState> {
         (model, axial_hz, working_hz)
     };
     let x = model.steady_state_all(design.drive_omega)?;
-    let track = Response::of(&model, &bowl_twist(&x), design.drive_omega).ellipse();
+    let response = Response::of(&model, &bowl_twist(&x), design.drive_omega);
+    let track = response.ellipse();
+    let throw_number = hop(response.track_y, response.track_z, design.track_angle, design.drive_omega).throw_number;
     let drive_hz = design.drive_frequency_hz();
     let nearest_mode_hz = crate::numeric::nearest(working_hz.iter().copied(), drive_hz);
-    let state = WorkingState { axial_hz, nearest_mode_hz, margin: nearest_mode_hz / drive_hz - 1.0, track };
-    let finite = [state.margin, state.track.semi_major, state.track.semi_minor, state.track.tilt].iter().chain(&state.axial_hz).all(|v| v.is_finite());
-    if !finite {
+    let k = &model.stiffness;
+    let state = WorkingState {
+        xi: k[(2, 2)],
+        gamma: k[(2, 5)],
+        u: k[(5, 5)],
+        axial_hz,
+        working_hz,
+        nearest_mode_hz,
+        margin: nearest_mode_hz / drive_hz - 1.0,
+        response,
+        track,
+        throw_number,
+    };
+    // What the analysis checks ([`Analysis::check_finite`]) but the resonance and the matrices.
+    let scalars = [
+        state.xi, state.gamma, state.u, state.margin, response.theta_amplitude, response.z_amplitude,
+        track.semi_major, track.semi_minor, track.tilt, throw_number,
+    ];
+    if !scalars.iter().chain(&state.axial_hz).all(|v| v.is_finite()) {
         return Err(VbfError::overflow());
     }
     Ok(state)
@@ -426,7 +455,9 @@ mod tests {
             let (state, a) = (working_state(&full).unwrap(), analyze_full(&full, AroundOptions::default()).unwrap());
             assert_eq!(state.axial_hz, a.axial_hz);
             assert_eq!((state.nearest_mode_hz, state.margin), (a.resonance.nearest_mode_hz, a.resonance.margin));
-            assert_eq!(state.track, a.track);
+            assert_eq!((state.xi, state.gamma, state.u), (a.xi, a.gamma, a.u));
+            assert_eq!((state.response, state.track, state.throw_number), (a.response, a.track, a.hop.throw_number));
+            assert!(state.working_hz.contains(&state.nearest_mode_hz) && state.working_hz.iter().all(|f| a.axial_hz.contains(f)));
         }
     }
 

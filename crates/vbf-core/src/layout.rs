@@ -130,6 +130,18 @@ fn stack_key(name: &str) -> Option<(usize, &str)> {
     Some((index.parse().ok()?, rest))
 }
 
+/// Whether `name` is a numeric key of the `[[springs.stack]]` or `[base]` tables (not
+/// the torsion choice): `springs.stack[i].radius`, `base.feet.count`, ….
+pub fn is_table_number_key(name: &str) -> bool {
+    match stack_key(name) {
+        Some((_, field)) => match field.strip_prefix("leaf.") {
+            Some(leaf) => leaf != "torsion" && LEAF_FIELDS.contains(&leaf),
+            None => STACK_FIELDS.contains(&field),
+        },
+        None => BASE_KEYS.contains(&name),
+    }
+}
+
 fn all_key_names() -> Vec<String> {
     let mut names: Vec<String> = KEYS.iter().map(|k| k.name.to_string()).collect();
     names.extend(STACK_FIELDS.iter().map(|f| format!("springs.stack[i].{f}")));

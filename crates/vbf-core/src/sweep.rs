@@ -122,7 +122,7 @@ impl<'a> Outputs<'a> {
     }
 
     /// The common length of the given slices (`None` when none is given).
-    fn len(&self) -> Result<Option<usize>> {
+    pub(crate) fn len(&self) -> Result<Option<usize>> {
         let mut n: Option<usize> = None;
         let lengths = self.values.iter().enumerate().filter_map(|(i, o)| o.as_ref().map(|s| (OUTPUTS[i].name, s.len())));
         for (name, len) in lengths.chain(self.valid.as_ref().map(|v| ("valid", v.len()))) {
@@ -135,7 +135,7 @@ impl<'a> Outputs<'a> {
     }
 
     /// Splits into consecutive pieces of `size` points (the last may be shorter).
-    fn split(self, n: usize, size: usize) -> Vec<Outputs<'a>> {
+    pub(crate) fn split(self, n: usize, size: usize) -> Vec<Outputs<'a>> {
         let pieces = n.div_ceil(size);
         let mut jobs: Vec<Outputs<'a>> = (0..pieces).map(|_| Outputs::none()).collect();
         for (o, slot) in self.values.into_iter().enumerate() {
@@ -1793,7 +1793,7 @@ pub fn reference_point(values: &DesignValues) -> Result<[f64; N_OUTPUTS]> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::design::DEFAULT_VALUES;
 
@@ -1971,7 +1971,8 @@ mod tests {
         assert!(invalid > 5000 && invalid < 19_000, "{invalid}");
     }
 
-    fn all_outputs<'a>(values: &'a mut [Vec<f64>], valid: &'a mut [bool]) -> Outputs<'a> {
+    /// Every output written, into `values` (one vector per output) and `valid`.
+    pub(crate) fn all_outputs<'a>(values: &'a mut [Vec<f64>], valid: &'a mut [bool]) -> Outputs<'a> {
         let mut out = Outputs::none();
         for (slot, s) in out.values.iter_mut().zip(values.iter_mut()) {
             *slot = Some(&mut s[..]);

@@ -6,12 +6,22 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 use vbf_core::design::{key_index, DesignValues, Value};
 use vbf_core::sweep::{self, Outputs, OUTPUTS};
+use vbf_core::sweep_full;
 
 use crate::{number, value_error};
 
-/// A flat `{dotted key: value}` dict as design values, unchecked: a sweep checks every
-/// point itself, so a fixed value out of range makes the points invalid, not an error.
-fn base_values(design: &Bound<'_, PyDict>) -> PyResult<DesignValues> {
+/// A sweep's fixed values: the symmetric model's, or a design with `[[springs.stack]]`
+/// or `[base]` tables (or a sweep of their keys), which the general model evaluates
+/// point by point (`vbf_core::sweep_full`).
+enum SweepBase {
+    Symmetric(DesignValues),
+    Full(Vec<(String, Value)>),
+}
+
+/// A flat `{dotted key: value}` dict as a sweep's fixed values, unchecked: a sweep checks
+/// every point itself, so a fixed value out of range makes the points invalid, not an
+/// error. Tolerances do not change the nominal design and are set aside.
+fn sweep_base(design: &Bound<'_, PyDict>, keys: &[String]) -> PyResult<SweepBase> {
     // The keys borrowed, not copied: every call of a sweep reads the whole design.
     let items: Vec<(Bound<'_, PyString>, Bound<'_, PyAny>)> =
         design.iter().map(|(k, v)| Ok((k.cast_into::<PyString>()?, v))).collect::<PyResult<_>>()?;
@@ -21,17 +31,20 @@ fn base_values(design: &Bound<'_, PyDict>) -> PyResult<DesignValues> {
         let value = if v.is_instance_of::<PyString>() { Value::Text(v.extract()?) } else { Value::Number(number(key, v)?) };
         pairs.push((key, value));
     }
-    // The sweep kernels evaluate the paper's symmetric, fixed-base model; a design with
-    // unequal stacks or a base would be silently simplified, so say so instead. Tolerances
-    // do not change the nominal design and are set aside.
-    if let Some((k, _)) = pairs.iter().find(|(k, _)| k.starts_with("springs.stack[") || k.starts_with("base.")) {
-        return Err(PyValueError::new_err(format!(
-            "{k}: sweeps evaluate the symmetric, fixed-base model; remove the [[springs.stack]] and [base] tables \
-             (use vbf.analyze or vbf tolerance for those designs)"
-        )));
+    let swept: Vec<&str> = keys.iter().map(String::as_str).collect();
+    if sweep_full::needs_full_model(pairs.iter().map(|p| p.0), &swept) {
+        return Ok(SweepBase::Full(pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect()));
     }
     pairs.retain(|(k, _)| !k.starts_with("tolerances."));
-    DesignValues::from_pairs(pairs).map_err(value_error)
+    DesignValues::from_pairs(pairs).map(SweepBase::Symmetric).map_err(value_error)
+}
+
+/// Each key with its array's values (contiguous), in order, for the general model.
+fn named<'a>(keys: &'a [String], arrays: &'a [PyReadonlyArray1<'_, f64>], what: &str) -> PyResult<Vec<(&'a str, &'a [f64])>> {
+    if keys.len() != arrays.len() {
+        return Err(PyValueError::new_err(format!("{} keys but {} {what}", keys.len(), arrays.len())));
+    }
+    keys.iter().zip(arrays.iter()).map(|(k, a)| Ok((k.as_str(), contiguous(k, a)?))).collect()
 }
 
 fn key_indices(keys: &[String]) -> PyResult<Vec<usize>> {
@@ -81,7 +94,8 @@ pub fn sweep_passive_keys() -> Vec<&'static str> {
 /// `keys[i]` (file units, contiguous float64 of length n), the other keys are those of
 /// `design`; `out[i]` (contiguous float64, one per name in `outputs`) and `valid`
 /// (bool), each of length n. Arrays that overlap are refused (TypeError "already
-/// borrowed", turned into a ValueError by `vbf.sweep`).
+/// borrowed", turned into a ValueError by `vbf.sweep`). A design with `[[springs.stack]]`
+/// or `[base]` tables, or a key of theirs, goes to the general model ([`SweepBase`]).
 #[pyfunction]
 pub fn sweep_points_into<'py>(
     py: Python<'py>,
@@ -92,10 +106,17 @@ pub fn sweep_points_into<'py>(
     mut out: Vec<PyReadwriteArray1<'py, f64>>,
     mut valid: PyReadwriteArray1<'py, bool>,
 ) -> PyResult<()> {
-    let base = base_values(design)?;
-    let cols = keyed(&keys, &columns, "columns")?;
     let slots = given(&outputs, &mut out, &mut valid)?;
-    py.detach(|| sweep::evaluate_points(&base, &cols, slots)).map_err(value_error)
+    match sweep_base(design, &keys)? {
+        SweepBase::Symmetric(base) => {
+            let cols = keyed(&keys, &columns, "columns")?;
+            py.detach(|| sweep::evaluate_points(&base, &cols, slots)).map_err(value_error)
+        }
+        SweepBase::Full(base) => {
+            let cols = named(&keys, &columns, "columns")?;
+            py.detach(|| sweep_full::evaluate_full_points(&base, &cols, slots)).map_err(value_error)
+        }
+    }
 }
 
 /// [`sweep_points_into`] for the common call, checked and converted in one pass: every
@@ -158,14 +179,15 @@ pub fn sweep_points_common<'py>(
         }
     }
     slots.valid = Some(valid);
-    let base = base_values(design)?;
+    // A design with tables takes the general path (its checks and the general model).
+    let SweepBase::Symmetric(base) = sweep_base(design, &[])? else { return Ok(false) };
     py.detach(|| sweep::evaluate_points(&base, &cols, slots)).map_err(value_error)?;
     Ok(true)
 }
 
 /// The outputs over the outer product of `axes` (C order), flat, into given arrays:
 /// `out[i]` (contiguous float64, one per name in `outputs`) and `valid` (bool), each of
-/// the grid's size.
+/// the grid's size. Designs and keys of the tables as in [`sweep_points_into`].
 #[pyfunction]
 pub fn sweep_grid_into<'py>(
     py: Python<'py>,
@@ -176,10 +198,17 @@ pub fn sweep_grid_into<'py>(
     mut out: Vec<PyReadwriteArray1<'py, f64>>,
     mut valid: PyReadwriteArray1<'py, bool>,
 ) -> PyResult<()> {
-    let base = base_values(design)?;
-    let ax = keyed(&keys, &axes, "axes")?;
     let slots = given(&outputs, &mut out, &mut valid)?;
-    py.detach(|| sweep::evaluate_grid(&base, &ax, slots)).map_err(value_error)
+    match sweep_base(design, &keys)? {
+        SweepBase::Symmetric(base) => {
+            let ax = keyed(&keys, &axes, "axes")?;
+            py.detach(|| sweep::evaluate_grid(&base, &ax, slots)).map_err(value_error)
+        }
+        SweepBase::Full(base) => {
+            let ax = named(&keys, &axes, "axes")?;
+            py.detach(|| sweep_full::evaluate_full_grid(&base, &ax, slots)).map_err(value_error)
+        }
+    }
 }
 
 /// The kernel's output slots from given arrays, one per name in `outputs`.

@@ -1,0 +1,250 @@
+//! Sweeps of the designs the sweep kernels' model leaves out: unequal stacks
+//! (`[[springs.stack]]`) and a base on feet (`[base]`), and sweeps of those tables'
+//! keys. Each point is a [`FullDesign`] read from its keys and evaluated through the
+//! general model ([`working_state`]: the modes of the 6- or 12-DOF system and the full
+//! complex solve at the drive), in parallel over points. The outputs are those of
+//! [`crate::sweep`], with the general model's meaning:
+//! - `xi`, `gamma`, `u`: K₃₃, K₃₆, K₆₆ of the springs about the bowl's frame;
+//! - `axial_low_hz`, `axial_high_hz`: the lowest and highest working mode (the axial
+//!   modes; on feet the springs' half of them, not the bounce of bowl and base on the
+//!   feet: [`crate::analysis::working_modes_hz`]);
+//! - the motion, the ellipse and the throw number: the bowl's (absolute) motion and the
+//!   track at azimuth 0, as `vbf analyze` reports them.
+//!
+//! About 10⁴–10⁵ points a second a core (a model, its eigenproblem and a complex solve
+//! per point) against 10⁷ for the symmetric model's closed forms: a designer sweeps the
+//! few keys of these tables, not millions of designs.
+
+use crate::analysis::working_state;
+use crate::design::{key_index, Value};
+use crate::error::{Result, VbfError};
+use crate::layout::{is_table_number_key, FullDesign};
+use crate::sweep::{is_passive, is_sweepable, Outputs, N_OUTPUTS};
+use rayon::prelude::*;
+
+/// Points per rayon task: ~1–3 ms of work each.
+const JOB: usize = 64;
+
+/// Whether a sweep of `keys` over the design `pairs` needs the general model: the
+/// design has a `[[springs.stack]]` or `[base]` table, or a key belongs to one.
+pub fn needs_full_model<'a>(pairs: impl IntoIterator<Item = &'a str>, keys: &[&str]) -> bool {
+    let table = |k: &str| k.starts_with("springs.stack[") || k.starts_with("base.");
+    pairs.into_iter().any(table) || keys.iter().any(|k| table(k))
+}
+
+/// A sweep's keys that the general model accepts: the numeric keys of the design file
+/// that a sweep of the symmetric model accepts, and the numeric keys of the
+/// `[[springs.stack]]` and `[base]` tables.
+fn check_key(name: &str) -> Result<()> {
+    let ok = match key_index(name) {
+        Ok(k) => is_sweepable(k) || is_passive(k),
+        Err(_) => is_table_number_key(name),
+    };
+    if ok {
+        Ok(())
+    } else {
+        let mut valid = crate::sweep::sweepable_keys().iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        valid.extend(["springs.stack[i].<stack or leaf key>".to_string(), "base.<key>".to_string()]);
+        Err(VbfError::UnknownKey { key: name.to_string(), valid })
+    }
+}
+
+/// The design's pairs with a slot for each swept key: the pairs of one point are these
+/// with the point's values in the slots.
+struct Template<'a> {
+    pairs: Vec<(&'a str, Value)>,
+    slots: Vec<usize>,
+}
+
+impl<'a> Template<'a> {
+    fn new(base: &'a [(String, Value)], keys: &[&'a str]) -> Result<Template<'a>> {
+        // The nominal design: a sweep's tolerances would change nothing it reports.
+        let mut pairs: Vec<(&str, Value)> = base.iter().filter(|(k, _)| !k.starts_with("tolerances.")).map(|(k, v)| (k.as_str(), v.clone())).collect();
+        let mut slots = Vec::with_capacity(keys.len());
+        for (i, &key) in keys.iter().enumerate() {
+            check_key(key)?;
+            if keys[..i].contains(&key) {
+                return Err(VbfError::shape(key, "is swept twice"));
+            }
+            let slot = match pairs.iter().position(|(k, _)| *k == key) {
+                Some(s) => s,
+                None => {
+                    // A stack's key the design does not override: the point overrides it.
+                    pairs.push((key, Value::Number(f64::NAN)));
+                    pairs.len() - 1
+                }
+            };
+            slots.push(slot);
+        }
+        Ok(Template { pairs, slots })
+    }
+
+    /// The outputs of the design whose swept keys have `values`; None where the design
+    /// is not physical or an output is not finite (the design's own checks decide).
+    fn point(&self, values: impl Iterator<Item = f64>) -> Option<[f64; N_OUTPUTS]> {
+        let mut pairs = self.pairs.clone();
+        for (&slot, v) in self.slots.iter().zip(values) {
+            pairs[slot].1 = Value::Number(v);
+        }
+        let full = FullDesign::from_pairs(pairs).ok()?;
+        let s = working_state(&full).ok()?;
+        let (low, high) = (*s.working_hz.first()?, *s.working_hz.last()?);
+        let (r, e) = (&s.response, &s.track);
+        Some([
+            s.xi, s.gamma, s.u, low, high, r.theta_amplitude, r.theta_phase, r.z_amplitude, r.z_phase,
+            r.phase_difference, e.semi_major, e.semi_minor, e.tilt.to_degrees(), s.throw_number,
+        ])
+    }
+}
+
+/// Writes point `i` of a job's outputs (NaN and `valid` false for None).
+fn write(out: &mut Outputs<'_>, i: usize, values: Option<[f64; N_OUTPUTS]>) {
+    for (o, slot) in out.values.iter_mut().enumerate() {
+        if let Some(s) = slot {
+            s[i] = values.map_or(f64::NAN, |v| v[o]);
+        }
+    }
+    if let Some(v) = &mut out.valid {
+        v[i] = values.is_some();
+    }
+}
+
+/// [`crate::sweep::evaluate_points`] through the general model: the outputs of every
+/// point of `columns` (key, values in file units, all of length n), the other keys as
+/// in `base` (a design file's pairs, tables included). `out` slices must have length n.
+pub fn evaluate_full_points(base: &[(String, Value)], columns: &[(&str, &[f64])], out: Outputs<'_>) -> Result<()> {
+    let keys: Vec<&str> = columns.iter().map(|c| c.0).collect();
+    let template = Template::new(base, &keys)?;
+    let Some(n) = out.len()? else { return Ok(()) };
+    for &(k, c) in columns {
+        if c.len() != n {
+            return Err(VbfError::shape(k, format!("has {} points, the outputs {n}", c.len())));
+        }
+    }
+    out.split(n, JOB).into_par_iter().enumerate().for_each(|(j, mut job)| {
+        for i in 0..JOB.min(n - j * JOB) {
+            let p = j * JOB + i;
+            write(&mut job, i, template.point(columns.iter().map(|c| c.1[p])));
+        }
+    });
+    Ok(())
+}
+
+/// [`crate::sweep::evaluate_grid`] through the general model: the outputs over the
+/// outer product of `axes` (key, 1-D values in file units), in C order (the last axis
+/// fastest). `out` slices must have the product of the axes' lengths.
+pub fn evaluate_full_grid(base: &[(String, Value)], axes: &[(&str, &[f64])], out: Outputs<'_>) -> Result<()> {
+    let keys: Vec<&str> = axes.iter().map(|a| a.0).collect();
+    let template = Template::new(base, &keys)?;
+    let Some(n) = out.len()? else { return Ok(()) };
+    let points = axes.iter().try_fold(1usize, |p, a| p.checked_mul(a.1.len()));
+    if points != Some(n) {
+        let shape: Vec<usize> = axes.iter().map(|a| a.1.len()).collect();
+        return Err(VbfError::shape("outputs", format!("have {n} points, the grid {shape:?}")));
+    }
+    out.split(n, JOB).into_par_iter().enumerate().for_each(|(j, mut job)| {
+        let mut values = vec![0.0; axes.len()];
+        for i in 0..JOB.min(n - j * JOB) {
+            // The point's values, its index divided out, last axis fastest.
+            let mut rest = j * JOB + i;
+            for (v, a) in values.iter_mut().zip(axes).rev() {
+                *v = a.1[rest % a.1.len()];
+                rest /= a.1.len();
+            }
+            write(&mut job, i, template.point(values.iter().copied()));
+        }
+    });
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::{analyze_full, AroundOptions};
+    use crate::design::DEFAULT_VALUES;
+    use crate::sweep::tests::all_outputs as outputs;
+
+    fn on_feet() -> Vec<(String, Value)> {
+        let mut pairs: Vec<(String, Value)> = DEFAULT_VALUES.to_pairs().into_iter().map(|(k, v)| (k.to_string(), v)).collect();
+        pairs.extend(
+            [
+                ("base.mass", 30.0), ("base.radius_of_gyration", 0.2), ("base.radius_of_gyration_tilt", 0.2), ("base.com_height", -0.08),
+                ("base.feet.count", 4.0), ("base.feet.radius", 0.2), ("base.feet.height", -0.15), ("base.feet.stiffness_along", 2e5),
+                ("base.feet.stiffness_across", 1e5), ("base.feet.loss_factor", 0.1),
+            ]
+            .map(|(k, v)| (k.to_string(), Value::Number(v))),
+        );
+        pairs
+    }
+
+    /// Every point equals the analysis of its design, bit for bit; a non-physical point
+    /// (a negative thickness, a stack's leaf thicker than it is wide) is invalid.
+    #[test]
+    fn points_are_the_analysis_s() {
+        let base = on_feet();
+        let stiffness = [1e5, 2e5, 4e5, 8e5];
+        let thickness = [0.004, -0.001, 0.0042, 0.5];
+        let n = stiffness.len();
+        let mut values = vec![vec![0.0; n]; N_OUTPUTS];
+        let mut valid = vec![false; n];
+        let columns = [("base.feet.stiffness_along", &stiffness[..]), ("springs.stack[1].leaf.thickness", &thickness[..])];
+        evaluate_full_points(&base, &columns, outputs(&mut values, &mut valid)).unwrap();
+        assert_eq!(valid, [true, false, true, false]);
+        for p in [0, 2] {
+            let mut pairs = base.clone();
+            pairs.retain(|(k, _)| k != "base.feet.stiffness_along");
+            pairs.push(("base.feet.stiffness_along".into(), Value::Number(stiffness[p])));
+            pairs.push(("springs.stack[1].leaf.thickness".into(), Value::Number(thickness[p])));
+            let full = FullDesign::from_pairs(pairs.iter().map(|(k, v)| (k.as_str(), v.clone()))).unwrap();
+            let a = analyze_full(&full, AroundOptions::default()).unwrap();
+            let s = working_state(&full).unwrap();
+            assert_eq!(values[0][p], a.xi);
+            assert_eq!((values[3][p], values[4][p]), (s.working_hz[0], *s.working_hz.last().unwrap()));
+            assert!(s.working_hz.contains(&a.resonance.nearest_mode_hz));
+            assert_eq!([values[5][p], values[6][p], values[9][p]], [a.response.theta_amplitude, a.response.theta_phase, a.response.phase_difference]);
+            assert_eq!([values[10][p], values[11][p], values[13][p]], [a.track.semi_major, a.track.semi_minor, a.hop.throw_number]);
+            assert_eq!(values[12][p], a.track.tilt.to_degrees());
+        }
+        for p in [1, 3] {
+            assert!(values.iter().all(|v| v[p].is_nan()));
+        }
+    }
+
+    /// A grid is its points: the outer product in C order.
+    #[test]
+    fn grid_equals_points() {
+        let base = on_feet();
+        let (mass, hz) = ([20.0, 30.0, 45.0], [50.0, 60.0]);
+        let mut grid = vec![vec![0.0; 6]; N_OUTPUTS];
+        let mut grid_valid = vec![false; 6];
+        evaluate_full_grid(&base, &[("base.mass", &mass[..]), ("drive.frequency_hz", &hz[..])], outputs(&mut grid, &mut grid_valid)).unwrap();
+        let m: Vec<f64> = mass.iter().flat_map(|&m| [m, m]).collect();
+        let f: Vec<f64> = (0..3).flat_map(|_| hz).collect();
+        let mut points = vec![vec![0.0; 6]; N_OUTPUTS];
+        let mut points_valid = vec![false; 6];
+        evaluate_full_points(&base, &[("base.mass", &m[..]), ("drive.frequency_hz", &f[..])], outputs(&mut points, &mut points_valid)).unwrap();
+        assert_eq!(grid, points);
+        assert!(grid_valid.iter().all(|&v| v));
+    }
+
+    #[test]
+    fn refuses_keys_it_cannot_sweep() {
+        let base = on_feet();
+        let column = [1.0];
+        for (key, says) in [
+            ("springs.leaf.torsion", "springs.leaf.torsion"),
+            ("base.feet.colour", "base.feet.colour"),
+            ("springs.stack[0].leaf.torsion", "springs.stack[0].leaf.torsion"),
+            ("tolerances.radius.normal", "tolerances.radius.normal"),
+        ] {
+            let mut v = vec![vec![0.0; 1]; N_OUTPUTS];
+            let mut ok = vec![false; 1];
+            let e = evaluate_full_points(&base, &[(key, &column[..])], outputs(&mut v, &mut ok)).unwrap_err().to_string();
+            assert!(e.contains(says), "{e}");
+        }
+        let mut v = vec![vec![0.0; 1]; N_OUTPUTS];
+        let mut ok = vec![false; 1];
+        let e = evaluate_full_points(&base, &[("base.mass", &column[..]), ("base.mass", &column[..])], outputs(&mut v, &mut ok)).unwrap_err().to_string();
+        assert!(e.contains("swept twice"), "{e}");
+    }
+}
