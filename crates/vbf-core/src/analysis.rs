@@ -260,42 +260,64 @@ pub struct WorkingState {
 }
 
 pub fn working_state(full: &FullDesign) -> Result<WorkingState> {
-    let design = &full.design;
-    let (model, axial_hz, working_hz) = if full.is_symmetric() && full.base.is_none() {
-        let (model, axial_hz) = symmetric_model(design)?;
-        (model, axial_hz.clone(), axial_hz)
-    } else {
-        let (model, _, axial_hz, working_hz) = full_model(full)?;
-        (model, axial_hz, working_hz)
-    };
-    let x = model.steady_state_all(design.drive_omega)?;
-    let response = Response::of(&model, &bowl_twist(&x), design.drive_omega);
-    let track = response.ellipse();
-    let throw_number = hop(response.track_y, response.track_z, design.track_angle, design.drive_omega).throw_number;
-    let drive_hz = design.drive_frequency_hz();
-    let nearest_mode_hz = crate::numeric::nearest(working_hz.iter().copied(), drive_hz);
-    let k = &model.stiffness;
-    let state = WorkingState {
-        xi: k[(2, 2)],
-        gamma: k[(2, 5)],
-        u: k[(5, 5)],
-        axial_hz,
-        working_hz,
-        nearest_mode_hz,
-        margin: nearest_mode_hz / drive_hz - 1.0,
-        response,
-        track,
-        throw_number,
-    };
-    // What the analysis checks ([`Analysis::check_finite`]) but the resonance and the matrices.
-    let scalars = [
-        state.xi, state.gamma, state.u, state.margin, response.theta_amplitude, response.z_amplitude,
-        track.semi_major, track.semi_minor, track.tilt, throw_number,
-    ];
-    if !scalars.iter().chain(&state.axial_hz).all(|v| v.is_finite()) {
-        return Err(VbfError::overflow());
+    ModalState::of(full)?.at(&full.design, full.design.drive_omega)
+}
+
+/// What does not depend on the drive: the model and its axial and working modes (Hz).
+/// Built once, it gives the [`WorkingState`] at any drive frequency (a sweep's
+/// frequency axis: a complex solve per point instead of a model and its eigenproblem).
+#[derive(Debug, Clone)]
+pub struct ModalState {
+    pub model: Model,
+    pub axial_hz: Vec<f64>,
+    pub working_hz: Vec<f64>,
+}
+
+impl ModalState {
+    pub fn of(full: &FullDesign) -> Result<ModalState> {
+        let (model, axial_hz, working_hz) = if full.is_symmetric() && full.base.is_none() {
+            let (model, axial_hz) = symmetric_model(&full.design)?;
+            (model, axial_hz.clone(), axial_hz)
+        } else {
+            let (model, _, axial_hz, working_hz) = full_model(full)?;
+            (model, axial_hz, working_hz)
+        };
+        Ok(ModalState { model, axial_hz, working_hz })
     }
-    Ok(state)
+
+    /// The working state of `design` (whose model this is) driven at `omega` (rad/s)
+    /// instead of its own drive frequency.
+    pub fn at(&self, design: &Design, omega: f64) -> Result<WorkingState> {
+        let model = &self.model;
+        let x = model.steady_state_all(omega)?;
+        let response = Response::of(model, &bowl_twist(&x), omega);
+        let track = response.ellipse();
+        let throw_number = hop(response.track_y, response.track_z, design.track_angle, omega).throw_number;
+        let drive_hz = omega / (2.0 * PI); // as Design::drive_frequency_hz
+        let nearest_mode_hz = crate::numeric::nearest(self.working_hz.iter().copied(), drive_hz);
+        let k = &model.stiffness;
+        let state = WorkingState {
+            xi: k[(2, 2)],
+            gamma: k[(2, 5)],
+            u: k[(5, 5)],
+            axial_hz: self.axial_hz.clone(),
+            working_hz: self.working_hz.clone(),
+            nearest_mode_hz,
+            margin: nearest_mode_hz / drive_hz - 1.0,
+            response,
+            track,
+            throw_number,
+        };
+        // What the analysis checks ([`Analysis::check_finite`]) but the resonance and the matrices.
+        let scalars = [
+            state.xi, state.gamma, state.u, state.margin, response.theta_amplitude, response.z_amplitude,
+            track.semi_major, track.semi_minor, track.tilt, throw_number,
+        ];
+        if !scalars.iter().chain(&state.axial_hz).all(|v| v.is_finite()) {
+            return Err(VbfError::overflow());
+        }
+        Ok(state)
+    }
 }
 
 /// The analysis of `model`, whose `modes` its caller has solved (for the axial modes).

@@ -15,12 +15,13 @@
 //! per point) against 10⁷ for the symmetric model's closed forms: a designer sweeps the
 //! few keys of these tables, not millions of designs.
 
-use crate::analysis::working_state;
+use crate::analysis::{working_state, ModalState, WorkingState};
 use crate::design::{key_index, Value};
 use crate::error::{Result, VbfError};
 use crate::layout::{is_table_number_key, FullDesign};
 use crate::sweep::{is_passive, is_sweepable, Outputs, N_OUTPUTS};
 use rayon::prelude::*;
+use std::f64::consts::PI;
 
 /// Points per rayon task: ~1–3 ms of work each.
 const JOB: usize = 64;
@@ -79,22 +80,31 @@ impl<'a> Template<'a> {
         Ok(Template { pairs, slots })
     }
 
-    /// The outputs of the design whose swept keys have `values`; None where the design
-    /// is not physical or an output is not finite (the design's own checks decide).
-    fn point(&self, values: impl Iterator<Item = f64>) -> Option<[f64; N_OUTPUTS]> {
+    /// The design whose swept keys have `values`; None where it is not physical (the
+    /// design's own checks decide).
+    fn design(&self, values: impl Iterator<Item = f64>) -> Option<FullDesign> {
         let mut pairs = self.pairs.clone();
         for (&slot, v) in self.slots.iter().zip(values) {
             pairs[slot].1 = Value::Number(v);
         }
-        let full = FullDesign::from_pairs(pairs).ok()?;
-        let s = working_state(&full).ok()?;
-        let (low, high) = (*s.working_hz.first()?, *s.working_hz.last()?);
-        let (r, e) = (&s.response, &s.track);
-        Some([
-            s.xi, s.gamma, s.u, low, high, r.theta_amplitude, r.theta_phase, r.z_amplitude, r.z_phase,
-            r.phase_difference, e.semi_major, e.semi_minor, e.tilt.to_degrees(), s.throw_number,
-        ])
+        FullDesign::from_pairs(pairs).ok()
     }
+
+    /// The outputs of the design whose swept keys have `values`; None where the design
+    /// is not physical or an output is not finite.
+    fn point(&self, values: impl Iterator<Item = f64>) -> Option<[f64; N_OUTPUTS]> {
+        outputs(&working_state(&self.design(values)?).ok()?)
+    }
+}
+
+/// A working state's outputs, in [`crate::sweep::OUTPUTS`] order.
+fn outputs(s: &WorkingState) -> Option<[f64; N_OUTPUTS]> {
+    let (low, high) = (*s.working_hz.first()?, *s.working_hz.last()?);
+    let (r, e) = (&s.response, &s.track);
+    Some([
+        s.xi, s.gamma, s.u, low, high, r.theta_amplitude, r.theta_phase, r.z_amplitude, r.z_phase,
+        r.phase_difference, e.semi_major, e.semi_minor, e.tilt.to_degrees(), s.throw_number,
+    ])
 }
 
 /// Writes point `i` of a job's outputs (NaN and `valid` false for None).
@@ -142,16 +152,38 @@ pub fn evaluate_full_grid(base: &[(String, Value)], axes: &[(&str, &[f64])], out
         let shape: Vec<usize> = axes.iter().map(|a| a.1.len()).collect();
         return Err(VbfError::shape("outputs", format!("have {n} points, the grid {shape:?}")));
     }
+    // Along a last axis of drive frequencies the model and its modes stay the same: they
+    // are built once per run of it (at 1 Hz: the model does not depend on the drive's
+    // frequency), and each point is a complex solve at its frequency, checked as the
+    // design checks it (finite and > 0). 2 µs a point instead of 27 on feet.
+    let frequency_last = axes.last().is_some_and(|a| a.0 == "drive.frequency_hz");
+    let run = if frequency_last { axes[axes.len() - 1].1.len() } else { 1 };
     out.split(n, JOB).into_par_iter().enumerate().for_each(|(j, mut job)| {
         let mut values = vec![0.0; axes.len()];
+        let mut modal: Option<(usize, Option<(FullDesign, ModalState)>)> = None;
         for i in 0..JOB.min(n - j * JOB) {
             // The point's values, its index divided out, last axis fastest.
-            let mut rest = j * JOB + i;
+            let p = j * JOB + i;
+            let mut rest = p;
             for (v, a) in values.iter_mut().zip(axes).rev() {
                 *v = a.1[rest % a.1.len()];
                 rest /= a.1.len();
             }
-            write(&mut job, i, template.point(values.iter().copied()));
+            if !frequency_last {
+                write(&mut job, i, template.point(values.iter().copied()));
+                continue;
+            }
+            let f = values[values.len() - 1];
+            if modal.as_ref().map(|m| m.0) != Some(p / run) {
+                let row = values[..values.len() - 1].iter().copied().chain([1.0]);
+                let state = template.design(row).and_then(|full| ModalState::of(&full).ok().map(|m| (full, m)));
+                modal = Some((p / run, state));
+            }
+            let state = match modal.as_ref().and_then(|m| m.1.as_ref()) {
+                Some((full, m)) if f.is_finite() && f > 0.0 => m.at(&full.design, 2.0 * PI * f).ok().as_ref().and_then(outputs),
+                _ => None,
+            };
+            write(&mut job, i, state);
         }
     });
     Ok(())
@@ -214,17 +246,30 @@ mod tests {
     #[test]
     fn grid_equals_points() {
         let base = on_feet();
-        let (mass, hz) = ([20.0, 30.0, 45.0], [50.0, 60.0]);
-        let mut grid = vec![vec![0.0; 6]; N_OUTPUTS];
-        let mut grid_valid = vec![false; 6];
+        // Along the frequency axis the grid reuses a run's modes; a point's own frequency
+        // decides its validity (the negative, the NaN), and a run's other keys (the
+        // negative mass) the whole run's.
+        let (mass, hz) = ([20.0, -30.0, 45.0], [50.0, -1.0, 60.0, f64::NAN, 1e4]);
+        let n = mass.len() * hz.len();
+        let mut grid = vec![vec![0.0; n]; N_OUTPUTS];
+        let mut grid_valid = vec![false; n];
         evaluate_full_grid(&base, &[("base.mass", &mass[..]), ("drive.frequency_hz", &hz[..])], outputs(&mut grid, &mut grid_valid)).unwrap();
-        let m: Vec<f64> = mass.iter().flat_map(|&m| [m, m]).collect();
+        let m: Vec<f64> = mass.iter().flat_map(|&m| [m; 5]).collect();
         let f: Vec<f64> = (0..3).flat_map(|_| hz).collect();
-        let mut points = vec![vec![0.0; 6]; N_OUTPUTS];
-        let mut points_valid = vec![false; 6];
+        let mut points = vec![vec![0.0; n]; N_OUTPUTS];
+        let mut points_valid = vec![false; n];
         evaluate_full_points(&base, &[("base.mass", &m[..]), ("drive.frequency_hz", &f[..])], outputs(&mut points, &mut points_valid)).unwrap();
-        assert_eq!(grid, points);
-        assert!(grid_valid.iter().all(|&v| v));
+        let bits = |v: &[Vec<f64>]| v.iter().map(|o| o.iter().map(|x| x.to_bits()).collect::<Vec<_>>()).collect::<Vec<_>>();
+        assert_eq!(bits(&grid), bits(&points));
+        assert_eq!(grid_valid, points_valid);
+        let valid: Vec<bool> = (0..n).map(|p| p / 5 != 1 && [0, 2, 4].contains(&(p % 5))).collect();
+        assert_eq!(grid_valid, valid);
+        // Frequencies first: every point its own model, the same numbers.
+        let mut swapped = vec![vec![0.0; n]; N_OUTPUTS];
+        let mut swapped_valid = vec![false; n];
+        evaluate_full_grid(&base, &[("drive.frequency_hz", &hz[..]), ("base.mass", &mass[..])], outputs(&mut swapped, &mut swapped_valid)).unwrap();
+        let transposed = |v: &[Vec<f64>]| v.iter().map(|o| (0..n).map(|p| o[(p % 3) * 5 + p / 3].to_bits()).collect::<Vec<_>>()).collect::<Vec<_>>();
+        assert_eq!(bits(&swapped), transposed(&grid));
     }
 
     #[test]
