@@ -1,0 +1,105 @@
+"""Sweeps through the general model (designs with ``[[springs.stack]]`` or ``[base]``
+tables): vbf against what a user would do without them.
+
+On the same designs in one process:
+
+(a) ``vbf.analyze`` in a Python loop, one design at a time (what a user of these tables
+    had before sweeps took them: the analysis also searches the resonance peak);
+(b) ``vbf.reference.sweep_point`` in a Python loop: the independent numpy reference
+    (the 12×12 matrices, ``scipy.linalg.eigh``, a complex solve per design);
+(c) ``vbf.sweep`` per point, and ``vbf.grid`` with the drive frequency as the last
+    axis (the model and its modes once per run of it) and as the first.
+
+It checks that they agree and prints points/s and the ratios. Usage::
+
+    .venv/bin/python benches/bench_sweep_full.py            # ≈ 1 min
+    .venv/bin/python benches/bench_sweep_full.py --quick
+
+Design: examples/designs/on-feet.toml (12 DOF); grid: 20 feet stiffnesses × 3 base
+masses × 101 drive frequencies (6060 points); the loops take the first points of it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+import vbf
+import vbf.reference as ref
+from vbf.sweep import OUTPUTS
+
+DESIGN = Path(__file__).resolve().parents[1] / "examples" / "designs" / "on-feet.toml"
+
+
+def best_time(f, repeat=3):
+    f()
+    best = math.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        result = f()
+        best = min(best, time.perf_counter() - t)
+    return best, result
+
+
+def scale(name: str, want: dict[str, float]) -> float:
+    return {"theta_phase": math.pi, "z_phase": math.pi, "phase_difference": math.pi, "tilt_deg": 90.0,
+            "semi_minor": want["semi_major"], "gamma": math.sqrt(abs(want["xi"] * want["u"]))}.get(name, 0.0)
+
+
+def worst(got: dict[str, np.ndarray], wants: list[dict[str, float]]) -> float:
+    """Largest discrepancy of the first ``len(wants)`` points, relative to each output's scale."""
+    return max(abs(float(got[k][i]) - w[k]) / max(abs(w[k]), scale(k, w)) for i, w in enumerate(wants) for k in OUTPUTS)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer points in the loops")
+    args = parser.parse_args()
+    design = vbf.Design.from_toml(DESIGN)
+    axes = {"base.feet.stiffness_along": np.geomspace(5e4, 1e6, 20), "base.mass": np.array([20.0, 30.0, 45.0]),
+            "drive.frequency_hz": np.linspace(90.0, 110.0, 101)}
+    mesh = [m.ravel() for m in np.meshgrid(*axes.values(), indexing="ij")]
+    points = dict(zip(axes, mesh))
+    n = mesh[0].size
+    loop = 20 if args.quick else 200
+
+    def designs(k: int):
+        return [design.replace(**{key: float(v[i]) for key, v in points.items()}) for i in range(k)]
+
+    rows = []
+    t, analyses = best_time(lambda: [vbf.analyze(d) for d in designs(loop)], repeat=1)
+    rows.append(("vbf.analyze, a Python loop", loop, loop / t))
+    t, reference = best_time(lambda: [ref.sweep_point(d.to_dict()) for d in designs(loop)], repeat=1)
+    rows.append(("vbf.reference.sweep_point, a Python loop", loop, loop / t))
+    t, per_point = best_time(lambda: vbf.sweep(design, points))
+    rows.append(("vbf.sweep, per point", n, n / t))
+    t, last = best_time(lambda: vbf.grid(design, axes))
+    rows.append(("vbf.grid, frequency last", n, n / t))
+    first_axes = dict(reversed(list(axes.items())))
+    t, first = best_time(lambda: vbf.grid(design, first_axes))
+    rows.append(("vbf.grid, frequency first", n, n / t))
+
+    assert per_point["valid"].all()
+    err = worst(per_point, reference)
+    for name in OUTPUTS:
+        grid_last = last[name].values.ravel()
+        assert np.array_equal(grid_last, per_point[name]), name
+        assert np.array_equal(first[name].transpose(*axes).values.ravel(), grid_last), name
+    analysis = [{"xi": a.stiffness["xi"], "u": a.stiffness["u"], **a.response, **a.track, **a.hop} for a in analyses]
+    same = all(float(per_point[k][i]) == a[k] for i, a in enumerate(analysis)
+               for k in ("xi", "u", "theta_amplitude", "theta_phase", "semi_major", "semi_minor", "tilt_deg", "throw_number"))
+    print(f"{DESIGN.name}: {n} points; vbf against the reference: worst {err:.1e} "
+          f"(relative to each output's scale); equal to vbf.analyze bit for bit: {same}; the grids equal vbf.sweep bit for bit")
+    base = rows[0][2]
+    print("| run | points | points/s | × the analyze loop |")
+    print("|---|---:|---:|---:|")
+    for what, k, rate in rows:
+        print(f"| {what} | {k} | {rate:.3g} | {rate / base:.3g} |")
+
+
+if __name__ == "__main__":
+    main()
