@@ -53,6 +53,22 @@ def test_points_equal_the_reference(stiffness, base_mass, thickness, azimuth, fr
         close(r, ref.sweep_point(design.to_dict()), i)
 
 
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    radius=st.floats(0.12, 0.22),
+    incline=st.floats(5.0, 35.0),
+    height=st.floats(-0.02, 0.02),
+    count=st.integers(2, 6),
+    frequency=st.floats(40.0, 160.0),
+)
+def test_unequal_stacks_on_a_fixed_base_equal_the_reference(radius, incline, height, count, frequency):
+    keys = {"springs.stack[0].radius": radius, "springs.stack[1].incline_deg": incline, "springs.stack[1].height": height,
+            "springs.stack[2].leaf.count": count, "drive.frequency_hz": frequency}
+    r = vbf.sweep(UNEQUAL, {k: [v] for k, v in keys.items()})
+    assert r["valid"].all()
+    close(r, ref.sweep_point(UNEQUAL.replace(**keys).to_dict()), 0)
+
+
 def test_points_equal_the_analysis():
     """The values vbf analyze reports for each design; the working modes those it tunes against."""
     masses = np.array([20.0, 30.0, 60.0])

@@ -11,9 +11,10 @@
 //! - the motion, the ellipse and the throw number: the bowl's (absolute) motion and the
 //!   track at azimuth 0, as `vbf analyze` reports them.
 //!
-//! About 10⁴–10⁵ points a second a core (a model, its eigenproblem and a complex solve
-//! per point) against 10⁷ for the symmetric model's closed forms: a designer sweeps the
-//! few keys of these tables, not millions of designs.
+//! 3·10⁴ (on feet) to 5·10⁴ (a fixed base) points a second a core: a design read, a
+//! model, its eigenproblem and a complex solve per point (27 µs on feet: 4, 6, 12 and
+//! 2), against 10⁷ for the symmetric model's closed forms; along a grid's last axis of
+//! drive frequencies the solve alone (benches/README.md).
 
 use crate::analysis::{working_state, ModalState, WorkingState};
 use crate::design::{key_index, Value};
@@ -70,7 +71,9 @@ impl<'a> Template<'a> {
             let slot = match pairs.iter().position(|(k, _)| *k == key) {
                 Some(s) => s,
                 None => {
-                    // A stack's key the design does not override: the point overrides it.
+                    // A key the design does not give: a stack's key it does not override
+                    // (each point overrides it), or a [part] key without the table (each
+                    // point an incomplete table: invalid, as in the symmetric kernel).
                     pairs.push((key, Value::Number(f64::NAN)));
                     pairs.len() - 1
                 }
