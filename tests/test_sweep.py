@@ -599,6 +599,17 @@ def test_dask_engine_equals_local(tmp_path, in_memory, cluster):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d.zarr"]
 
 
+def test_dask_engine_sweeps_a_design_on_feet(tmp_path, cluster):
+    """The general model's path on the workers too (a design with [base] and stack tables)."""
+    feet = vbf.Design.from_toml(Path(__file__).resolve().parents[1] / "examples" / "designs" / "on-feet.toml")
+    axes = {"base.mass": [20.0, 30.0, 45.0], "drive.frequency_hz": [90.0, 100.0, 110.0, 120.0]}
+    local = vbf.grid(feet, axes)
+    ds = vbf.grid(feet, axes, chunk=5, engine="dask", client=cluster, store=tmp_path / "feet.zarr")
+    assert bool(local["valid"].all())
+    for name in [*OUTPUTS, "valid"]:
+        assert np.array_equal(ds[name].values, local[name].values), name
+
+
 def test_a_dask_run_stopped_cancels_its_tasks_and_keeps_its_chunks(tmp_path, in_memory, cluster):
     store = tmp_path / "d.zarr"
     with pytest.raises(KeyboardInterrupt) as stopped:
