@@ -875,7 +875,7 @@ impl Job for GridJob<'_, '_> {
                 while done + LANES <= len && idx[last] + LANES <= a.len() {
                     copy_lanes(&mut keys[k], &a[idx[last]..idx[last] + LANES]);
                     match &drive {
-                        Some(drive) => steady_state_into::<T>(&axial, drive, &trig, &keys[k], tile.slot(out)),
+                        Some(drive) => steady_state_into::<T, true>(&axial, drive, &trig, &keys[k], tile.slot(out)),
                         None => {
                             if !drive_run {
                                 axial = axial_block::<T>(&keys, table.torsion, table.fixed_ok);
@@ -1150,7 +1150,7 @@ fn response_block<T: LaneGroup>(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_K
 /// [`response_block`] written into `out` (a grid's tile: no copy of the block).
 #[inline(always)]
 fn response_block_into<T: LaneGroup>(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS], out: &mut ResultBlock) {
-    steady_state_into::<T>(a, &drive_block(a, t, keys), t, &keys[index::FREQUENCY_HZ], out);
+    steady_state_into::<T, false>(a, &drive_block(a, t, keys), t, &keys[index::FREQUENCY_HZ], out);
 }
 
 /// What a lane's steady state needs besides its drive frequency and its axial system,
@@ -1221,7 +1221,7 @@ fn drive_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> DriveBlo
 /// The steady state, the track ellipse and the throw number of each lane at its drive
 /// frequency: the half of [`response_block`] that depends on it.
 #[inline(always)]
-fn steady_state_into<T: LaneGroup>(a: &AxialBlock, d: &DriveBlock, t: &TrigBlock, frequency_hz: &Lane, out: &mut ResultBlock) {
+fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &AxialBlock, d: &DriveBlock, t: &TrigBlock, frequency_hz: &Lane, out: &mut ResultBlock) {
     for j in 0..LANES / T::WIDTH {
         let at = |l: &Lane| T::gather(l, j);
         let (xi, u, n11, m) = (at(&a.xi), at(&a.u), at(&a.n11), at(&a.m));
@@ -1296,9 +1296,31 @@ fn steady_state_into<T: LaneGroup>(a: &AxialBlock, d: &DriveBlock, t: &TrigBlock
         let zeros = values[5..].iter().fold(zero, |sum, &v| sum + v * zero);
         let ok = ok & zeros.test(|z| z == 0.0);
         for (o, v) in values.into_iter().enumerate() {
-            T::select(ok, v, T::splat(f64::NAN)).scatter(&mut out.values[o], j);
+            let v = if PATCH_INVALID { v } else { T::select(ok, v, T::splat(f64::NAN)) };
+            v.scatter(&mut out.values[o], j);
         }
         T::scatter_mask(ok, &mut out.ok, j);
+    }
+    // Along a grid's run of frequencies a block's points are valid or invalid together
+    // but for their frequencies (rarely invalid): their outputs are set to NaN
+    // afterwards, lane by lane, instead of by a select per output (the grid on two
+    // threads +0.4–11 %, +6 % in the longest of six alternated runs; one thread within
+    // the noise). Random designs, 1 % of them invalid, send a block in twelve to this
+    // branch: there the selects do better (the per-point kernel −3–6 % with the branch).
+    if PATCH_INVALID && !out.ok.iter().all(|&ok| ok) {
+        nan_where_invalid(out);
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn nan_where_invalid(out: &mut ResultBlock) {
+    for (lane, &ok) in out.ok.iter().enumerate() {
+        if !ok {
+            for values in out.values.iter_mut() {
+                values[lane] = f64::NAN;
+            }
+        }
     }
 }
 
