@@ -65,8 +65,8 @@ _FLOAT64, _BOOL = np.dtype(np.float64), np.dtype(bool)
 DEFAULT_CHUNK_POINTS = 1 << 18
 
 #: The same for a design with ``[[springs.stack]]`` or ``[base]`` tables, whose points
-#: the general model evaluates at ~10⁴ a second a core: a chunk in about a second on two
-#: cores, so that a progress bar moves and an interrupted run loses little.
+#: the general model evaluates at 2.5–5·10⁴ a second a core: a chunk in under a second on
+#: two cores, so that a progress bar moves and an interrupted run loses little.
 FULL_MODEL_CHUNK_POINTS = 1 << 15
 
 Progress = Union[bool, Callable[[int, int], None], None]
@@ -84,8 +84,7 @@ def _design(design: Design) -> dict[str, Any]:
 def _is_full(flat: Mapping[str, Any], keys: Iterable[str]) -> bool:
     """Whether a sweep of ``keys`` over the design needs the general model: the design
     has a ``[[springs.stack]]`` or ``[base]`` table, or a key is one of theirs
-    (``vbf_core::sweep_full::needs_full_model``). Runs on every call, hence map over the
-    keys (1.5 µs for a default design)."""
+    (``vbf_core::sweep_full::needs_full_model``, which decides it in the binding)."""
     return any(map(str.startswith, itertools.chain(flat, keys), itertools.repeat(_TABLE_PREFIXES)))
 
 
