@@ -26,7 +26,7 @@ DEFAULT = vbf.Design.default()
         ("springs.leaf.count", 2.5, "springs.leaf.count = 2.5: must be an integer ≥ 1"),
         ("springs.leaf.count", 0, "springs.leaf.count = 0: must be an integer ≥ 1"),
         ("springs.count", 1, "springs.count = 1: must be an integer ≥ 2"),
-        ("bowl.mass", math.nan, "bowl.mass = NaN: must be finite"),
+        ("bowl.mass", math.nan, "bowl.mass = nan: must be finite"),
         ("bowl.mass", math.inf, "bowl.mass = inf: must be finite"),
         ("bowl.radius_of_gyration_tilt", 0.04, "bowl.radius_of_gyration_tilt = 0.04: must be > |bowl.com_height| = 0.05 (else the inertia is not positive definite)"),
         ("springs.incline_deg", 90.0, "springs.incline_deg = 90: must be in (-90, 90) degrees"),

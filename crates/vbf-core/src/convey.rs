@@ -1373,7 +1373,7 @@ mod tests {
         assert_eq!(msg(ConveyInput { mu_kinetic: 0.6, ..ok }), "mu_kinetic = 0.6: must be ≤ mu_static = 0.5");
         assert_eq!(msg(ConveyInput { mu_static: -0.1, mu_kinetic: -0.2, ..ok }), "mu_static = -0.1: must be ≥ 0");
         assert_eq!(msg(ConveyInput { restitution: 1.0, ..ok }), "restitution = 1: must be in [0, 1)");
-        assert_eq!(msg(ConveyInput { tangential_amplitude: f64::NAN, ..ok }), "tangential_amplitude = NaN: must be finite");
+        assert_eq!(msg(ConveyInput { tangential_amplitude: f64::NAN, ..ok }), "tangential_amplitude = nan: must be finite");
         assert_eq!(msg(ConveyInput { frequency_hz: f64::INFINITY, ..ok }), "frequency_hz = inf: must be finite");
         assert!(msg(ConveyInput { normal_amplitude: 1e300, ..ok }).starts_with("normal_amplitude = 1e300: with frequency_hz"));
         let slices = ConveySlices {

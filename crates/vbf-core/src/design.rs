@@ -475,7 +475,7 @@ mod tests {
         check("springs.leaf.count", Value::Number(2.5), "springs.leaf.count = 2.5: must be an integer ≥ 1");
         check("springs.count", Value::Number(1.0), "springs.count = 1: must be an integer ≥ 2");
         check("springs.leaf.spacing", Value::Number(0.001), "springs.leaf.spacing = 0.001: must be ≥ springs.leaf.thickness");
-        check("bowl.mass", Value::Number(f64::NAN), "bowl.mass = NaN: must be finite");
+        check("bowl.mass", Value::Number(f64::NAN), "bowl.mass = nan: must be finite");
         check("springs.leaf.torsion", Value::Text("warping".into()), "springs.leaf.torsion = \"warping\": must be one of");
         check("drive.pitch", Value::Text("infinite".into()), "drive.pitch = \"infinite\"");
         check("springs.incline_deg", Value::Number(95.0), "must be in (-90, 90) degrees");

@@ -134,9 +134,12 @@ fn edit_distance(a: &str, b: &str) -> usize {
 }
 
 /// A value as the user would have typed it: whole numbers without a trailing ".0",
-/// others in their shortest round-trip form.
+/// others in their shortest round-trip form, NaN as `nan` (as TOML and Python spell it,
+/// and the Python side's own messages print it; infinities are `inf` and `-inf` already).
 pub fn show(value: f64) -> String {
-    if value.is_finite() && value.fract() == 0.0 && value.abs() < 1e15 {
+    if value.is_nan() {
+        "nan".to_string()
+    } else if value.is_finite() && value.fract() == 0.0 && value.abs() < 1e15 {
         format!("{}", value as i64)
     } else {
         format!("{value:?}")
