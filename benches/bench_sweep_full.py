@@ -15,8 +15,8 @@ It checks that they agree and prints points/s and the ratios. Usage::
     .venv/bin/python benches/bench_sweep_full.py            # ≈ 1 min
     .venv/bin/python benches/bench_sweep_full.py --quick
 
-Design: examples/designs/on-feet.toml (12 DOF); grid: 20 feet stiffnesses × 3 base
-masses × 101 drive frequencies (6060 points); the loops take the first points of it.
+Design: examples/designs/on-feet.toml (12 DOF); grid: 40 feet stiffnesses × 5 base
+masses × 101 drive frequencies (20 200 points); the loops take the first points of it.
 """
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="fewer points in the loops")
     args = parser.parse_args()
     design = vbf.Design.from_toml(DESIGN)
-    axes = {"base.feet.stiffness_along": np.geomspace(5e4, 1e6, 20), "base.mass": np.array([20.0, 30.0, 45.0]),
+    axes = {"base.feet.stiffness_along": np.geomspace(5e4, 1e6, 40), "base.mass": np.array([15.0, 20.0, 30.0, 45.0, 60.0]),
             "drive.frequency_hz": np.linspace(90.0, 110.0, 101)}
     mesh = [m.ravel() for m in np.meshgrid(*axes.values(), indexing="ij")]
     points = dict(zip(axes, mesh))

@@ -13,8 +13,8 @@
 //!
 //! 3·10⁴ (on feet) to 5·10⁴ (a fixed base) points a second a core: a design read, a
 //! model, its eigenproblem and a complex solve per point (27 µs on feet: 4, 6, 12 and
-//! 2), against 10⁷ for the symmetric model's closed forms; along a grid's last axis of
-//! drive frequencies the solve alone (benches/README.md).
+//! 2), against 10⁷ for the symmetric model's closed forms; along a grid's axis of drive
+//! frequencies the solve alone (benches/README.md).
 
 use crate::analysis::{working_state, ModalState, WorkingState};
 use crate::design::{key_index, Value};
@@ -155,6 +155,11 @@ pub fn evaluate_full_grid(base: &[(String, Value)], axes: &[(&str, &[f64])], out
         let shape: Vec<usize> = axes.iter().map(|a| a.1.len()).collect();
         return Err(VbfError::shape("outputs", format!("have {n} points, the grid {shape:?}")));
     }
+    // A frequency axis before the last is evaluated as the last (below), into buffers in
+    // that order, then copied into the grid's order (the copy ~10 ns a point).
+    if let Some(f) = axes.iter().position(|a| a.0 == "drive.frequency_hz").filter(|&f| f + 1 < axes.len()) {
+        return frequency_moved_last(base, axes, f, out, n);
+    }
     // Along a last axis of drive frequencies the model and its modes stay the same: they
     // are built once per run of it (at 1 Hz: the model does not depend on the drive's
     // frequency), and each point is a complex solve at its frequency, checked as the
@@ -189,6 +194,45 @@ pub fn evaluate_full_grid(base: &[(String, Value)], axes: &[(&str, &[f64])], out
             write(&mut job, i, state);
         }
     });
+    Ok(())
+}
+
+/// [`evaluate_full_grid`] with the frequency axis `f` moved last, written into `out` in
+/// the order of `axes`.
+fn frequency_moved_last(base: &[(String, Value)], axes: &[(&str, &[f64])], f: usize, mut out: Outputs<'_>, n: usize) -> Result<()> {
+    let mut moved: Vec<(&str, &[f64])> = axes.to_vec();
+    let frequency = moved.remove(f);
+    moved.push(frequency);
+    let mut values: Vec<Vec<f64>> = out.values.iter().map(|o| if o.is_some() { vec![0.0; n] } else { Vec::new() }).collect();
+    let mut valid = vec![false; n];
+    let mut buffers = Outputs::none();
+    for (slot, (o, v)) in buffers.values.iter_mut().zip(out.values.iter().zip(values.iter_mut())) {
+        if o.is_some() {
+            *slot = Some(v.as_mut_slice());
+        }
+    }
+    buffers.valid = Some(&mut valid);
+    evaluate_full_grid(base, &moved, buffers)?;
+    // Point p of the grid (C order) is point q of the moved one: the frequency index
+    // i_f runs fastest there, and the axes after it move up one place.
+    let (len_f, after): (usize, usize) = (axes[f].1.len(), axes[f + 1..].iter().map(|a| a.1.len()).product());
+    let source = |p: usize| {
+        let (outer, rest) = (p / (len_f * after), p % (len_f * after));
+        let (i_f, inner) = (rest / after, rest % after);
+        (outer * after + inner) * len_f + i_f
+    };
+    for (o, v) in out.values.iter_mut().zip(&values) {
+        if let Some(o) = o {
+            for (p, x) in o.iter_mut().enumerate() {
+                *x = v[source(p)];
+            }
+        }
+    }
+    if let Some(o) = &mut out.valid {
+        for (p, x) in o.iter_mut().enumerate() {
+            *x = valid[source(p)];
+        }
+    }
     Ok(())
 }
 
@@ -267,12 +311,30 @@ mod tests {
         assert_eq!(grid_valid, points_valid);
         let valid: Vec<bool> = (0..n).map(|p| p / 5 != 1 && [0, 2, 4].contains(&(p % 5))).collect();
         assert_eq!(grid_valid, valid);
-        // Frequencies first: every point its own model, the same numbers.
+        // Frequencies first: evaluated as the last, copied into the grid's order.
         let mut swapped = vec![vec![0.0; n]; N_OUTPUTS];
         let mut swapped_valid = vec![false; n];
         evaluate_full_grid(&base, &[("drive.frequency_hz", &hz[..]), ("base.mass", &mass[..])], outputs(&mut swapped, &mut swapped_valid)).unwrap();
         let transposed = |v: &[Vec<f64>]| v.iter().map(|o| (0..n).map(|p| o[(p % 3) * 5 + p / 3].to_bits()).collect::<Vec<_>>()).collect::<Vec<_>>();
         assert_eq!(bits(&swapped), transposed(&grid));
+        // The frequency between two axes: each point as evaluated alone.
+        let thickness = [0.004, 0.0042];
+        let axes = [("base.mass", &mass[..]), ("drive.frequency_hz", &hz[..]), ("springs.stack[2].leaf.thickness", &thickness[..])];
+        let n3 = n * 2;
+        let mut middle = vec![vec![0.0; n3]; N_OUTPUTS];
+        let mut middle_valid = vec![false; n3];
+        evaluate_full_grid(&base, &axes, outputs(&mut middle, &mut middle_valid)).unwrap();
+        let column = |a: usize| -> Vec<f64> {
+            (0..n3).map(|p| [mass[p / 10], hz[(p / 2) % 5], thickness[p % 2]][a]).collect()
+        };
+        let (m3, f3, t3) = (column(0), column(1), column(2));
+        let mut each = vec![vec![0.0; n3]; N_OUTPUTS];
+        let mut each_valid = vec![false; n3];
+        let columns = [("base.mass", &m3[..]), ("drive.frequency_hz", &f3[..]), ("springs.stack[2].leaf.thickness", &t3[..])];
+        evaluate_full_points(&base, &columns, outputs(&mut each, &mut each_valid)).unwrap();
+        assert_eq!(bits(&middle), bits(&each));
+        assert_eq!(middle_valid, each_valid);
+        assert_eq!(middle_valid.iter().filter(|&&v| v).count(), 2 * 3 * 2);
     }
 
     #[test]
