@@ -156,7 +156,8 @@ pub fn evaluate_full_grid(base: &[(String, Value)], axes: &[(&str, &[f64])], out
         return Err(VbfError::shape("outputs", format!("have {n} points, the grid {shape:?}")));
     }
     // A frequency axis before the last is evaluated as the last (below), into buffers in
-    // that order, then copied into the grid's order (the copy ~10 ns a point).
+    // that order, then copied into the grid's order (the copy ~10 ns a point; the buffers
+    // a second copy of the outputs, 4 MB for a default chunk of the general model).
     if let Some(f) = axes.iter().position(|a| a.0 == "drive.frequency_hz").filter(|&f| f + 1 < axes.len()) {
         return frequency_moved_last(base, axes, f, out, n);
     }
