@@ -160,3 +160,26 @@ def test_cli_sweeps_a_design_on_feet(tmp_path, capsys):
     assert "15 points" in out and "0 invalid" in out, out
     lines = (tmp_path / "out.csv").read_text().splitlines()
     assert lines[0].startswith("base.feet.stiffness_along,drive.frequency_hz,") and len(lines) == 16
+
+
+TABLE_KEYS = ("base.mass", "base.feet.count", "base.feet.stiffness_along", "base.feet.height", "base.feet.loss_factor",
+              "springs.stack[1].leaf.thickness", "springs.stack[1].leaf.count", "springs.stack[0].incline_deg", "springs.stack[2].radius")
+nasty = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([0.0, -0.0, 1.0, 2.5, 3.0, 4.0, 89.9, 90.0, 1e-300, 1e300]))
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.tuples(st.sampled_from(TABLE_KEYS), nasty), min_size=1, max_size=4, unique_by=lambda kv: kv[0]))
+def test_any_values_of_the_table_keys_are_points_not_errors(items):
+    """Whatever the values: no exception; a point the design's checks refuse is invalid
+    with NaN outputs, and a valid point's outputs are all finite."""
+    point = dict(items)
+    r = vbf.sweep(ON_FEET, {k: [v] for k, v in point.items()})
+    valid = bool(r["valid"][0])
+    try:
+        ON_FEET.replace(**point)
+        accepted = True
+    except ValueError:
+        accepted = False
+    assert accepted or not valid
+    values = np.array([float(r[name][0]) for name in OUTPUTS])
+    assert np.isfinite(values).all() if valid else np.isnan(values).all()
