@@ -145,6 +145,14 @@ def test_grid_is_its_points_labelled_with_units(tmp_path):
         assert np.array_equal(ds[name].values.ravel(), points[name], equal_nan=True), name
     assert ds["base.feet.stiffness_along"].attrs["units"] == "N/m" and ds["springs.stack[2].leaf.thickness"].attrs["units"] == "m"
     assert ds["axial_low_hz"].dims == tuple(axes)
+    # Along the drive's amplitude and pitch, before the last axis: each point its own
+    # model, the run's modes; still its point's numbers.
+    axes = {"drive.amplitude": [100.0, 250.0], "drive.pitch": [0.0, 0.02], "base.mass": [20.0, 30.0, 45.0]}
+    ds = vbf.grid(ON_FEET, axes)
+    mesh = np.meshgrid(*axes.values(), indexing="ij")
+    points = vbf.sweep(ON_FEET, {k: m.ravel() for k, m in zip(axes, mesh)})
+    for name in [*OUTPUTS, "valid"]:
+        assert np.array_equal(ds[name].values.ravel(), points[name]), name
     # The default chunk of the general model is smaller (its points cost ~30 µs each).
     assert S._plan(ON_FEET, {"base.mass": np.linspace(20, 40, 10**5)}, None, None).chunks == (S.FULL_MODEL_CHUNK_POINTS,)
 

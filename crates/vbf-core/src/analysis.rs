@@ -275,6 +275,7 @@ pub struct ModalState {
 
 impl ModalState {
     pub fn of(full: &FullDesign) -> Result<ModalState> {
+        // As `model_of` decides.
         let (model, axial_hz, working_hz) = if full.is_symmetric() && full.base.is_none() {
             let (model, axial_hz) = symmetric_model(&full.design)?;
             (model, axial_hz.clone(), axial_hz)
@@ -285,10 +286,26 @@ impl ModalState {
         Ok(ModalState { model, axial_hz, working_hz })
     }
 
+    /// The model of a design as [`ModalState::of`] builds it: the symmetric fixed-base
+    /// model, or the general one.
+    pub fn model_of(full: &FullDesign) -> Result<Model> {
+        if full.is_symmetric() && full.base.is_none() {
+            Model::from_design(&full.design)
+        } else {
+            Model::from_full(full)
+        }
+    }
+
     /// The working state of `design` (whose model this is) driven at `omega` (rad/s)
     /// instead of its own drive frequency.
     pub fn at(&self, design: &Design, omega: f64) -> Result<WorkingState> {
-        let model = &self.model;
+        self.at_with(&self.model, design, omega)
+    }
+
+    /// [`ModalState::at`] with `model`, that of a design which differs from this one's in
+    /// its drive's amplitude, pitch or damping alone: the wrench and the damping change,
+    /// the stiffness and the inertia, and so the modes, do not.
+    pub fn at_with(&self, model: &Model, design: &Design, omega: f64) -> Result<WorkingState> {
         let x = model.steady_state_all(omega)?;
         let response = Response::of(model, &bowl_twist(&x), omega);
         let track = response.ellipse();

@@ -155,18 +155,23 @@ pub fn evaluate_full_grid(base: &[(String, Value)], axes: &[(&str, &[f64])], out
         let shape: Vec<usize> = axes.iter().map(|a| a.1.len()).collect();
         return Err(VbfError::shape("outputs", format!("have {n} points, the grid {shape:?}")));
     }
-    // A frequency axis before the last is evaluated as the last (below), into buffers in
-    // that order, then copied into the grid's order (the copy ~10 ns a point; the buffers
-    // a second copy of the outputs, 4 MB for a default chunk of the general model).
-    if let Some(f) = axes.iter().position(|a| a.0 == "drive.frequency_hz").filter(|&f| f + 1 < axes.len()) {
-        return frequency_moved_last(base, axes, f, out, n);
+    // The run axis: one of the drive keys, on none of which the modes depend (the
+    // frequency first, the cheapest: the model itself stays the same along it). One
+    // before the last is evaluated as the last (below), into buffers in that order, then
+    // copied into the grid's order (the copy ~10 ns a point; the buffers a second copy
+    // of the outputs, 4 MB for a default chunk of the general model).
+    let run_axis = DRIVE_KEYS.iter().find_map(|&(key, accepted)| axes.iter().position(|a| a.0 == key).map(|p| (p, accepted)));
+    if let Some((r, _)) = run_axis.filter(|&(r, _)| r + 1 < axes.len()) {
+        return run_axis_moved_last(base, axes, r, out, n);
     }
-    // Along a last axis of drive frequencies the model and its modes stay the same: they
-    // are built once per run of it (at 1 Hz: the model does not depend on the drive's
-    // frequency), and each point is a complex solve at its frequency, checked as the
-    // design checks it (finite and > 0). 2 µs a point instead of 27 on feet.
-    let frequency_last = axes.last().is_some_and(|a| a.0 == "drive.frequency_hz");
-    let run = if frequency_last { axes[axes.len() - 1].1.len() } else { 1 };
+    // Along the run axis the modes stay the same: they are solved once per run of it
+    // (with a value of its key the design accepts), and each point is a complex solve.
+    // Along frequencies the model stays the same too (2 µs a point instead of 27 on feet;
+    // a frequency checked as the design checks it: finite and > 0); along the drive's
+    // amplitude, pitch or damping each point has its own model (the wrench and the
+    // damping: 12 µs a point).
+    let frequency_run = run_axis.is_some() && axes[axes.len() - 1].0 == DRIVE_KEYS[0].0;
+    let run = run_axis.map_or(1, |(r, _)| axes[r].1.len());
     out.split(n, JOB).into_par_iter().enumerate().for_each(|(j, mut job)| {
         let mut values = vec![0.0; axes.len()];
         let mut modal: Option<(usize, Option<(FullDesign, ModalState)>)> = None;
@@ -178,32 +183,44 @@ pub fn evaluate_full_grid(base: &[(String, Value)], axes: &[(&str, &[f64])], out
                 *v = a.1[rest % a.1.len()];
                 rest /= a.1.len();
             }
-            if !frequency_last {
+            let Some((_, accepted)) = run_axis else {
                 write(&mut job, i, template.point(values.iter().copied()));
                 continue;
-            }
-            let f = values[values.len() - 1];
+            };
             if modal.as_ref().map(|m| m.0) != Some(p / run) {
-                let row = values[..values.len() - 1].iter().copied().chain([1.0]);
+                let row = values[..values.len() - 1].iter().copied().chain([accepted]);
                 let state = template.design(row).and_then(|full| ModalState::of(&full).ok().map(|m| (full, m)));
                 modal = Some((p / run, state));
             }
-            let state = match modal.as_ref().and_then(|m| m.1.as_ref()) {
-                Some((full, m)) if f.is_finite() && f > 0.0 => m.at(&full.design, 2.0 * PI * f).ok().as_ref().and_then(outputs),
-                _ => None,
+            let Some((row, m)) = modal.as_ref().and_then(|m| m.1.as_ref()) else {
+                write(&mut job, i, None);
+                continue;
             };
-            write(&mut job, i, state);
+            let state = if frequency_run {
+                let f = values[values.len() - 1];
+                (f.is_finite() && f > 0.0).then(|| m.at(&row.design, 2.0 * PI * f).ok()).flatten()
+            } else {
+                template.design(values.iter().copied()).and_then(|full| {
+                    let model = ModalState::model_of(&full).ok()?;
+                    m.at_with(&model, &full.design, full.design.drive_omega).ok()
+                })
+            };
+            write(&mut job, i, state.as_ref().and_then(outputs));
         }
     });
     Ok(())
 }
 
-/// [`evaluate_full_grid`] with the frequency axis `f` moved last, written into `out` in
-/// the order of `axes`.
-fn frequency_moved_last(base: &[(String, Value)], axes: &[(&str, &[f64])], f: usize, mut out: Outputs<'_>, n: usize) -> Result<()> {
+/// The drive's keys, on none of which the modes depend, each with a value the design's
+/// checks accept (a run's modes are solved with it).
+const DRIVE_KEYS: [(&str, f64); 4] = [("drive.frequency_hz", 1.0), ("drive.amplitude", 1.0), ("drive.pitch", 0.0), ("drive.damping", 1e-4)];
+
+/// [`evaluate_full_grid`] with the run axis `f` moved last, written into `out` in the
+/// order of `axes`.
+fn run_axis_moved_last(base: &[(String, Value)], axes: &[(&str, &[f64])], f: usize, mut out: Outputs<'_>, n: usize) -> Result<()> {
     let mut moved: Vec<(&str, &[f64])> = axes.to_vec();
-    let frequency = moved.remove(f);
-    moved.push(frequency);
+    let run = moved.remove(f);
+    moved.push(run);
     let mut values: Vec<Vec<f64>> = out.values.iter().map(|o| if o.is_some() { vec![0.0; n] } else { Vec::new() }).collect();
     let mut valid = vec![false; n];
     let mut buffers = Outputs::none();
@@ -214,7 +231,7 @@ fn frequency_moved_last(base: &[(String, Value)], axes: &[(&str, &[f64])], f: us
     }
     buffers.valid = Some(&mut valid);
     evaluate_full_grid(base, &moved, buffers)?;
-    // Point p of the grid (C order) is point q of the moved one: the frequency index
+    // Point p of the grid (C order) is point q of the moved one: the run axis's index
     // i_f runs fastest there, and the axes after it move up one place.
     let (len_f, after): (usize, usize) = (axes[f].1.len(), axes[f + 1..].iter().map(|a| a.1.len()).product());
     let source = |p: usize| {
@@ -336,6 +353,43 @@ mod tests {
         assert_eq!(bits(&middle), bits(&each));
         assert_eq!(middle_valid, each_valid);
         assert_eq!(middle_valid.iter().filter(|&&v| v).count(), 2 * 3 * 2);
+    }
+
+    /// Grids along the drive's amplitude, pitch or damping (each point its own model,
+    /// the run's modes) are their points, invalid drive values included.
+    #[test]
+    fn grids_along_the_other_drive_keys_equal_points() {
+        let base = on_feet();
+        let mass = [20.0, 45.0];
+        let amplitude = [100.0, -1.0, 300.0];
+        let pitch = [0.0, f64::NAN, 0.05, f64::INFINITY];
+        let damping = [6e-5, 0.0, 1e-3];
+        for axes in [
+            vec![("base.mass", &mass[..]), ("drive.amplitude", &amplitude[..])],
+            vec![("drive.pitch", &pitch[..]), ("base.mass", &mass[..])],
+            vec![("drive.damping", &damping[..]), ("drive.pitch", &pitch[..]), ("base.mass", &mass[..])],
+        ] {
+            let lens: Vec<usize> = axes.iter().map(|a| a.1.len()).collect();
+            let n: usize = lens.iter().product();
+            let mut grid = vec![vec![0.0; n]; N_OUTPUTS];
+            let mut grid_valid = vec![false; n];
+            evaluate_full_grid(&base, &axes, outputs(&mut grid, &mut grid_valid)).unwrap();
+            // The same points as columns, C order.
+            let columns: Vec<Vec<f64>> = (0..axes.len())
+                .map(|a| {
+                    let after: usize = lens[a + 1..].iter().product();
+                    (0..n).map(|p| axes[a].1[(p / after) % lens[a]]).collect()
+                })
+                .collect();
+            let named: Vec<(&str, &[f64])> = axes.iter().zip(&columns).map(|(a, c)| (a.0, &c[..])).collect();
+            let mut each = vec![vec![0.0; n]; N_OUTPUTS];
+            let mut each_valid = vec![false; n];
+            evaluate_full_points(&base, &named, outputs(&mut each, &mut each_valid)).unwrap();
+            let bits = |v: &[Vec<f64>]| v.iter().map(|o| o.iter().map(|x| x.to_bits()).collect::<Vec<_>>()).collect::<Vec<_>>();
+            assert_eq!(bits(&grid), bits(&each), "{:?}", axes.iter().map(|a| a.0).collect::<Vec<_>>());
+            assert_eq!(grid_valid, each_valid);
+            assert!(grid_valid.iter().any(|&v| v) && grid_valid.iter().any(|&v| !v));
+        }
     }
 
     #[test]
