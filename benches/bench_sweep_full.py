@@ -8,7 +8,8 @@ On the same designs in one process:
 (b) ``vbf.reference.sweep_point`` in a Python loop: the independent numpy reference
     (the 12×12 matrices, ``scipy.linalg.eigh``, a complex solve per design);
 (c) ``vbf.sweep`` per point, and ``vbf.grid`` with the drive frequency as the last
-    axis (the model and its modes once per run of it) and as the first.
+    axis (the model and its modes once per run of it) and as the first, and with the
+    drive amplitude as the last (the modes once per run, a model per point).
 
 It checks that they agree and prints points/s and the ratios. Usage::
 
@@ -82,6 +83,10 @@ def main() -> None:
     first_axes = dict(reversed(list(axes.items())))
     t, first = best_time(lambda: vbf.grid(design, first_axes))
     rows.append(("vbf.grid, frequency first", n, n / t))
+    # The drive's amplitude instead of its frequency: the modes per run, a model per point.
+    amplitude_axes = {**{k: v for k, v in axes.items() if k != "drive.frequency_hz"}, "drive.amplitude": np.linspace(100.0, 300.0, 101)}
+    t, by_amplitude = best_time(lambda: vbf.grid(design, amplitude_axes))
+    rows.append(("vbf.grid, drive amplitude last", n, n / t))
 
     assert per_point["valid"].all()
     err = worst(per_point, reference)
@@ -89,6 +94,8 @@ def main() -> None:
         grid_last = last[name].values.ravel()
         assert np.array_equal(grid_last, per_point[name]), name
         assert np.array_equal(first[name].transpose(*axes).values.ravel(), grid_last), name
+    amplitude_points = vbf.sweep(design, dict(zip(amplitude_axes, (m.ravel() for m in np.meshgrid(*amplitude_axes.values(), indexing="ij")))))
+    assert all(np.array_equal(by_amplitude[name].values.ravel(), amplitude_points[name]) for name in OUTPUTS)
     analysis = [{"xi": a.stiffness["xi"], "u": a.stiffness["u"], **a.response, **a.track, **a.hop} for a in analyses]
     same = all(float(per_point[k][i]) == a[k] for i, a in enumerate(analysis)
                for k in ("xi", "u", "theta_amplitude", "theta_phase", "semi_major", "semi_minor", "tilt_deg", "throw_number"))
