@@ -214,7 +214,7 @@ pub fn working_modes_hz(model: &Model, modes: &Modes) -> Vec<f64> {
 
 /// A design with its optional tables: unequal stacks, a base on feet.
 pub fn analyze_full(full: &FullDesign, options: AroundOptions) -> Result<Analysis> {
-    if full.is_symmetric() && full.base.is_none() {
+    if full.is_symmetric_fixed_base() {
         return analyze(&full.design);
     }
     let (model, modes, axial_hz, working_hz) = full_model(full)?;
@@ -275,8 +275,7 @@ pub struct ModalState {
 
 impl ModalState {
     pub fn of(full: &FullDesign) -> Result<ModalState> {
-        // As `model_of` decides.
-        let (model, axial_hz, working_hz) = if full.is_symmetric() && full.base.is_none() {
+        let (model, axial_hz, working_hz) = if full.is_symmetric_fixed_base() {
             let (model, axial_hz) = symmetric_model(&full.design)?;
             (model, axial_hz.clone(), axial_hz)
         } else {
@@ -289,7 +288,7 @@ impl ModalState {
     /// The model of a design as [`ModalState::of`] builds it: the symmetric fixed-base
     /// model, or the general one.
     pub fn model_of(full: &FullDesign) -> Result<Model> {
-        if full.is_symmetric() && full.base.is_none() {
+        if full.is_symmetric_fixed_base() {
             Model::from_design(&full.design)
         } else {
             Model::from_full(full)

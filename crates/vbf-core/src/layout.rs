@@ -331,6 +331,12 @@ impl FullDesign {
         self.stack_overrides.iter().all(|o| *o == StackOverride::default())
     }
 
+    /// True when the paper's model is the design's: symmetric stacks on a fixed base
+    /// (the analysis then takes its closed-form axial modes).
+    pub fn is_symmetric_fixed_base(&self) -> bool {
+        self.is_symmetric() && self.base.is_none()
+    }
+
     /// Every stack, placed, with overrides applied and checked (keys named per stack).
     pub fn stacks(&self) -> Result<Vec<Stack>> {
         let d = &self.design;

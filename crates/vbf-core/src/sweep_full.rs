@@ -307,6 +307,30 @@ mod tests {
         }
     }
 
+    /// A grid's outputs (as bits) and `valid`, after checking that they are those of its
+    /// points evaluated one by one (the outer product in C order as columns).
+    fn grid_as_points(base: &[(String, Value)], axes: &[(&str, &[f64])]) -> (Vec<Vec<u64>>, Vec<bool>) {
+        let lens: Vec<usize> = axes.iter().map(|a| a.1.len()).collect();
+        let n: usize = lens.iter().product();
+        let mut grid = vec![vec![0.0; n]; N_OUTPUTS];
+        let mut grid_valid = vec![false; n];
+        evaluate_full_grid(base, axes, outputs(&mut grid, &mut grid_valid)).unwrap();
+        let columns: Vec<Vec<f64>> = (0..axes.len())
+            .map(|a| {
+                let after: usize = lens[a + 1..].iter().product();
+                (0..n).map(|p| axes[a].1[(p / after) % lens[a]]).collect()
+            })
+            .collect();
+        let named: Vec<(&str, &[f64])> = axes.iter().zip(&columns).map(|(a, c)| (a.0, &c[..])).collect();
+        let mut each = vec![vec![0.0; n]; N_OUTPUTS];
+        let mut each_valid = vec![false; n];
+        evaluate_full_points(base, &named, outputs(&mut each, &mut each_valid)).unwrap();
+        let bits = |v: &[Vec<f64>]| v.iter().map(|o| o.iter().map(|x| x.to_bits()).collect::<Vec<_>>()).collect::<Vec<_>>();
+        assert_eq!(bits(&grid), bits(&each), "{:?}", axes.iter().map(|a| a.0).collect::<Vec<_>>());
+        assert_eq!(grid_valid, each_valid);
+        (bits(&grid), grid_valid)
+    }
+
     /// A grid is its points: the outer product in C order.
     #[test]
     fn grid_equals_points() {
@@ -316,42 +340,17 @@ mod tests {
         // negative mass) the whole run's.
         let (mass, hz) = ([20.0, -30.0, 45.0], [50.0, -1.0, 60.0, f64::NAN, 1e4]);
         let n = mass.len() * hz.len();
-        let mut grid = vec![vec![0.0; n]; N_OUTPUTS];
-        let mut grid_valid = vec![false; n];
-        evaluate_full_grid(&base, &[("base.mass", &mass[..]), ("drive.frequency_hz", &hz[..])], outputs(&mut grid, &mut grid_valid)).unwrap();
-        let m: Vec<f64> = mass.iter().flat_map(|&m| [m; 5]).collect();
-        let f: Vec<f64> = (0..3).flat_map(|_| hz).collect();
-        let mut points = vec![vec![0.0; n]; N_OUTPUTS];
-        let mut points_valid = vec![false; n];
-        evaluate_full_points(&base, &[("base.mass", &m[..]), ("drive.frequency_hz", &f[..])], outputs(&mut points, &mut points_valid)).unwrap();
-        let bits = |v: &[Vec<f64>]| v.iter().map(|o| o.iter().map(|x| x.to_bits()).collect::<Vec<_>>()).collect::<Vec<_>>();
-        assert_eq!(bits(&grid), bits(&points));
-        assert_eq!(grid_valid, points_valid);
+        let (grid, grid_valid) = grid_as_points(&base, &[("base.mass", &mass[..]), ("drive.frequency_hz", &hz[..])]);
         let valid: Vec<bool> = (0..n).map(|p| p / 5 != 1 && [0, 2, 4].contains(&(p % 5))).collect();
         assert_eq!(grid_valid, valid);
         // Frequencies first: evaluated as the last, copied into the grid's order.
-        let mut swapped = vec![vec![0.0; n]; N_OUTPUTS];
-        let mut swapped_valid = vec![false; n];
-        evaluate_full_grid(&base, &[("drive.frequency_hz", &hz[..]), ("base.mass", &mass[..])], outputs(&mut swapped, &mut swapped_valid)).unwrap();
-        let transposed = |v: &[Vec<f64>]| v.iter().map(|o| (0..n).map(|p| o[(p % 3) * 5 + p / 3].to_bits()).collect::<Vec<_>>()).collect::<Vec<_>>();
-        assert_eq!(bits(&swapped), transposed(&grid));
-        // The frequency between two axes: each point as evaluated alone.
+        let (swapped, _) = grid_as_points(&base, &[("drive.frequency_hz", &hz[..]), ("base.mass", &mass[..])]);
+        let transposed: Vec<Vec<u64>> = grid.iter().map(|o| (0..n).map(|p| o[(p % 3) * 5 + p / 3]).collect()).collect();
+        assert_eq!(swapped, transposed);
+        // The frequency between two axes.
         let thickness = [0.004, 0.0042];
-        let axes = [("base.mass", &mass[..]), ("drive.frequency_hz", &hz[..]), ("springs.stack[2].leaf.thickness", &thickness[..])];
-        let n3 = n * 2;
-        let mut middle = vec![vec![0.0; n3]; N_OUTPUTS];
-        let mut middle_valid = vec![false; n3];
-        evaluate_full_grid(&base, &axes, outputs(&mut middle, &mut middle_valid)).unwrap();
-        let column = |a: usize| -> Vec<f64> {
-            (0..n3).map(|p| [mass[p / 10], hz[(p / 2) % 5], thickness[p % 2]][a]).collect()
-        };
-        let (m3, f3, t3) = (column(0), column(1), column(2));
-        let mut each = vec![vec![0.0; n3]; N_OUTPUTS];
-        let mut each_valid = vec![false; n3];
-        let columns = [("base.mass", &m3[..]), ("drive.frequency_hz", &f3[..]), ("springs.stack[2].leaf.thickness", &t3[..])];
-        evaluate_full_points(&base, &columns, outputs(&mut each, &mut each_valid)).unwrap();
-        assert_eq!(bits(&middle), bits(&each));
-        assert_eq!(middle_valid, each_valid);
+        let (_, middle_valid) =
+            grid_as_points(&base, &[("base.mass", &mass[..]), ("drive.frequency_hz", &hz[..]), ("springs.stack[2].leaf.thickness", &thickness[..])]);
         assert_eq!(middle_valid.iter().filter(|&&v| v).count(), 2 * 3 * 2);
     }
 
@@ -369,26 +368,8 @@ mod tests {
             vec![("drive.pitch", &pitch[..]), ("base.mass", &mass[..])],
             vec![("drive.damping", &damping[..]), ("drive.pitch", &pitch[..]), ("base.mass", &mass[..])],
         ] {
-            let lens: Vec<usize> = axes.iter().map(|a| a.1.len()).collect();
-            let n: usize = lens.iter().product();
-            let mut grid = vec![vec![0.0; n]; N_OUTPUTS];
-            let mut grid_valid = vec![false; n];
-            evaluate_full_grid(&base, &axes, outputs(&mut grid, &mut grid_valid)).unwrap();
-            // The same points as columns, C order.
-            let columns: Vec<Vec<f64>> = (0..axes.len())
-                .map(|a| {
-                    let after: usize = lens[a + 1..].iter().product();
-                    (0..n).map(|p| axes[a].1[(p / after) % lens[a]]).collect()
-                })
-                .collect();
-            let named: Vec<(&str, &[f64])> = axes.iter().zip(&columns).map(|(a, c)| (a.0, &c[..])).collect();
-            let mut each = vec![vec![0.0; n]; N_OUTPUTS];
-            let mut each_valid = vec![false; n];
-            evaluate_full_points(&base, &named, outputs(&mut each, &mut each_valid)).unwrap();
-            let bits = |v: &[Vec<f64>]| v.iter().map(|o| o.iter().map(|x| x.to_bits()).collect::<Vec<_>>()).collect::<Vec<_>>();
-            assert_eq!(bits(&grid), bits(&each), "{:?}", axes.iter().map(|a| a.0).collect::<Vec<_>>());
-            assert_eq!(grid_valid, each_valid);
-            assert!(grid_valid.iter().any(|&v| v) && grid_valid.iter().any(|&v| !v));
+            let (_, valid) = grid_as_points(&base, &axes);
+            assert!(valid.iter().any(|&v| v) && valid.iter().any(|&v| !v));
         }
     }
 
