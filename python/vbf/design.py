@@ -355,7 +355,7 @@ def _mode_frequencies_hz(flat: dict[str, Any]) -> tuple[float, float | None]:
     the resonance peak (0.01–0.1 ms, on every design file read; the full analysis had
     taken 10 ms on a base). A ValueError when the design's values make no model."""
     working_hz = float(_core.working_state(flat)["nearest_mode_hz"])
-    lowest_hz = float(np.min(_core.design_modes(flat)[0])) if any(k.startswith("base.") for k in flat) else None
+    lowest_hz = float(np.min(_core.design_modes(flat)[0])) if _has_base(flat) else None
     return working_hz, lowest_hz
 
 
@@ -424,6 +424,20 @@ _BASE_KEYS = tuple(f"base.{k}" for k in ("mass", "radius_of_gyration", "radius_o
 _STACK_KEY = re.compile(
     r"springs\.stack\[\d+\]\.(azimuth_deg|radius|incline_deg|height|leaf\.(length|thickness|width|count|spacing|youngs_modulus|shear_modulus|torsion))"
 )
+
+
+def _has_base(keys: Iterable[str]) -> bool:
+    """Whether a design's (flat) keys hold a ``[base]`` table."""
+    return any(k.startswith("base.") for k in keys)
+
+
+def _stack_past_count(flat: Mapping[str, Any], key: str) -> Union[str, None]:
+    """For a ``springs.stack[i]`` key with i past the design's ``springs.count``, the
+    message that says so (prefixed by the key); None for a stack the design has."""
+    stacks = int(flat["springs.count"])
+    if int(key[len("springs.stack["):].split("]")[0]) >= stacks:
+        return f"{key}: the design has {stacks} stacks (springs.count), numbered from 0"
+    return None
 
 
 def _key_info(key: str) -> Union[dict[str, Any], None]:

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .design import Design
+from .design import Design, _has_base
 from .model import _design, _frequencies, _points, _real
 
 __all__ = ["ToleranceStudy", "base_response", "circumference", "matrices", "tolerance"]
@@ -135,7 +135,7 @@ def tolerance(design: Design, samples: int = 1000, seed: int = 0, points: int = 
     # 10⁶ samples of the six-mode model: 660 MB), more with the base's twelve modes.
     from .sweep import _require_memory
 
-    modes = 12 if any(k.startswith("base.") for k in design) else 6
+    modes = 12 if _has_base(design) else 6
     _require_memory(samples * (300 + 60 * modes), f"{samples} samples", "fewer samples (the spread of a mean shrinks as 1/√samples)")
     r = _core.tolerance(_design(design), int(samples), int(seed), _points(points))
     return ToleranceStudy(design=design, samples=int(samples), seed=int(seed), **r)

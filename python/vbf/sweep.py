@@ -44,7 +44,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .design import _TABLE_PREFIXES, KEYS, Design, _did_you_mean, _key_info, _show, _show_int
+from .design import _TABLE_PREFIXES, KEYS, Design, _did_you_mean, _has_base, _key_info, _show, _show_int, _stack_past_count
 
 __all__ = ["OUTPUTS", "PARAMETERS", "grid", "sweep", "why_invalid"]
 
@@ -114,14 +114,13 @@ def _check_tables(flat: Mapping[str, Any], keys: Sequence[str]) -> None:
     ``springs.count`` (unless the count is swept too: then per point)."""
     for key in keys:
         if key.startswith("base.") and key not in flat:
-            has_base = any(k.startswith("base.") for k in flat)
             why = ("the design's [base] table does not give it (a table gives base.feet.loss_factor or base.feet.damping, not both)"
-                   if has_base else "the design has no [base] table: give one, with all its keys, in the design")
+                   if _has_base(flat) else "the design has no [base] table: give one, with all its keys, in the design")
             raise ValueError(f"{key}: {why}")
         if key.startswith("springs.stack[") and "springs.count" not in keys:
-            stacks = int(flat["springs.count"])
-            if int(key[len("springs.stack["):].split("]")[0]) >= stacks:
-                raise ValueError(f"{key}: the design has {stacks} stacks (springs.count), numbered from 0")
+            past = _stack_past_count(flat, key)
+            if past is not None:
+                raise ValueError(past)
 
 
 def _check_outputs(outputs: Sequence[str] | str | None) -> list[str]:

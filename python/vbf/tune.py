@@ -36,7 +36,7 @@ from typing import Any, Callable, Iterable, Optional, Sequence, Union
 import numpy as np
 
 from . import _core
-from .design import _TABLE_PREFIXES, KEYS, Design, _did_you_mean, _key_info
+from .design import _TABLE_PREFIXES, KEYS, Design, _did_you_mean, _has_base, _key_info, _stack_past_count
 from .model import _finite_number
 
 __all__ = [
@@ -102,13 +102,13 @@ def _check_key(design: Design, key: Any, purpose: str = "tuned") -> dict[str, An
         choices = ", ".join(f'"{c}"' for c in info["choices"])
         raise ValueError(f"{key} is not numeric (one of {choices}): it cannot be {purpose}; numeric keys: {valid}")
     if key.startswith(_TABLE_PREFIXES) and key not in design:
+        flat = design.to_flat()
         if key.startswith("base."):
-            has_base = any(k.startswith("base.") for k in design.to_flat())
-            why = "the design's [base] table does not give it" if has_base else "the design has no [base] table"
+            why = "the design's [base] table does not give it" if _has_base(flat) else "the design has no [base] table"
         else:
-            stacks = int(design["springs.count"])
-            if int(key[len("springs.stack["):].split("]")[0]) >= stacks:
-                raise ValueError(f"{key}: the design has {stacks} stacks (springs.count), numbered from 0; numeric keys: {valid}")
+            past = _stack_past_count(flat, key)
+            if past is not None:
+                raise ValueError(f"{past}; numeric keys: {valid}")
             why = "the design's [[springs.stack]] entry does not give it (the stack takes the [springs] value)"
         raise ValueError(f"{key}: {why}; give it in the design file to have it {purpose}; numeric keys: {valid}")
     if not _is_numeric(info, design):
