@@ -216,7 +216,7 @@ def track_motion(design: Any) -> dict[str, float]:
     c, s = math.cos(math.radians(theta_deg)), math.sin(math.radians(theta_deg))
     d_t = c * dy + s * dz
     d_n = -s * dy + c * dz
-    delta = math.degrees(math.atan2((d_n * d_t.conjugate()).imag, (d_n * d_t.conjugate()).real)) if abs(d_t) > 0 and abs(d_n) > 0 else 0.0
+    delta = float(_phase_deg(d_t, d_n))
     f = float(d["drive.frequency_hz"])
     omega = 2 * math.pi * f
     return {
@@ -228,6 +228,14 @@ def track_motion(design: Any) -> dict[str, float]:
         "throw_number": abs(d_n) * omega**2 / (STANDARD_GRAVITY * c),
         "azimuth_deg": 0.0,
     }
+
+
+def _phase_deg(d_t: Any, d_n: Any) -> NDArray[np.float64]:
+    """δ = arg D_n − arg D_t, degrees, of complex along-track and normal displacements
+    (arrays or numbers); 0 where either does not move."""
+    d_t, d_n = np.asarray(d_t), np.asarray(d_n)
+    moving = (np.abs(d_t) > 0) & (np.abs(d_n) > 0)
+    return np.where(moving, np.degrees(np.angle(d_n * np.conj(d_t))), 0.0)
 
 
 def part_of(design: Design) -> dict[str, float]:
@@ -349,9 +357,7 @@ def feed_around(design: Design, points: int = 72, *, cycles: int = 1000) -> dict
     cycles = _cycles(cycles)
     c = circumference(design, points)
     along, normal = np.asarray(c["_along"]), np.asarray(c["_normal"])
-    moving = (np.abs(along) > 0) & (np.abs(normal) > 0)
-    # δ = arg D_n − arg D_t, as track_motion (0 where either does not move).
-    phase = np.where(moving, np.degrees(np.angle(normal * np.conj(along))), 0.0)
+    phase = _phase_deg(along, normal)  # as track_motion's
     f, theta = float(design["drive.frequency_hz"]), float(design["bowl.track_angle_deg"])
     r = convey(np.abs(along), np.abs(normal), phase, f, theta, part["mu_static"], part["mu_kinetic"], part["restitution"],
                part_length=part["length"], gap=part["gap"], cycles=cycles)
