@@ -23,37 +23,16 @@ masses × 101 drive frequencies (20 200 points); the loops take the first points
 from __future__ import annotations
 
 import argparse
-import math
-import time
 from pathlib import Path
 
 import numpy as np
 
 import vbf
 import vbf.reference as ref
+from bench_sweep import agree, best_time  # the sweep benchmark's timing and agreement, beside this file
 from vbf.sweep import OUTPUTS
 
 DESIGN = Path(__file__).resolve().parents[1] / "examples" / "designs" / "on-feet.toml"
-
-
-def best_time(f, repeat=3):
-    f()
-    best = math.inf
-    for _ in range(repeat):
-        t = time.perf_counter()
-        result = f()
-        best = min(best, time.perf_counter() - t)
-    return best, result
-
-
-def scale(name: str, want: dict[str, float]) -> float:
-    return {"theta_phase": math.pi, "z_phase": math.pi, "phase_difference": math.pi, "tilt_deg": 90.0,
-            "semi_minor": want["semi_major"], "gamma": math.sqrt(abs(want["xi"] * want["u"]))}.get(name, 0.0)
-
-
-def worst(got: dict[str, np.ndarray], wants: list[dict[str, float]]) -> float:
-    """Largest discrepancy of the first ``len(wants)`` points, relative to each output's scale."""
-    return max(abs(float(got[k][i]) - w[k]) / max(abs(w[k]), scale(k, w)) for i, w in enumerate(wants) for k in OUTPUTS)
 
 
 def main() -> None:
@@ -89,7 +68,8 @@ def main() -> None:
     rows.append(("vbf.grid, drive amplitude last", n, n / t))
 
     assert per_point["valid"].all()
-    err = worst(per_point, reference)
+    first_points = {name: per_point[name][:loop] for name in [*OUTPUTS, "valid"]}
+    err = agree(first_points, {**{k: np.array([r[k] for r in reference]) for k in OUTPUTS}, "valid": np.ones(loop, bool)}, "vbf against the reference")
     for name in OUTPUTS:
         grid_last = last[name].values.ravel()
         assert np.array_equal(grid_last, per_point[name]), name
@@ -100,7 +80,7 @@ def main() -> None:
     same = all(float(per_point[k][i]) == a[k] for i, a in enumerate(analysis)
                for k in ("xi", "u", "theta_amplitude", "theta_phase", "semi_major", "semi_minor", "tilt_deg", "throw_number"))
     print(f"{DESIGN.name}: {n} points; vbf against the reference: worst {err:.1e} "
-          f"(relative to each output's scale); equal to vbf.analyze bit for bit: {same}; the grids equal vbf.sweep bit for bit")
+          f"(relative to each output's scale, as bench_sweep.py's agreement); equal to vbf.analyze bit for bit: {same}; the grids equal vbf.sweep bit for bit")
     base = rows[0][2]
     print("| run | points | points/s | × the analyze loop |")
     print("|---|---:|---:|---:|")
