@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 from conftest import assert_matrix_close, close, designs
-from hypothesis import assume, given
+from hypothesis import assume, example, given
 from hypothesis import strategies as st
 
 import vbf
@@ -82,7 +82,23 @@ def test_full_matrices_equal_the_reference(design: vbf.Design) -> None:
     assert_matrix_close(vbf.stiffness(design), ref.stiffness(design.to_dict()))
 
 
+# Found by the thorough profile: soft, lightly damped feet under stiff springs (κ(Z) ≈ 7e8
+# at the peak), where the two implementations' peaks differ by round-off.
+SOFT_FEET_UNDER_STIFF_SPRINGS = dict(
+    {k: v for k, v in BASE.items() if k != "base.feet.loss_factor"},
+    **{"bowl.mass": 20.0, "bowl.radius_of_gyration": 0.25, "bowl.radius_of_gyration_tilt": 0.25, "bowl.com_height": 0.0,
+       "bowl.track_radius": 0.25, "bowl.track_angle_deg": 0.0, "bowl.track_height": 0.0, "springs.count": 4,
+       "springs.radius": 0.1875, "springs.incline_deg": 5.0, "springs.leaf.length": 0.25,
+       "springs.leaf.thickness": 0.006835531442096987, "springs.leaf.width": 0.013671062884193974, "springs.leaf.count": 6,
+       "springs.leaf.spacing": 0.006835531442096987, "springs.leaf.youngs_modulus": 160060336131.5,
+       "springs.leaf.shear_modulus": 60000000001.0, "drive.frequency_hz": 20.0, "drive.amplitude": 10.0, "drive.pitch": 0.0,
+       "drive.damping": 0.0005932589873588022, "base.mass": 5.0, "base.feet.stiffness_along": 1e4,
+       "base.feet.stiffness_across": 1e4, "base.feet.damping": 1e-5},
+)
+
+
 @given(unequal())
+@example(vbf.Design.default().replace(**SOFT_FEET_UNDER_STIFF_SPRINGS))
 def test_unequal_analysis_equals_the_reference(design: vbf.Design) -> None:
     got = vbf.analyze(design).to_dict()
     want = ref.analyze(design.to_dict())
@@ -109,10 +125,16 @@ def test_unequal_analysis_equals_the_reference(design: vbf.Design) -> None:
         f = np.array([f0, f1])
         # Two peaks within round-off of each other (merged modes, broad damping) may be
         # picked differently: the core refines every near-best peak and keeps the highest,
-        # so its peak is never lower than the reference's, and both are near-ties.
-        ab = vbf.frequency_response(design, f)["ab"]
-        assert ab[0] >= ab[1] * (1 - 1e-12), (f, ab)
-        assert close(ab[0], ab[1], rel=1e-6), (f, ab)
+        # so its peak is never lower than the reference's, and both are near-ties. "Lower"
+        # to the accuracy ab has: b, like semi_minor above, to tol·a, so ab to 2·tol·a².
+        # (Soft feet under stiff springs, κ(Z) ≈ 7e8, left ab at a feet mode's peak
+        # uncertain to 1e-9 of itself, the peak's frequency to 2e-9 of itself: the two
+        # picks were 1.2e-8 Hz apart and the reference's ab 1.4e-11 above the core's.)
+        r = vbf.frequency_response(design, f)
+        ab = r["ab"]
+        slack = 2 * solve_tolerance(design, f1) * r["semi_major"][1] ** 2
+        assert ab[0] >= ab[1] - slack, (f, ab, slack)
+        assert abs(ab[0] - ab[1]) <= max(1e-6 * ab[1], slack), (f, ab, slack)
 
 
 @given(unequal())
