@@ -55,6 +55,20 @@ def close(actual: float, expected: float, rel: float = 1e-9, abs_: float = 0.0) 
     return math.isclose(actual, expected, rel_tol=rel, abs_tol=abs_)
 
 
+def assert_peak_not_lower(design: vbf.Design, core_hz: float, reference_hz: float, tol: float) -> None:
+    """Two peaks of ab within round-off of each other (merged modes, broad damping, a
+    flat top) may be picked differently; the core refines every near-best peak and keeps
+    the highest, so its peak is never lower than the reference's, to the accuracy ab has
+    (a to tol of itself and b to tol·a, as the tests compare them: ab to tol·a(a + b)),
+    and the two are near-ties. (Round-off leaves ab at a peak uncertain to ~1e-9 of
+    itself for thin leaves or soft feet: picks 1e-8 Hz apart, ab 1e-11 apart.)"""
+    r = vbf.frequency_response(design, np.array([core_hz, reference_hz]))
+    ab, a, b = r["ab"], r["semi_major"][1], r["semi_minor"][1]
+    slack = tol * a * (a + b)
+    assert ab[0] >= ab[1] - slack, (core_hz, reference_hz, ab, slack)
+    assert close(ab[0], ab[1], rel=1e-6), (core_hz, reference_hz, ab)
+
+
 def assert_matrix_close(actual: np.ndarray, expected: np.ndarray, rel: float = 1e-9) -> None:
     """Entry-wise to rel of the matrix's scale: structural zeros are round-off in both."""
     scale = np.max(np.abs(expected))

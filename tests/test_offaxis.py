@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import assert_matrix_close, close, designs
+from conftest import assert_matrix_close, assert_peak_not_lower, close, designs
 from hypothesis import assume, example, given
 from hypothesis import strategies as st
 
@@ -122,19 +122,7 @@ def test_unequal_analysis_equals_the_reference(design: vbf.Design) -> None:
     assert close(got["resonance"]["margin"], want["resonance"]["margin"], rel=1e-9, abs_=1e-12)
     f0, f1 = got["resonance"]["frequency_hz"], want["resonance"]["frequency_hz"]
     if not close(f0, f1, rel=1e-9):
-        f = np.array([f0, f1])
-        # Two peaks within round-off of each other (merged modes, broad damping) may be
-        # picked differently: the core refines every near-best peak and keeps the highest,
-        # so its peak is never lower than the reference's, and both are near-ties. "Lower"
-        # to the accuracy ab has: b, like semi_minor above, to tol·a, so ab to 2·tol·a².
-        # (Soft feet under stiff springs, κ(Z) ≈ 7e8, left ab at a feet mode's peak
-        # uncertain to 1e-9 of itself, the peak's frequency to 2e-9 of itself: the two
-        # picks were 1.2e-8 Hz apart and the reference's ab 1.4e-11 above the core's.)
-        r = vbf.frequency_response(design, f)
-        ab = r["ab"]
-        slack = 2 * solve_tolerance(design, f1) * r["semi_major"][1] ** 2
-        assert ab[0] >= ab[1] - slack, (f, ab, slack)
-        assert abs(ab[0] - ab[1]) <= max(1e-6 * ab[1], slack), (f, ab, slack)
+        assert_peak_not_lower(design, f0, f1, solve_tolerance(design, f1))
 
 
 @given(unequal())

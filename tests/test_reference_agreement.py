@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from conftest import assert_matrix_close, close, designs
-from hypothesis import given
+from conftest import assert_matrix_close, assert_peak_not_lower, close, designs
+from hypothesis import example, given
 
 import vbf
 from vbf import reference as ref
@@ -23,7 +23,21 @@ def test_matrices_equal_the_reference(design: vbf.Design) -> None:
     assert_matrix_close(vbf.pack_stiffness(*args), ref.pack_stiffness(*args))
 
 
+# Found by the thorough profile: 1 mm × 1.5 mm leaves driven by a pure torque, whose
+# peak at 0.646 Hz (an ellipse 4.1 m by 2e-8 m) the two implementations pick 2.5e-9 Hz
+# apart, ab 2e-11 of itself apart.
+THIN_LEAVES_PURE_TORQUE = {
+    "bowl.mass": 33.0, "bowl.radius_of_gyration": 0.36328125, "bowl.radius_of_gyration_tilt": 0.25, "bowl.com_height": 0.0,
+    "bowl.track_radius": 0.09375, "bowl.track_angle_deg": 0.0, "bowl.track_height": 0.0, "springs.count": 8,
+    "springs.radius": 0.05078125, "springs.incline_deg": 34.0, "springs.leaf.length": 0.107421875,
+    "springs.leaf.thickness": 0.001, "springs.leaf.width": 0.0015, "springs.leaf.count": 8, "springs.leaf.spacing": 0.001,
+    "springs.leaf.youngs_modulus": 188673430311.0, "springs.leaf.shear_modulus": 62889780458.0, "drive.frequency_hz": 20.0,
+    "drive.amplitude": 10.0, "drive.pitch": math.inf, "drive.damping": 0.0008289246754710359,
+}
+
+
 @given(designs())
+@example(vbf.Design.default().replace(**THIN_LEAVES_PURE_TORQUE))
 def test_analysis_equals_the_reference(design: vbf.Design) -> None:
     got = vbf.analyze(design).to_dict()
     want = ref.analyze(design.to_dict())
@@ -60,13 +74,7 @@ def test_analysis_equals_the_reference(design: vbf.Design) -> None:
     assert res["side"] == rres["side"]
     assert close(res["margin"], rres["margin"], abs_=1e-12)
     if not close(res["frequency_hz"], rres["frequency_hz"], rel=1e-9):
-        f = np.array([res["frequency_hz"], rres["frequency_hz"]])
-        # Two peaks within round-off of each other (merged modes, broad damping) may be
-        # picked differently: the core refines every near-best peak and keeps the highest,
-        # so its peak is never lower than the reference's, and both are near-ties.
-        ab = vbf.frequency_response(design, f)["ab"]
-        assert ab[0] >= ab[1] * (1 - 1e-12), (f, ab)
-        assert close(ab[0], ab[1], rel=1e-6), (f, ab)
+        assert_peak_not_lower(design, res["frequency_hz"], rres["frequency_hz"], 1e-9)
 
 
 @given(designs())
