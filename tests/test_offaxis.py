@@ -97,8 +97,22 @@ SOFT_FEET_UNDER_STIFF_SPRINGS = dict(
 )
 
 
+# And where the reference had missed the peak: heavily damped feet (ζ ≈ 1.3) make one
+# broad peak at 42.653 Hz, and the sample clusters of a lateral pair of equal modes
+# (46.4838 Hz twice) left the reference's best sample beside its own twin, 6e-12 Hz away,
+# so that no neighbour bracketed the slope's root (it reported the sample, 42.660 Hz).
+BROAD_PEAK_BESIDE_EQUAL_MODES = dict(
+    SOFT_FEET_UNDER_STIFF_SPRINGS,
+    **{"bowl.mass": 1.0, "bowl.radius_of_gyration_tilt": 0.125, "springs.radius": 0.125, "springs.incline_deg": 7.0,
+       "springs.leaf.thickness": 0.0078125, "springs.leaf.width": 0.01171875, "springs.leaf.count": 1,
+       "springs.leaf.spacing": 0.0078125, "springs.leaf.youngs_modulus": 150e9, "springs.leaf.shear_modulus": 60e9,
+       "drive.damping": 0.0008399802333098989, "base.feet.stiffness_across": 106765.0, "base.feet.damping": 0.009765625},
+)
+
+
 @given(unequal())
 @example(vbf.Design.default().replace(**SOFT_FEET_UNDER_STIFF_SPRINGS))
+@example(vbf.Design.default().replace(**BROAD_PEAK_BESIDE_EQUAL_MODES))
 def test_unequal_analysis_equals_the_reference(design: vbf.Design) -> None:
     got = vbf.analyze(design).to_dict()
     want = ref.analyze(design.to_dict())

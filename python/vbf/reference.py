@@ -910,8 +910,16 @@ def _resonance_grid(axial_hz, damping):
         bandwidth = damping * (2.0 * math.pi * f_n) ** 2 / (2.0 * math.pi)
         offsets = bandwidth * np.logspace(-4.0, 2.0, 301)
         grid += [np.array([f_n]), f_n - offsets, f_n + offsets]
-    f = np.unique(np.concatenate(grid))
+    f = _merge_close(np.concatenate(grid))
     return f[(f > 0.0) & (f <= f_max)]
+
+
+def _merge_close(f):
+    """The sorted samples, those within 1e-9 (relative) of the one before dropped:
+    the clusters of two equal modes (a lateral pair) give samples 1e-12 Hz apart, and a
+    best sample whose neighbour is its twin has no bracket of the slope's root next to it."""
+    f = np.unique(f)
+    return f[np.concatenate([[True], np.diff(f) > 1e-9 * np.abs(f[:-1])])]
 
 
 def _ab_slope_general(design, N, K, C, H, W, omega):
@@ -944,7 +952,7 @@ def _resonance_grid_general(centres, f_max, bandwidth):
             if bw > 0.0:
                 offsets = bw * np.logspace(-4.0, 2.0, 301)
                 grid += [f_n - offsets, f_n + offsets]
-    f = np.unique(np.concatenate(grid))
+    f = _merge_close(np.concatenate(grid))
     return f[(f > 0.0) & (f <= f_max)]
 
 
