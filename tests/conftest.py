@@ -10,6 +10,7 @@ from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
 import vbf
+from vbf import reference as ref
 
 # The default profile is derandomized: CI runs the same examples every time, so a run is
 # reproducible; `HYPOTHESIS_PROFILE=thorough` explores new ones (run it before a release).
@@ -55,16 +56,33 @@ def close(actual: float, expected: float, rel: float = 1e-9, abs_: float = 0.0) 
     return math.isclose(actual, expected, rel_tol=rel, abs_tol=abs_)
 
 
+def solve_tolerance(design: vbf.Design, frequency_hz: float) -> float:
+    """The relative accuracy both implementations can promise for a steady state: both
+    solve Z X = W backward-stably, so their forward errors are ~κ(Z)·ε. For the paper's
+    design κ is modest and this is 1e-9; leaf springs of 1e9 N/m on feet of 1e4 N/m, or a
+    1 mm leaf next to a 50 mm one, reach κ ≈ 1e7–1e8."""
+    n, k, c, h, _ = ref.full_matrices(design.to_dict())
+    omega = 2 * math.pi * frequency_hz
+    z = k + 1j * (omega * c + h) - omega**2 * n
+    scale = 1 / np.sqrt(np.abs(np.diag(z)))  # the core equilibrates the same way
+    return max(1e-9, 10 * np.finfo(float).eps * float(np.linalg.cond(z * np.outer(scale, scale))))
+
+
+def ab_slack(response: dict[str, np.ndarray], tol: float) -> np.ndarray:
+    """How far ab = |Im(d̄y dz)| can be off when dy and dz are each accurate to tol of
+    themselves (as the tests compare the amplitudes): 2·tol·|dy||dz|, twice tol of ab for
+    a round ellipse and far more than ab for a thin one, whose ab cancels."""
+    return 2 * tol * np.abs(response["dy"]) * np.abs(response["dz"])
+
+
 def assert_peak_not_lower(design: vbf.Design, core_hz: float, reference_hz: float, tol: float) -> None:
     """Two peaks of ab within round-off of each other (merged modes, broad damping, a
     flat top) may be picked differently; the core refines every near-best peak and keeps
     the highest, so its peak is never lower than the reference's, to the accuracy ab has
-    (a to tol of itself and b to tol·a, as the tests compare them: ab to tol·a(a + b)),
-    and the two are near-ties. (Round-off leaves ab at a peak uncertain to ~1e-9 of
-    itself for thin leaves or soft feet: picks 1e-8 Hz apart, ab 1e-11 apart.)"""
+    (`ab_slack`), and the two are near-ties. (Round-off leaves ab at a peak uncertain
+    to ~1e-9 of itself for thin leaves or soft feet: picks 1e-8 Hz apart, ab 1e-11 apart.)"""
     r = vbf.frequency_response(design, np.array([core_hz, reference_hz]))
-    ab, a, b = r["ab"], r["semi_major"][1], r["semi_minor"][1]
-    slack = tol * a * (a + b)
+    ab, slack = r["ab"], ab_slack(r, tol)[1]
     assert ab[0] >= ab[1] - slack, (core_hz, reference_hz, ab, slack)
     assert close(ab[0], ab[1], rel=1e-6), (core_hz, reference_hz, ab)
 

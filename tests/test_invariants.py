@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from conftest import designs
-from hypothesis import given
+from conftest import ab_slack, designs, solve_tolerance
+from hypothesis import example, given
 from hypothesis import strategies as st
 
 import vbf
@@ -132,7 +132,21 @@ def test_track_ellipse_is_the_traced_curve(design: vbf.Design) -> None:
     assert math.isclose(tr["eccentricity"] ** 2 + tr["axis_ratio"] ** 2, 1.0, rel_tol=1e-12)
 
 
+# Found by the thorough profile: a 1 mm square leaf under a pure torque with ν = 1e-6 s, a
+# peak at 0.258 Hz of ζ ≈ 8e-7 whose ab (an ellipse 4e6 m by 7e-7 m) round-off leaves
+# uncertain to 2e-9 of itself.
+BARELY_DAMPED_SQUARE_LEAF = {
+    "bowl.mass": 1.0, "bowl.radius_of_gyration": 0.375, "bowl.radius_of_gyration_tilt": 0.25, "bowl.com_height": 0.0,
+    "bowl.track_radius": 0.25, "bowl.track_angle_deg": 0.0, "bowl.track_height": 0.0, "springs.count": 2, "springs.radius": 0.125,
+    "springs.incline_deg": 5.0, "springs.leaf.length": 0.25, "springs.leaf.thickness": 0.001, "springs.leaf.width": 0.001,
+    "springs.leaf.count": 1, "springs.leaf.spacing": 0.001, "springs.leaf.youngs_modulus": 150e9,
+    "springs.leaf.shear_modulus": 60e9, "drive.frequency_hz": 20.0, "drive.amplitude": 10.0, "drive.pitch": math.inf,
+    "drive.damping": 1e-6,
+}
+
+
 @given(designs())
+@example(vbf.Design.default().replace(**BARELY_DAMPED_SQUARE_LEAF))
 def test_resonance_is_the_global_maximum(design: vbf.Design) -> None:
     a = vbf.analyze(design)
     f0 = a.resonance["frequency_hz"]
@@ -144,8 +158,12 @@ def test_resonance_is_the_global_maximum(design: vbf.Design) -> None:
         r = vbf.frequency_response(design, grid)
         assert r["ab"].max() <= 2e-15 * (np.abs(r["dy"]) ** 2 + np.abs(r["dz"]) ** 2).max()
         return
-    ab = vbf.frequency_response(design, np.append(grid, f0))["ab"]
-    assert ab[-1] >= ab[:-1].max() * (1 - 1e-9)
+    r = vbf.frequency_response(design, np.append(grid, f0))
+    ab = r["ab"]
+    # To the accuracy ab has there (thin, barely damped leaves: ab at a peak 1e-9 of itself).
+    best = int(np.argmax(ab[:-1]))
+    slack = ab_slack(r, max(1e-9, solve_tolerance(design, f0)))
+    assert ab[-1] >= ab[best] - slack[best], (f0, grid[best], ab[-1], ab[best], slack[best])
 
 
 def test_side_and_margin() -> None:

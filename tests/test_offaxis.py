@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import assert_matrix_close, assert_peak_not_lower, close, designs
+from conftest import assert_matrix_close, assert_peak_not_lower, close, designs, solve_tolerance
 from hypothesis import assume, example, given
 from hypothesis import strategies as st
 
@@ -60,18 +60,6 @@ def unequal(draw: st.DrawFn) -> vbf.Design:
     return design.replace(**changes)
 
 
-def solve_tolerance(design: vbf.Design, frequency_hz: float) -> float:
-    """The relative accuracy both implementations can promise for a steady state: both
-    solve Z X = W backward-stably, so their forward errors are ~κ(Z)·ε. For the paper's
-    design κ is modest and this is 1e-9; leaf springs of 1e9 N/m on feet of 1e4 N/m, or a
-    1 mm leaf next to a 50 mm one, reach κ ≈ 1e7–1e8."""
-    n, k, c, h, _ = ref.full_matrices(design.to_dict())
-    omega = 2 * math.pi * frequency_hz
-    z = k + 1j * (omega * c + h) - omega**2 * n
-    scale = 1 / np.sqrt(np.abs(np.diag(z)))  # the core equilibrates the same way
-    return max(1e-9, 10 * np.finfo(float).eps * float(np.linalg.cond(z * np.outer(scale, scale))))
-
-
 @given(unequal())
 def test_full_matrices_equal_the_reference(design: vbf.Design) -> None:
     got = offaxis.matrices(design)
@@ -110,9 +98,19 @@ BROAD_PEAK_BESIDE_EQUAL_MODES = dict(
 )
 
 
+# The same twins 1.7e-8 Hz apart (modes 144.5440 Hz equal to 2e-12), too far apart to
+# merge: a bracket is looked for up to four samples on (core and reference alike).
+PEAK_BESIDE_DISTANT_TWINS = dict(
+    BROAD_PEAK_BESIDE_EQUAL_MODES,
+    **{"bowl.radius_of_gyration_tilt": 0.056640625, "springs.count": 3, "springs.radius": 0.25, "springs.incline_deg": 5.0,
+       "springs.leaf.length": 0.125, "springs.leaf.width": 0.109375, "base.feet.stiffness_across": 999990.0},
+)
+
+
 @given(unequal())
 @example(vbf.Design.default().replace(**SOFT_FEET_UNDER_STIFF_SPRINGS))
 @example(vbf.Design.default().replace(**BROAD_PEAK_BESIDE_EQUAL_MODES))
+@example(vbf.Design.default().replace(**PEAK_BESIDE_DISTANT_TWINS))
 def test_unequal_analysis_equals_the_reference(design: vbf.Design) -> None:
     got = vbf.analyze(design).to_dict()
     want = ref.analyze(design.to_dict())

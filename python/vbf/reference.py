@@ -957,21 +957,27 @@ def _resonance_grid_general(centres, f_max, bandwidth):
 
 
 def _refine_peak(f, ab, slope):
-    """Best grid sample of ab(f), refined as a root of the slope with Brent's method."""
+    """Best grid sample of ab(f), refined as a root of the slope with Brent's method.
+
+    The root is bracketed by the best sample and the nearest of the next four toward
+    which ab rises where the slope changes sign: two modes equal but for round-off
+    give the sample clusters around them in pairs up to ~1e-8 Hz apart, and the
+    best sample's twin then slopes the same way.
+    """
     k = int(np.argmax(ab))
     f_res = float(f[k])
-    if 0 < k < len(f) - 1:
-        s_k = slope(f[k])
-        if s_k != 0.0:
-            brackets = [(k, k + 1), (k - 1, k)] if s_k > 0 else [(k - 1, k), (k, k + 1)]
-            for lo, hi in brackets:
-                s_lo = s_k if lo == k else slope(f[lo])
-                s_hi = s_k if hi == k else slope(f[hi])
-                if s_lo > 0.0 > s_hi:
-                    f_res = brentq(slope, float(f[lo]), float(f[hi]),
-                                   xtol=1e-14 * f_res, rtol=4.0 * np.finfo(float).eps,
-                                   maxiter=200)
-                    break
+    s_k = slope(f[k]) if 0 < k < len(f) - 1 else 0.0
+    if s_k != 0.0:
+        step = 1 if s_k > 0 else -1
+        for j in range(k + step, k + 5 * step, step):
+            if not 0 <= j < len(f):
+                break
+            if slope(f[j]) * s_k < 0.0:
+                lo, hi = sorted((k, j))
+                f_res = brentq(slope, float(f[lo]), float(f[hi]),
+                               xtol=1e-14 * f_res, rtol=4.0 * np.finfo(float).eps,
+                               maxiter=200)
+                break
     return float(f_res)
 
 

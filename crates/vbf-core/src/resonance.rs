@@ -140,25 +140,27 @@ pub fn peak_frequency(model: &Model, f_max: f64, extra_hz: &[f64]) -> Result<(f6
     Ok(best)
 }
 
-/// The peak next to sample `i`: the root of the exact slope between `i` and the
-/// neighbour it rises toward (then the other), or the sample itself when neither brackets
-/// a stationary point (a maximum at the end of the range).
+/// The peak next to sample `i`: the root of the exact slope between `i` and the nearest
+/// sample toward which ab rises whose slope has the other sign (then the same on the
+/// other side), or the sample itself when none brackets a stationary point (a maximum
+/// at the end of the range). The nearest, not the neighbour: two modes equal to 1e-12
+/// (a lateral pair) put their clusters' samples in pairs 1e-8 apart, too far apart to
+/// merge, and a best sample beside its twin has the twin's slope; up to
+/// [`BRACKET_STEPS`] samples are tried.
 fn refine_peak(model: &Model, grid: &[f64], values: &[(f64, f64)], i: usize) -> Result<(f64, f64)> {
     let slope = |f: f64| axes_product_and_slope(model, 2.0 * PI * f).map(|v| v.1).unwrap_or(f64::NAN);
     let (f_i, (ab_i, s_i)) = (grid[i], values[i]);
-    let mut neighbours = Vec::with_capacity(2);
-    if i + 1 < grid.len() {
-        neighbours.push(i + 1);
+    if !s_i.is_finite() {
+        return Ok((f_i, ab_i));
     }
-    if i > 0 {
-        neighbours.push(i - 1);
-    }
-    if s_i < 0.0 {
-        neighbours.reverse();
-    }
-    for j in neighbours {
-        let (f_j, s_j) = (grid[j], values[j].1);
-        if s_i.signum() != s_j.signum() && s_i.is_finite() && s_j.is_finite() {
+    // Toward higher frequencies first when ab rises that way.
+    let directions: [isize; 2] = if s_i < 0.0 { [-1, 1] } else { [1, -1] };
+    for direction in directions {
+        let bracket = (1..=BRACKET_STEPS)
+            .map_while(|step| i.checked_add_signed(direction * step as isize).filter(|&j| j < grid.len()))
+            .find(|&j| values[j].1.signum() != s_i.signum() || !values[j].1.is_finite());
+        if let Some(j) = bracket.filter(|&j| values[j].1.is_finite()) {
+            let (f_j, s_j) = (grid[j], values[j].1);
             let (lo, hi, slo, shi) = if f_j < f_i { (f_j, f_i, s_j, s_i) } else { (f_i, f_j, s_i, s_j) };
             let f = brent_root(slope, lo, hi, slo, shi, 0.0);
             let ab = axes_product_and_slope(model, 2.0 * PI * f)?.0;
@@ -169,6 +171,9 @@ fn refine_peak(model: &Model, grid: &[f64], values: &[(f64, f64)], i: usize) -> 
     }
     Ok((f_i, ab_i))
 }
+
+/// How many samples past a best one [`refine_peak`] looks for a bracket of the slope's root.
+const BRACKET_STEPS: usize = 4;
 
 /// Resonance of the model: the peak of ab over 0 < f ≤ 2 × the highest axial mode, and
 /// the drive's side of and margin to the nearest working mode
@@ -198,4 +203,27 @@ fn is_line(model: &Model, frequency_hz: f64, ab: f64) -> Result<bool> {
     // a² ≤ |dy|² + |dz|² ≤ 2a², so this compares ab with a² to within a factor of two.
     let size = d[1].norm_sqr() + d[2].norm_sqr();
     Ok(ab <= 1e-15 * size)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::design::Design;
+
+    /// A best sample beside its twin (two modes equal to round-off give their clusters'
+    /// samples in pairs, 1e-8 apart): both slope toward the peak, and the root is
+    /// bracketed by the next sample past the twin. Looking only at the neighbours, the
+    /// sample itself had been returned.
+    #[test]
+    fn a_best_sample_beside_its_twin_is_refined_past_it() {
+        let model = Model::from_design(&Design::default_design()).unwrap();
+        let axial_hz = model.axial().natural_frequencies_hz();
+        let (peak_hz, peak_ab) = peak_frequency(&model, 2.0 * axial_hz[1], &axial_hz).unwrap();
+        let grid = [peak_hz * 0.99, peak_hz * (1.0 - 1e-4), peak_hz * (1.0 - 1e-4) + 1e-8 * peak_hz, peak_hz * 1.01];
+        let values: Vec<(f64, f64)> = grid.iter().map(|&f| axes_product_and_slope(&model, 2.0 * PI * f).unwrap()).collect();
+        assert!(values[1].1 > 0.0 && values[2].1 > 0.0 && values[3].1 < 0.0, "{values:?}");
+        // The left twin, as round-off may rank the pair: its neighbour toward the peak is the other.
+        let (f, ab) = refine_peak(&model, &grid, &values, 1).unwrap();
+        assert!((f - peak_hz).abs() <= 1e-9 * peak_hz && ab >= peak_ab * (1.0 - 1e-12), "{f} {peak_hz} {ab} {peak_ab}");
+    }
 }
