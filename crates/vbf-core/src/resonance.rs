@@ -153,7 +153,7 @@ fn refine_peak(model: &Model, grid: &[f64], values: &[(f64, f64)], i: usize) -> 
     if !s_i.is_finite() {
         return Ok((f_i, ab_i));
     }
-    // Toward higher frequencies first when ab rises that way.
+    // First the side ab rises toward, then the other.
     let directions: [isize; 2] = if s_i < 0.0 { [-1, 1] } else { [1, -1] };
     for direction in directions {
         let bracket = (1..=BRACKET_STEPS)
