@@ -107,10 +107,24 @@ PEAK_BESIDE_DISTANT_TWINS = dict(
 )
 
 
+# A small margin (5.8 %) to a working mode 840 times below the stiffest (a bowl of
+# almost no tilt inertia, rocking at kHz): the two margins 1.3e-9 of themselves apart.
+SMALL_MARGIN_UNDER_STIFF_ROCKING = {
+    "bowl.mass": 2.0, "bowl.radius_of_gyration": 0.375, "bowl.radius_of_gyration_tilt": 0.01171875, "bowl.com_height": 0.0,
+    "bowl.track_radius": 0.25, "bowl.track_angle_deg": 0.0, "bowl.track_height": 0.0, "springs.count": 3,
+    "springs.radius": 0.3125, "springs.incline_deg": 5.0, "springs.leaf.length": 0.28125,
+    "springs.leaf.thickness": 0.007295782351217893, "springs.leaf.width": 0.014591564702435786, "springs.leaf.count": 3,
+    "springs.leaf.spacing": 0.007295782351217893, "springs.leaf.youngs_modulus": 150e9, "springs.leaf.shear_modulus": 60e9,
+    "drive.frequency_hz": 54.0, "drive.amplitude": 10.0, "drive.pitch": 0.0, "drive.damping": 0.00016450832023765676,
+    "springs.stack[0].height": 0.0,
+}
+
+
 @given(unequal())
 @example(vbf.Design.default().replace(**SOFT_FEET_UNDER_STIFF_SPRINGS))
 @example(vbf.Design.default().replace(**BROAD_PEAK_BESIDE_EQUAL_MODES))
 @example(vbf.Design.default().replace(**PEAK_BESIDE_DISTANT_TWINS))
+@example(vbf.Design.default().replace(**SMALL_MARGIN_UNDER_STIFF_ROCKING))
 def test_unequal_analysis_equals_the_reference(design: vbf.Design) -> None:
     got = vbf.analyze(design).to_dict()
     want = ref.analyze(design.to_dict())
@@ -131,7 +145,12 @@ def test_unequal_analysis_equals_the_reference(design: vbf.Design) -> None:
     assert close(t["semi_major"], tt["semi_major"], rel=tol)
     assert abs(t["semi_minor"] - tt["semi_minor"]) <= tol * tt["semi_major"]
     assert got["resonance"]["side"] == want["resonance"]["side"]
-    assert close(got["resonance"]["margin"], want["resonance"]["margin"], rel=1e-9, abs_=1e-12)
+    # The margin f_mode/f_drive − 1 to the accuracy of the mode's frequency (above): a small
+    # margin under a stiff rocking mode (f_max 840× the mode) had missed 1e-9 of itself.
+    f_drive = design["drive.frequency_hz"]
+    f_mode = (want["resonance"]["margin"] + 1) * f_drive
+    mode_tol = (1e-9 * f_mode**2 + 1e-12 * f_max**2) / (2 * f_mode)
+    assert abs(got["resonance"]["margin"] - want["resonance"]["margin"]) <= mode_tol / f_drive + 1e-12
     f0, f1 = got["resonance"]["frequency_hz"], want["resonance"]["frequency_hz"]
     if not close(f0, f1, rel=1e-9):
         assert_peak_not_lower(design, f0, f1, solve_tolerance(design, f1))
