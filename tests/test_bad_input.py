@@ -50,6 +50,11 @@ def test_bad_values_name_key_and_value(key: str, value: object, message: str) ->
         (lambda: DEFAULT.replace(**{"bowl.mas": 12.0}), 'unknown key "bowl.mas" (did you mean "bowl.mass"?); valid keys: bowl.mass, '),
         (lambda: DEFAULT.replace(**{"drive.frequency": 100.0}), 'unknown key "drive.frequency" (did you mean "drive.frequency_hz"?); valid'),
         (lambda: DEFAULT.replace(**{"springs.stack[1].radiu": 0.2}), 'unknown key "springs.stack[1].radiu" (did you mean "springs.stack[1].radius"?)'),
+        # A level of the tables left out or put in.
+        (lambda: DEFAULT.replace(**{"springs.length": 0.1}), 'unknown key "springs.length" (did you mean "springs.leaf.length"?); valid'),
+        (lambda: vbf.Design.from_toml_string("[springs]\nlength = 0.1\n"), 'unknown key "springs.length" (did you mean "springs.leaf.length"?)'),
+        (lambda: vbf.sweep(DEFAULT, {"springs.leaf.incline_deg": [20.0]}), "unknown parameter 'springs.leaf.incline_deg' (did you mean 'springs.incline_deg'?)"),
+        (lambda: vbf.grid(DEFAULT, {"leaf.thickness": [0.004]}), "unknown parameter 'leaf.thickness' (did you mean 'springs.leaf.thickness'?)"),
         # Python's checks of sweep parameters, outputs and tuned keys.
         (lambda: vbf.sweep(DEFAULT, {"springs.leaf.thicknes": [0.004]}), "unknown parameter 'springs.leaf.thicknes' (did you mean 'springs.leaf.thickness'?); valid parameters: bowl.mass, "),
         (lambda: vbf.sweep(DEFAULT, {"drive.frequency": [100.0]}), "unknown parameter 'drive.frequency' (did you mean 'drive.frequency_hz'?)"),

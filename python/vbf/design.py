@@ -284,7 +284,8 @@ def _did_you_mean(name: Any, valid: Iterable[str]) -> str:
     """`` (did you mean 'x'?)`` for the valid name a user most likely meant, else "":
     the core's rule for unknown keys (``vbf_core::error::did_you_mean``: a unit suffix
     left off, ``drive.frequency`` → ``drive.frequency_hz``, else the unique nearest
-    within two edits, ``bowl.mas`` → ``bowl.mass``), for the names Python checks."""
+    within two edits, ``bowl.mas`` → ``bowl.mass``, else the unique name one table level
+    apart, ``springs.length`` → ``springs.leaf.length``), for the names Python checks."""
     meant = _core.did_you_mean(name, list(valid)) if isinstance(name, str) else None
     return f" (did you mean {meant!r}?)" if meant is not None else ""
 

@@ -68,7 +68,10 @@ impl std::error::Error for VbfError {}
 /// The valid name a user most likely meant by `name`: the one that is `name` with a
 /// unit suffix (`drive.frequency` → `drive.frequency_hz`), else the one nearest within
 /// two edits and a quarter of its length (`bowl.mas` → `bowl.mass`), when exactly one
-/// is nearest. The list's patterns count as their instances: `springs.stack[i].radius`
+/// is nearest, else the one that is `name` with a level of the file's tables left out or
+/// put in (`springs.length` → `springs.leaf.length`, `leaf.count` →
+/// `springs.leaf.count`, `springs.leaf.incline_deg` → `springs.incline_deg`), when
+/// exactly one is. The list's patterns count as their instances: `springs.stack[i].radius`
 /// matches `springs.stack[2].radiu`, and `tolerances.radius.normal|uniform` stands for
 /// both names. Python calls it (through `vbf._core`) for the names it checks itself.
 pub fn did_you_mean(name: &str, valid: &[String]) -> Option<String> {
@@ -111,10 +114,24 @@ pub fn did_you_mean(name: &str, valid: &[String]) -> Option<String> {
             }
         }
     }
-    match best {
-        Some((_, c)) if !tied => Some(restore(c)),
+    if let (Some((_, c)), false) = (best, tied) {
+        return Some(restore(c));
+    }
+    let segments: Vec<&str> = pattern.split('.').collect();
+    let one_level_apart: Vec<&String> = candidates.iter().filter(|c| one_segment_apart(&segments, &c.split('.').collect::<Vec<_>>())).collect();
+    match one_level_apart[..] {
+        [only] => Some(restore(only)),
         _ => None,
     }
+}
+
+/// Whether one list of segments is the other with one segment more, the shorter of two
+/// or more (a bare word says too little to guess its table: `length`).
+fn one_segment_apart(a: &[&str], b: &[&str]) -> bool {
+    let (short, long) = if a.len() < b.len() { (a, b) } else { (b, a) };
+    short.len() >= 2
+        && long.len() == short.len() + 1
+        && (0..long.len()).any(|skip| long.iter().enumerate().filter(|&(i, _)| i != skip).map(|(_, s)| s).eq(short.iter()))
 }
 
 /// Levenshtein distance (insertions, deletions, substitutions) between two strings.
@@ -196,7 +213,8 @@ mod tests {
     fn unknown_keys_suggest_the_name_meant() {
         let valid = names(&[
             "bowl.mass", "bowl.radius_of_gyration", "bowl.radius_of_gyration_tilt", "springs.incline_deg", "drive.frequency_hz",
-            "springs.stack[i].radius", "tolerances.radius.normal|uniform", "xi", "u",
+            "springs.stack[i].radius", "tolerances.radius.normal|uniform", "xi", "u", "springs.leaf.length", "springs.leaf.count",
+            "part.length", "springs.stack[i].leaf.length", "bowl.track_radius",
         ]);
         let cases = [
             ("bowl.mas", Some("bowl.mass")),
@@ -208,12 +226,20 @@ mod tests {
             ("bowl.colour", None),
             ("x", None),
             ("springs.stack[].radiu", Some("springs.stack[i].radius")), // the pattern itself
+            // A level of the tables left out or put in.
+            ("springs.length", Some("springs.leaf.length")),
+            ("leaf.count", Some("springs.leaf.count")),
+            ("springs.leaf.incline_deg", Some("springs.incline_deg")),
+            ("springs.stack[3].length", Some("springs.stack[3].leaf.length")),
+            ("length", None), // a bare word (part.length is one level apart)
+            ("bowl.track.radius", Some("bowl.track_radius")), // one edit, not a level
         ];
         for (name, meant) in cases {
             assert_eq!(did_you_mean(name, &valid).as_deref(), meant, "{name}");
         }
         // Two equally near: no guess.
         assert_eq!(did_you_mean("ab", &names(&["abc", "abd"])), None);
+        assert_eq!(did_you_mean("a.c", &names(&["a.b.c", "a.d.c"])), None);
         let e = VbfError::UnknownKey { key: "bowl.mas".into(), valid: names(&["bowl.mass", "bowl.com_height"]) };
         assert_eq!(e.to_string(), "unknown key \"bowl.mas\" (did you mean \"bowl.mass\"?); valid keys: bowl.mass, bowl.com_height");
     }
