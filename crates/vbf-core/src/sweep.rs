@@ -377,7 +377,8 @@ const TILE: usize = 64;
 /// ([`store_lanes`]): 14 % faster again than regrouping them by output on the way in
 /// and copying each output's run with memcpy. The per-point kernel, whose 20 input
 /// streams weigh as much, is slower with tiles (−30 %) and writes block by block
-/// ([`write_block`]).
+/// ([`write_block`]). The next tile's lines are prefetched as each block is computed
+/// ([`prefetch_outputs`]).
 struct TileWriter {
     /// The tile's blocks as the kernel computed them: all whole but the job's last.
     blocks: [ResultBlock; TILE / LANES],
@@ -399,7 +400,10 @@ impl TileWriter {
         if self.len == TILE {
             self.flush(out);
         }
-        &mut self.blocks[self.len / LANES]
+        let b = self.len / LANES;
+        // The lines of the next tile's block b, requested while this tile is computed.
+        prefetch_outputs(out, self.at + TILE + b * LANES);
+        &mut self.blocks[b]
     }
 
     /// Writes the gathered points to the outputs given, output by output.
@@ -424,6 +428,32 @@ impl TileWriter {
         self.at += len;
         self.len = 0;
     }
+}
+
+/// Asks for the cache line of point `at` in every output (where there is one), so that
+/// it arrives before it is written. A block of one output spans one line or two (eight
+/// values, not aligned on lines), so asking for each block's first point brings every
+/// line of a run of blocks.
+///
+/// Why: a tile's flush is 7 KB of stores to lines not in the cache; each one waits for
+/// its line from memory, the store buffer fills, and the arithmetic stalls behind it.
+/// With the next tile's lines requested block by block during this tile's arithmetic,
+/// the grid kernel (the example's 10⁷-point grid, all 14 outputs, alternated builds on
+/// the EPYC) went from 8.9e7 to 9.5e7 points/s on two threads and 4.7e7 to 5.0e7 on one
+/// (earlier rounds +2 to +14 % and +7 to +18 %); requesting them 2, 4 or 8 tiles ahead,
+/// or with write intent (`prefetchw`), did no better. The per-point kernel, whose
+/// blocks go straight out, lost 4–9 % with it, 16 to 256 points ahead.
+#[inline(always)]
+fn prefetch_outputs(out: &Outputs<'_>, at: usize) {
+    #[cfg(target_arch = "x86_64")]
+    for dst in out.values.iter().flatten() {
+        if at < dst.len() {
+            // SAFETY: `at` is in bounds, and a prefetch neither faults nor changes memory.
+            unsafe { std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(dst.as_ptr().add(at).cast()) };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (out, at);
 }
 
 /// The first `dst.len()` (≤ LANES) lanes of `src` into `dst`: a fixed-size store when
