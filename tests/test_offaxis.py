@@ -156,21 +156,37 @@ def test_unequal_analysis_equals_the_reference(design: vbf.Design) -> None:
         assert_peak_not_lower(design, f0, f1, solve_tolerance(design, f1))
 
 
+# Found by the thorough profile: two equal springs opposite each other, so the track has
+# no radial motion; the core's is 0 exactly, the reference's round-off, 1.2e-12 of the
+# along-track amplitude (1.7e-19 m of 1.4e-7 m).
+SYMMETRIC_PAIR_WITHOUT_RADIAL_MOTION = {
+    "bowl.mass": 1.0, "bowl.radius_of_gyration": 0.25, "bowl.radius_of_gyration_tilt": 0.25, "bowl.com_height": 0.0,
+    "bowl.track_radius": 0.125, "bowl.track_angle_deg": 0.0, "bowl.track_height": 0.25, "springs.count": 2,
+    "springs.radius": 0.375, "springs.incline_deg": 5.0, "springs.leaf.length": 0.0625,
+    "springs.leaf.thickness": 0.00390625, "springs.leaf.width": 0.02734375, "springs.leaf.count": 1,
+    "springs.leaf.spacing": 0.00390625, "springs.leaf.youngs_modulus": 150e9, "springs.leaf.shear_modulus": 60e9,
+    "drive.frequency_hz": 20.0, "drive.amplitude": 10.0, "drive.pitch": 0.0, "drive.damping": 1e-6,
+}
+
+
 @given(unequal())
+@example(vbf.Design.default().replace(**SYMMETRIC_PAIR_WITHOUT_RADIAL_MOTION))
 def test_circumference_equals_the_reference(design: vbf.Design) -> None:
     got = offaxis.circumference(design, points=24, fraction=0.9)
     want = ref.circumference(design.to_dict(), points=24, fraction=0.9)
     scale = max(np.max(want["along_amplitude"]), np.max(want["normal_amplitude"]))
     tol = solve_tolerance(design, design["drive.frequency_hz"])
+    # The solve is accurate normwise: a motion far smaller than the largest (none, by
+    # symmetry) is known to tol of the largest, not of itself.
     for key in ("along_amplitude", "normal_amplitude", "radial_amplitude", "semi_major", "semi_major_3d"):
-        np.testing.assert_allclose(got[key], want[key], rtol=tol, atol=tol * 1e-3 * scale)
+        np.testing.assert_allclose(got[key], want[key], rtol=tol, atol=tol * scale)
     np.testing.assert_allclose(got["semi_minor_3d"], want["semi_minor_3d"], rtol=0, atol=tol * scale)
-    np.testing.assert_allclose(got["throw_number"], want["throw_number"], rtol=tol, atol=tol * 1e-3 * np.max(want["throw_number"]))
+    np.testing.assert_allclose(got["throw_number"], want["throw_number"], rtol=tol, atol=tol * np.max(want["throw_number"]))
     assert close(got["worst_ratio"], want["worst_ratio"], rel=tol)
     # The complex along-track and normal displacements (whose phase the feed around the
     # track simulates with), not only their sizes.
     for key in ("_along", "_normal"):
-        np.testing.assert_allclose(got[key], want[key], rtol=tol, atol=tol * 1e-3 * scale)
+        np.testing.assert_allclose(got[key], want[key], rtol=tol, atol=tol * scale)
 
 
 @given(unequal().filter(lambda d: d.get("base.mass") is not None), st.floats(5.0, 500.0))
