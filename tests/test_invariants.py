@@ -162,7 +162,7 @@ def test_resonance_is_the_global_maximum(design: vbf.Design) -> None:
     ab = r["ab"]
     # To the accuracy ab has there (thin, barely damped leaves: ab at a peak 1e-9 of itself).
     best = int(np.argmax(ab[:-1]))
-    slack = ab_slack(r, max(1e-9, solve_tolerance(design, f0)))
+    slack = ab_slack(r, solve_tolerance(design, f0))  # at least 1e-9
     assert ab[-1] >= ab[best] - slack[best], (f0, grid[best], ab[-1], ab[best], slack[best])
 
 

@@ -181,7 +181,7 @@ class Design(Mapping[str, Value]):
         flat = _flatten(data)
         # An empty [base] (or one of empty sub-tables) leaves no key behind, and the design
         # would be analysed on a fixed base without a word.
-        if isinstance(data.get("base"), Mapping) and not any(k.startswith("base.") for k in flat):
+        if isinstance(data.get("base"), Mapping) and not _has_base(flat):
             raise ValueError("[base]: the table is empty: base.mass is required but missing (remove the table for a fixed base)")
         # So would an empty [part] leave the analysis without its feed rate, unsaid.
         if isinstance(data.get("part"), Mapping) and not any(k.startswith("part.") for k in flat):

@@ -956,6 +956,10 @@ def _resonance_grid_general(centres, f_max, bandwidth):
     return f[(f > 0.0) & (f <= f_max)]
 
 
+#: How many samples past the best one `_refine_peak` looks for a bracket of the slope's root.
+_BRACKET_STEPS = 4
+
+
 def _refine_peak(f, ab, slope):
     """Best grid sample of ab(f), refined as a root of the slope with Brent's method.
 
@@ -969,7 +973,7 @@ def _refine_peak(f, ab, slope):
     s_k = slope(f[k]) if 0 < k < len(f) - 1 else 0.0
     if s_k != 0.0:
         step = 1 if s_k > 0 else -1
-        for j in range(k + step, k + 5 * step, step):
+        for j in (k + n * step for n in range(1, _BRACKET_STEPS + 1)):
             if not 0 <= j < len(f):
                 break
             if slope(f[j]) * s_k < 0.0:

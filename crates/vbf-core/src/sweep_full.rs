@@ -326,9 +326,10 @@ mod tests {
         let mut each_valid = vec![false; n];
         evaluate_full_points(base, &named, outputs(&mut each, &mut each_valid)).unwrap();
         let bits = |v: &[Vec<f64>]| v.iter().map(|o| o.iter().map(|x| x.to_bits()).collect::<Vec<_>>()).collect::<Vec<_>>();
-        assert_eq!(bits(&grid), bits(&each), "{:?}", axes.iter().map(|a| a.0).collect::<Vec<_>>());
+        let grid = bits(&grid);
+        assert_eq!(grid, bits(&each), "{:?}", axes.iter().map(|a| a.0).collect::<Vec<_>>());
         assert_eq!(grid_valid, each_valid);
-        (bits(&grid), grid_valid)
+        (grid, grid_valid)
     }
 
     /// A grid is its points: the outer product in C order.
