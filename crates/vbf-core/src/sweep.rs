@@ -1293,20 +1293,24 @@ fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &AxialBlock, d:
             if d <= -PI { d + 2.0 * PI } else { d }
         });
 
+        // The ellipse as the sum of two circular motions, (dy + i z)/2 turning one way and
+        // (conj dy + i conj z)/2 the other: a = (r₊ + r₋)/2, b = |r₊ − r₋|/2 with r± the
+        // lengths of 2·each. No division, where a and ab/a had one (the grid +4 %); b
+        // keeps its accuracy, eps of a absolutely, as ab/a had with ab's cancellation.
+        let half = T::splat(0.5);
+        let r_plus = ((dy_r - z_i) * (dy_r - z_i) + (dy_i + z_r) * (dy_i + z_r)).sqrt();
+        let r_minus = ((dy_r + z_i) * (dy_r + z_i) + (z_r - dy_i) * (z_r - dy_i)).sqrt();
+        let half_amplitude = half * amplitude;
+        let semi_major = (r_plus + r_minus) * half_amplitude;
+        let semi_minor = (r_plus - r_minus).map(f64::abs) * half_amplitude;
         let syy = dy_r * dy_r + dy_i * dy_i;
         let szz = z_r * z_r + z_i * z_i;
         let syz = dy_r * z_r + dy_i * z_i;
-        let half = T::splat(0.5);
-        let mean = half * (syy + szz);
         let half_difference = half * (syy - szz);
-        let semi_major = (mean + (half_difference * half_difference + syz * syz).sqrt()).sqrt();
-        let product = (dy_r * z_i - dy_i * z_r).map(f64::abs);
-        let semi_minor = (product / semi_major).min(semi_major) * amplitude;
-        let semi_major = semi_major * amplitude;
         // ½ atan2(2 syz, syy − szz), the factors of 2 dropped (exact: atan2 reads a ratio).
         let tilt = (half * T::atan2(syz, half_difference)).map(|t| if t <= -std::f64::consts::FRAC_PI_2 { t + PI } else { t });
+        // A point at rest (b is 0 with a) has no tilt.
         let moving = semi_major.test(|s| s > 0.0);
-        let semi_minor = T::select(moving, semi_minor, zero);
         let tilt = T::select(moving, tilt, zero);
 
         // Throw number: the normal n = (−sin θt, cos θt) of the track.
@@ -1394,7 +1398,6 @@ trait LaneGroup: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = S
     // stayed a call of its own compiled without FMA (a library call per multiply-add:
     // 1.7e7 against 2.9e7 points/s).
     fn sqrt(self) -> Self;
-    fn min(self, other: Self) -> Self;
     fn atan2(y: Self, x: Self) -> Self;
     fn sin_cos_small(self) -> (Self, Self);
     fn saint_venant_torsion_constant(v: Self, w: Self) -> Self;
@@ -1457,11 +1460,6 @@ impl LaneGroup for f64 {
     #[inline(always)]
     fn sqrt(self) -> f64 {
         f64::sqrt(self)
-    }
-
-    #[inline(always)]
-    fn min(self, other: f64) -> f64 {
-        f64::min(self, other)
     }
 
     #[inline(always)]
@@ -1552,11 +1550,6 @@ impl LaneGroup for P {
     #[inline(always)]
     fn sqrt(self) -> P {
         P([self.0[0].sqrt(), self.0[1].sqrt()])
-    }
-
-    #[inline(always)]
-    fn min(self, other: P) -> P {
-        P([self.0[0].min(other.0[0]), self.0[1].min(other.0[1])])
     }
 
     #[inline(always)]
