@@ -615,8 +615,9 @@ def _evaluate(
     buffers reused from chunk to chunk, or views of the final arrays) when given."""
     shape = tuple(len(a) for a in sub_axes)
     size = math.prod(shape)
-    # Arrays unpickled on a dask worker may be unaligned; the kernel wants aligned C order.
-    sub_axes = [np.require(a, np.float64, ["C", "A"]) for a in sub_axes]
+    # Arrays unpickled on a dask worker may be unaligned; the kernel wants aligned C order
+    # (tested first: `np.require` costs a few µs an array, per chunk).
+    sub_axes = [a if a.dtype == np.float64 and a.flags.c_contiguous and a.flags.aligned else np.require(a, np.float64, ["C", "A"]) for a in sub_axes]
     if into is None:
         into = {name: np.empty(size) for name in outputs} | {"valid": np.empty(size, dtype=bool)}
     flat = {name: into[name][:size] for name in [*outputs, "valid"]}
