@@ -318,22 +318,35 @@ def build_numba_grid(point):
 # ---------------------------------------------------------------------- helpers
 
 
-def best_time(f, repeat=3, budget=0.5):
-    """The best of ``repeat`` runs after one warm-up (more for short runs: as many as fit
-    in ``budget`` seconds, up to 200, since a run of a millisecond is at the mercy of
-    the machine's noise), and the last result. The previous result is freed before each
-    run: on this VM memory touched for the first time costs ~2 s/GB (the host backs it
-    lazily), which would otherwise swamp large cases."""
-    t = time.perf_counter()
-    result = f()
-    first = time.perf_counter() - t
-    best = math.inf
-    for _ in range(max(repeat, min(200, int(budget / max(first, 1e-6))))):
-        result = None
+def best_times(fs, repeat=3, budget=0.5):
+    """For each of the functions ``fs``, the best of ``repeat`` runs after one warm-up
+    (more for short runs: as many as the slowest fits in ``budget`` seconds, up to 200,
+    since a run of a millisecond is at the mercy of the machine's noise), and its last
+    result. The runs are interleaved, one of each function per round, so that a spell
+    of noise on the shared host falls on all of them alike (run one after the other, a
+    busy spell during numba's runs of the 10⁸-point grid once made its ratio 11.2×,
+    where other runs gave 9.3–9.8×): for peers writing into arrays they are given,
+    which leave the memory as they found it. A function's previous result is freed before each of
+    its runs: on this VM memory touched for the first time costs ~2 s/GB (the host
+    backs it lazily), which would otherwise swamp large cases."""
+    results, firsts = [], []
+    for f in fs:
         t = time.perf_counter()
-        result = f()
-        best = min(best, time.perf_counter() - t)
-    return best, result
+        results.append(f())
+        firsts.append(time.perf_counter() - t)
+    best = [math.inf] * len(fs)
+    for _ in range(max(repeat, min(200, int(budget / max(max(firsts), 1e-6))))):
+        for i, f in enumerate(fs):
+            results[i] = None
+            t = time.perf_counter()
+            results[i] = f()
+            best[i] = min(best[i], time.perf_counter() - t)
+    return list(zip(best, results))
+
+
+def best_time(f, repeat=3, budget=0.5):
+    """`best_times` of one function."""
+    return best_times([f], repeat, budget)[0]
 
 
 def agree(a: dict[str, np.ndarray], b: dict[str, np.ndarray], what: str) -> float:
@@ -398,6 +411,9 @@ def measure(sizes_points, grid_sizes, numpy_max, threads, check):
     nb(random_designs(1000))  # compile
     for n in sizes_points:
         p = random_designs(int(n))
+        # Fresh arrays per call: each peer's runs one after the other (interleaved, each
+        # would allocate among the others' freed memory, which glibc has handed back to
+        # the system: new pages, first touched, at ~2 s/GB on this VM).
         t_vbf, r_vbf = best_time(lambda: vbf.sweep(BASE_DESIGN(), p), 3 if n < 1e7 else 2)
         t_nb, r_nb = best_time(lambda: nb(p), 3 if n < 1e7 else 2)
         t_np = math.nan
@@ -413,8 +429,7 @@ def measure(sizes_points, grid_sizes, numpy_max, threads, check):
         # kernel given its output arrays): no allocation, no zeroing of fresh memory.
         out_vbf, (out_nb, valid_nb) = r_vbf, (np.empty((14, int(n))), np.empty(int(n), dtype=np.bool_))
         del r_nb
-        t_vbf, _ = best_time(lambda: vbf.sweep(BASE_DESIGN(), p, out=out_vbf), 3 if n < 1e7 else 2)
-        t_nb, _ = best_time(lambda: nb(p, out_nb, valid_nb), 3 if n < 1e7 else 2)
+        (t_vbf, _), (t_nb, _) = best_times([lambda: vbf.sweep(BASE_DESIGN(), p, out=out_vbf), lambda: nb(p, out_nb, valid_nb)], 3 if n < 1e7 else 2)
         rows.append(dict(case="random per-point, reused arrays", points=int(n), threads=threads, vbf=n / t_vbf, numba=n / t_nb,
                          numpy=n / t_np, err=err))
         del p, r_vbf, out_vbf, out_nb, valid_nb
@@ -447,8 +462,7 @@ def measure(sizes_points, grid_sizes, numpy_max, threads, check):
 
         # The same number of runs for both (numba's 10⁸-point grid takes 8–16 s a run).
         reps = 3 if n <= 1e7 else 2
-        t_vbf, _ = best_time(run_vbf, reps)
-        t_nb, _ = best_time(run_numba, reps)
+        (t_vbf, _), (t_nb, _) = best_times([run_vbf, run_numba], reps)
         err = math.nan
         if check and n <= 1e6:
             full = {name: np.empty(n) for name in OUTPUTS} | {"valid": np.empty(n, dtype=bool)}

@@ -1295,8 +1295,10 @@ fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &AxialBlock, d:
 
         // The ellipse as the sum of two circular motions, (dy + i z)/2 turning one way and
         // (conj dy + i conj z)/2 the other: a = (r₊ + r₋)/2, b = |r₊ − r₋|/2 with r± the
-        // lengths of 2·each. No division, where a and ab/a had one (the grid +4 %); b
-        // keeps its accuracy, eps of a absolutely, as ab/a had with ab's cancellation.
+        // lengths of 2·each. No division, where a and ab/a had one (the grid kernel +3 %
+        // on two threads, +3–6 % on one). b is accurate to about eps of a, as ab/a was
+        // (ab = |Im(conj dy z)| cancels as much in a thin ellipse): the 1e-10 of a the
+        // sweep promises against `vbf.analyze`.
         let half = T::splat(0.5);
         let r_plus = ((dy_r - z_i) * (dy_r - z_i) + (dy_i + z_r) * (dy_i + z_r)).sqrt();
         let r_minus = ((dy_r + z_i) * (dy_r + z_i) + (z_r - dy_i) * (z_r - dy_i)).sqrt();
