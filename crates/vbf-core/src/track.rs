@@ -47,8 +47,9 @@ pub fn axes_product(dy: C64, dz: C64) -> f64 {
 impl Ellipse {
     /// Semi-axes from the eigenvalues of `P Pᵀ = [[|dy|², Re(dy d̄z)], [·, |dz|²]]`:
     /// `a² = mean + √(half-difference² + cross²)`; the minor axis as `b = |det P| / a`,
-    /// which keeps its relative accuracy when the ellipse is nearly a line (the
-    /// difference `mean − √…` would cancel).
+    /// accurate to about eps·a however thin the ellipse (the difference `mean − √…`
+    /// would cancel to an error of √eps·a; a displacement known to eps of itself, as a
+    /// solve gives it, does not determine b better than eps·a either).
     #[inline]
     pub fn from_displacement(dy: C64, dz: C64) -> Ellipse {
         // Traced from the displacement scaled near 1: its second moments are fourth powers.
