@@ -68,6 +68,14 @@ def solve_tolerance(design: vbf.Design, frequency_hz: float) -> float:
     return max(1e-9, 10 * np.finfo(float).eps * float(np.linalg.cond(z * np.outer(scale, scale))))
 
 
+def eigenvalue_tolerance(f_hz: float, f_max_hz: float) -> float:
+    """How far f² (Hz²) of a mode near ``f_hz`` may differ between the core and the
+    reference, the stiffest mode at ``f_max_hz``: a generalised eigenvalue is accurate to
+    ~ε·λ_max (both solvers are backward stable), so a mode far below the stiffest one (a
+    soft foot, a thin square leaf's 0.7 Hz against kHz) carries that absolute error."""
+    return 1e-9 * f_hz * f_hz + 1e-12 * f_max_hz**2
+
+
 def ab_slack(response: dict[str, np.ndarray], tol: float) -> np.ndarray:
     """How far ab = |Im(d̄y dz)| can be off when dy and dz are each accurate to tol of
     themselves (as the tests compare the amplitudes): 2·tol·|dy||dz|, twice tol of ab for

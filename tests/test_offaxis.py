@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import assert_matrix_close, assert_peak_not_lower, close, designs, solve_tolerance
+from conftest import assert_matrix_close, assert_peak_not_lower, close, designs, eigenvalue_tolerance, solve_tolerance
 from hypothesis import assume, example, given
 from hypothesis import strategies as st
 
@@ -128,15 +128,15 @@ SMALL_MARGIN_UNDER_STIFF_ROCKING = {
 def test_unequal_analysis_equals_the_reference(design: vbf.Design) -> None:
     got = vbf.analyze(design).to_dict()
     want = ref.analyze(design.to_dict())
-    # Eigenvalues are accurate to ~ε·λ_max: a soft feet mode two thousand times below the
-    # stiffest mode carries that absolute error, so compare λ = f² on that scale.
+    # Compared as λ = f² on the scale of the stiffest mode (a soft feet mode two thousand
+    # times below it carries that absolute error).
     f_max = max(want["modes"]["all_hz"])
     assert len(got["modes"]["all_hz"]) == len(want["modes"]["all_hz"])
     for a, b in zip(got["modes"]["all_hz"], want["modes"]["all_hz"]):
-        assert abs(a * a - b * b) <= 1e-9 * b * b + 1e-12 * f_max**2, (a, b)
+        assert abs(a * a - b * b) <= eigenvalue_tolerance(b, f_max), (a, b)
     assert len(got["modes"]["axial_hz"]) == len(want["modes"]["axial_hz"])
     for a, b in zip(got["modes"]["axial_hz"], want["modes"]["axial_hz"]):
-        assert abs(a * a - b * b) <= 1e-9 * b * b + 1e-12 * f_max**2, (a, b)
+        assert abs(a * a - b * b) <= eigenvalue_tolerance(b, f_max), (a, b)
     r, rr = got["response"], want["response"]
     tol = solve_tolerance(design, design["drive.frequency_hz"])
     assert close(r["theta_amplitude"], rr["theta_amplitude"], rel=tol)
@@ -149,7 +149,7 @@ def test_unequal_analysis_equals_the_reference(design: vbf.Design) -> None:
     # margin under a stiff rocking mode (f_max 840× the mode) had missed 1e-9 of itself.
     f_drive = design["drive.frequency_hz"]
     f_mode = (want["resonance"]["margin"] + 1) * f_drive
-    mode_tol = (1e-9 * f_mode**2 + 1e-12 * f_max**2) / (2 * f_mode)
+    mode_tol = eigenvalue_tolerance(f_mode, f_max) / (2 * f_mode)
     assert abs(got["resonance"]["margin"] - want["resonance"]["margin"]) <= mode_tol / f_drive + 1e-12
     f0, f1 = got["resonance"]["frequency_hz"], want["resonance"]["frequency_hz"]
     if not close(f0, f1, rel=1e-9):

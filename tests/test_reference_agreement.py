@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from conftest import assert_matrix_close, assert_peak_not_lower, close, designs
+from conftest import assert_matrix_close, assert_peak_not_lower, close, designs, eigenvalue_tolerance
 from hypothesis import example, given
 
 import vbf
@@ -47,12 +47,10 @@ def test_analysis_equals_the_reference(design: vbf.Design) -> None:
         assert close(got["stiffness"][key], want["stiffness"][key], abs_=1e-12 * scale), key
     for a, b in zip(got["modes"]["axial_hz"], want["modes"]["axial_hz"]):
         assert close(a, b)
-    # A generalised eigenvalue is accurate to ~ε·λ_max (both solvers are backward stable):
-    # a mode far below the stiffest one (a thin square leaf's 0.7 Hz against kHz) carries
-    # that absolute error, so compare λ = f² on that scale.
+    # Compared as λ = f² on the scale of the stiffest mode.
     f_max = max(want["modes"]["all_hz"])
     for a, b in zip(got["modes"]["all_hz"], want["modes"]["all_hz"]):
-        assert abs(a * a - b * b) <= 1e-9 * b * b + 1e-12 * f_max**2, (a, b)
+        assert abs(a * a - b * b) <= eigenvalue_tolerance(b, f_max), (a, b)
     r, rr = got["response"], want["response"]
     assert close(r["theta_amplitude"], rr["theta_amplitude"])
     assert close(r["z_amplitude"], rr["z_amplitude"])
