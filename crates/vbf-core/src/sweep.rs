@@ -1286,7 +1286,8 @@ fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &AxialBlock, d:
         let zero = T::splat(0.0);
         let theta_amplitude = (th_r * th_r + th_i * th_i).sqrt() * amplitude;
         let theta_phase = T::select(theta_amplitude.test(|x| x == 0.0), zero, T::atan2(th_i, th_r));
-        let z_amplitude = (z_r * z_r + z_i * z_i).sqrt() * amplitude;
+        let szz = z_r * z_r + z_i * z_i;
+        let z_amplitude = szz.sqrt() * amplitude;
         let z_phase = T::select(z_amplitude.test(|x| x == 0.0), zero, T::atan2(z_i, z_r));
         let phase_difference = (z_phase - theta_phase).map(|d| {
             let d = if d > PI { d - 2.0 * PI } else { d };
@@ -1306,7 +1307,6 @@ fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &AxialBlock, d:
         let semi_major = (r_plus + r_minus) * half_amplitude;
         let semi_minor = (r_plus - r_minus).map(f64::abs) * half_amplitude;
         let syy = dy_r * dy_r + dy_i * dy_i;
-        let szz = z_r * z_r + z_i * z_i;
         let syz = dy_r * z_r + dy_i * z_i;
         let half_difference = half * (syy - szz);
         // ½ atan2(2 syz, syy − szz), the factors of 2 dropped (exact: atan2 reads a ratio).
