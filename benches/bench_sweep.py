@@ -326,9 +326,9 @@ def best_times(fs, repeat=3, budget=0.5):
     of noise on the shared host falls on all of them alike (run one after the other, a
     busy spell during numba's runs of the 10⁸-point grid once made its ratio 11.2×,
     where other runs gave 9.3–9.8×): for peers writing into arrays they are given,
-    which leave the memory as they found it. A function's previous result is freed before each of
-    its runs: on this VM memory touched for the first time costs ~2 s/GB (the host
-    backs it lazily), which would otherwise swamp large cases."""
+    which leave the memory as they found it. A function's previous result is freed
+    before each of its runs: on this VM memory touched for the first time costs ~2 s/GB
+    (the host backs it lazily), which would otherwise swamp large cases."""
     results, firsts = [], []
     for f in fs:
         t = time.perf_counter()
