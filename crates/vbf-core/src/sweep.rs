@@ -283,6 +283,17 @@ fn points_per_job(n: usize) -> usize {
     per_thread.div_ceil(LANES).saturating_mul(LANES).clamp(512, JOB)
 }
 
+/// Points per task of the grid kernel: at most [`JOB`], and as many tasks of equal size
+/// (a multiple of [`LANES`], at least 512) for each thread, so that no thread is left
+/// with a last task when the others are done. A chunk of 2·10⁵ points had been 24 tasks
+/// of 8192 and one of 3392: on two threads one finished 3392 points after the other
+/// (the kernel example, two threads: +0.5 to +2.5 %, alternated builds).
+fn grid_job_points(n: usize) -> usize {
+    let threads = rayon::current_num_threads().max(1);
+    let jobs = n.div_ceil(JOB).div_ceil(threads) * threads;
+    n.div_ceil(jobs).div_ceil(LANES).saturating_mul(LANES).max(512)
+}
+
 /// Advances the grid position `idx` over the axes before `upto` by one point, last of
 /// them fastest (an odometer), and returns the table row moved with it.
 #[inline(always)]
@@ -510,10 +521,11 @@ pub fn evaluate_grid(base: &DesignValues, axes: &[(usize, &[f64])], out: Outputs
     let table = AxialTable::new(base, axes, torsion, fixed_ok, n);
     let plan = GridPlan::new(base, axes, &table);
     let features = Features::detect();
-    let jobs = out.split(n, JOB);
+    let size = grid_job_points(n);
+    let jobs = out.split(n, size);
     run_jobs(jobs, |j, mut out| {
-        let start = j * JOB;
-        let len = JOB.min(n - start);
+        let start = j * size;
+        let len = size.min(n - start);
         features.run(GridJob { base, plan: &plan, table: &table, start, len, out: &mut out });
         if let Some(passive) = &passive {
             mark_invalid(&mut out, start, len, |i| !passive.valid(i));
@@ -576,9 +588,9 @@ impl PassiveTable {
     }
 }
 
-/// The spring packs for every combination of the grid's spring axes, and the axial
-/// system for every combination of its spring and inertia axes (C order) when each of
-/// those is shared by a block's worth of points or more.
+/// The spring packs for every combination of the grid's spring axes, and how the
+/// points find the axial system of their combination of spring and inertia axes (C
+/// order), each of those shared by a block's worth of points or more: see [`Rows`].
 struct AxialTable {
     /// Positions in `axes` of the spring and inertia axes, of the inertia axes, and of
     /// the spring axes.
@@ -594,14 +606,56 @@ struct AxialTable {
     springs: Option<Vec<SpringRow>>,
     torsion: Torsion,
     fixed_ok: bool,
-    /// None when the grid has fewer than [`LANES`] points per row: a grid of spring and
+    /// The axial system per row: see [`Rows`].
+    rows: Rows,
+    /// Per axis of `positions`, its stride among the spring packs (0 for an inertia
+    /// axis), and the positions in `positions` of the inertia axes: how a row finds its
+    /// spring pack and inertia keys.
+    row_pack_strides: Vec<usize>,
+    row_inertia_axes: Vec<usize>,
+}
+
+/// Where a grid's points find their axial system (ξ, γ, u, the inertia, the natural
+/// frequencies), one row per combination of the spring and inertia axes.
+enum Rows {
+    /// No rows: the grid has fewer than [`LANES`] points per row. A grid of spring and
     /// inertia axes alone (a design swept at the mains frequency, say) would have a
     /// table as large as itself, new memory that its jobs would only read back row by
     /// row; they compute the axial system per block from the spring packs instead.
     /// A 10⁶-point grid of thickness × length × leaf count × mass into reused buffers
     /// (two threads, AMD EPYC): 1.2e7 → 3.7–4.0e7 points/s, where it had been 3× slower
     /// than the per-point kernel on the same points (3.3–3.9e7).
-    rows: Option<Vec<AxialRow>>,
+    None,
+    /// One table for the whole grid, built before the jobs: where some other axis comes
+    /// before a spring or inertia axis, a job's points come back to rows it has left.
+    Shared(Vec<AxialRow>),
+    /// Built by each job for itself: where the spring and inertia axes come first (the
+    /// drive axes after them, as in most grids), a job's points visit consecutive rows,
+    /// each once, and the job builds those. No table is built on the calling thread
+    /// while the pool's threads wait (2000 rows, 31–42 µs of a 2·10⁵-point chunk's
+    /// 1.5–2 ms), and the rows are in the cache when read. The kernel example (10⁷-point
+    /// grid, chunks of 2·10⁵ points, alternated builds): two threads +3.4–5.5 % at 100
+    /// frequencies a row (9.6–9.8 → 10.2e7 points/s), +4.3 % at 200, +4.6 % at 50,
+    /// +6.5 % at 25; one thread +1.5 %.
+    PerJob,
+}
+
+impl AxialTable {
+    fn has_rows(&self) -> bool {
+        !matches!(self.rows, Rows::None)
+    }
+
+    /// Rows `first..=last` of the grid with these axes (a job's, for [`Rows::PerJob`]).
+    #[inline(always)]
+    fn build_rows<T: LaneGroup>(&self, base: &DesignValues, axes: &[(usize, &[f64])], first: usize, last: usize) -> Vec<AxialRow> {
+        let mut rows = vec![AxialRow::default(); last - first + 1];
+        if let Some(springs) = &self.springs {
+            let table_axes: Vec<(usize, &[f64])> = self.positions.iter().map(|&p| axes[p]).collect();
+            let (pack_strides, inertia_axes) = (&self.row_pack_strides[..], &self.row_inertia_axes[..]);
+            TableJob { base, table_axes: &table_axes, pack_strides, inertia_axes, springs, start: first, rows: &mut rows }.run::<T>();
+        }
+        rows
+    }
 }
 
 /// One row of an [`AxialTable`].
@@ -644,7 +698,8 @@ fn spring_strides(axes: &[(usize, &[f64])], positions: &[usize]) -> (Vec<usize>,
 
 impl AxialTable {
     /// The spring packs once per combination of the spring axes (not again for every
-    /// mass or inertia value), then the axial system per combination of all of them.
+    /// mass or inertia value), then the axial system per combination of all of them,
+    /// here or in the jobs ([`Rows`]).
     fn new(base: &DesignValues, axes: &[(usize, &[f64])], torsion: Torsion, fixed_ok: bool, points: usize) -> AxialTable {
         let positions: Vec<usize> = (0..axes.len()).filter(|&p| is_axial_key(axes[p].0)).collect();
         let (lens, strides, packs) = spring_strides(axes, &positions);
@@ -667,16 +722,35 @@ impl AxialTable {
         let inertia_positions: Vec<usize> = inertia_axes.iter().map(|&q| positions[q]).collect();
         // At most the grid's size, which the caller has allocated outputs for.
         let size: usize = lens.iter().product();
-        let rows = springs.as_deref().filter(|_| points / size >= LANES).map(|springs| {
-            let mut rows = vec![AxialRow::default(); size];
-            let table_axes: Vec<(usize, &[f64])> = positions.iter().map(|&p| axes[p]).collect();
-            run_jobs(rows.chunks_mut(JOB).collect(), |j, rows| {
-                let (table_axes, pack_strides, inertia_axes) = (&table_axes[..], &pack_strides[..], &inertia_axes[..]);
-                features.run(TableJob { base, table_axes, pack_strides, inertia_axes, springs, start: j * JOB, rows });
-            });
-            rows
-        });
-        AxialTable { positions, inertia_positions, spring_positions, pack_strides: grid_pack_strides, springs, torsion, fixed_ok, rows }
+        // Whether the rows come first: every axis before the last spring or inertia axis
+        // is one of them, or of length 1.
+        let rows_first = positions.last().is_none_or(|&last| (0..last).all(|p| is_axial_key(axes[p].0) || axes[p].1.len() == 1));
+        let rows = match springs.as_deref() {
+            None => Rows::None,
+            Some(_) if points / size < LANES => Rows::None,
+            Some(_) if rows_first => Rows::PerJob,
+            Some(springs) => {
+                let mut rows = vec![AxialRow::default(); size];
+                let table_axes: Vec<(usize, &[f64])> = positions.iter().map(|&p| axes[p]).collect();
+                run_jobs(rows.chunks_mut(JOB).collect(), |j, rows| {
+                    let (table_axes, pack_strides, inertia_axes) = (&table_axes[..], &pack_strides[..], &inertia_axes[..]);
+                    features.run(TableJob { base, table_axes, pack_strides, inertia_axes, springs, start: j * JOB, rows });
+                });
+                Rows::Shared(rows)
+            }
+        };
+        AxialTable {
+            positions,
+            inertia_positions,
+            spring_positions,
+            pack_strides: grid_pack_strides,
+            springs,
+            torsion,
+            fixed_ok,
+            rows,
+            row_pack_strides: pack_strides,
+            row_inertia_axes: inertia_axes,
+        }
     }
 }
 
@@ -804,7 +878,7 @@ impl<'a> GridPlan<'a> {
         // A point's row: in the axial table, or without one in the spring packs (with
         // neither, no row: 0 throughout).
         let mut table_stride = vec![0; axes.len()];
-        if table.rows.is_some() {
+        if table.has_rows() {
             let mut stride = 1;
             for &p in table.positions.iter().rev() {
                 table_stride[p] = stride;
@@ -853,13 +927,23 @@ impl Job for GridJob<'_, '_> {
         let d = axes.len();
         // Multi-index of the first point, and its row in the axial table.
         let mut idx = multi_index(start, axes);
-        let mut row: usize = (0..d).map(|p| idx[p] * plan.table_stride[p]).sum();
+        let row_of = |idx: &[usize; MAX_AXES]| -> usize { (0..d).map(|p| idx[p] * plan.table_stride[p]).sum() };
+        let mut row = row_of(&idx);
         // The drive keys as lanes; those on an axis are overwritten per point.
         let mut keys: [Lane; N_KEYS] = std::array::from_fn(|k| [base.0[k]; LANES]);
         let mut axial = AxialBlock::default();
         let mut trig = TrigBlock::default();
+        // The rows this job visits, from `row_base` on (its own when it builds them).
+        let own_rows;
+        let (rows, row_base) = match &table.rows {
+            Rows::None => (None, 0),
+            Rows::Shared(rows) => (Some(&rows[..]), 0),
+            Rows::PerJob => {
+                own_rows = table.build_rows::<T>(base, axes, row, row_of(&multi_index(start + len - 1, axes)));
+                (Some(&own_rows[..]), row)
+            }
+        };
         // Without an axial table, the spring packs and the inertia keys of the block.
-        let rows = table.rows.as_deref();
         let mut springs = SpringBlock::default();
         // The common case: the last axis is a drive axis, so along it the table row and
         // the trigonometry stay the same and the drive values are consecutive.
@@ -881,7 +965,7 @@ impl Job for GridJob<'_, '_> {
             let drive_run = last_is_drive && rows.is_some();
             if (drive_run || last_is_spring) && m == LANES && idx[last] + LANES <= axes[last].1.len() {
                 if let (true, Some(rows)) = (drive_run, rows) {
-                    let r = rows[row];
+                    let r = rows[row - row_base];
                     axial = AxialBlock {
                         xi: [r.xi; LANES],
                         gamma: [r.gamma; LANES],
@@ -927,7 +1011,7 @@ impl Job for GridJob<'_, '_> {
             for lane in 0..m {
                 match rows {
                     Some(rows) => {
-                        let r = rows[row];
+                        let r = rows[row - row_base];
                         axial.xi[lane] = r.xi;
                         axial.gamma[lane] = r.gamma;
                         axial.u[lane] = r.u;
@@ -2155,7 +2239,20 @@ pub(crate) mod tests {
         let many: Vec<f64> = (0..211).map(|i| 0.1 + 1e-3 * i as f64).collect();
         grid_vs_points(&[(SPRING_RADIUS, many.clone()), (FREQUENCY_HZ, freq.clone()), (TRACK_ANGLE_DEG, vec![1.0, 2.0])]);
         // Jobs of 8192 points that start inside a run of the last (drive) axis.
-        grid_vs_points(&[(SPRING_RADIUS, many), (FREQUENCY_HZ, freq)]);
+        grid_vs_points(&[(SPRING_RADIUS, many.clone()), (FREQUENCY_HZ, freq.clone())]);
+        // The drive axis before the spring axis, over several jobs: one table for all.
+        grid_vs_points(&[(FREQUENCY_HZ, freq.clone()), (SPRING_RADIUS, many.clone())]);
+        // Where the rows come from in each: built by each job where the spring and
+        // inertia axes come first (or an axis of length 1 before them), else shared.
+        let rows_of = |axes: &[(usize, &[f64])]| {
+            let points = axes.iter().map(|a| a.1.len()).product();
+            AxialTable::new(&DEFAULT_VALUES, axes, Torsion::SaintVenant, true, points).rows
+        };
+        let one = [100.0];
+        assert!(matches!(rows_of(&[(SPRING_RADIUS, &many), (FREQUENCY_HZ, &freq)]), Rows::PerJob));
+        assert!(matches!(rows_of(&[(AMPLITUDE, &one), (SPRING_RADIUS, &many), (FREQUENCY_HZ, &freq)]), Rows::PerJob));
+        assert!(matches!(rows_of(&[(FREQUENCY_HZ, &freq), (SPRING_RADIUS, &many)]), Rows::Shared(_)));
+        assert!(matches!(rows_of(&[(SPRING_RADIUS, &many), (TRACK_ANGLE_DEG, &[1.0, 2.0]), (MASS, &[10.0, 14.0]), (FREQUENCY_HZ, &freq)]), Rows::Shared(_)));
     }
 
     #[test]
@@ -2173,7 +2270,7 @@ pub(crate) mod tests {
         ];
         let points: usize = axes_values.iter().map(|a| a.1.len()).product();
         let axes: Vec<(usize, &[f64])> = axes_values.iter().map(|(k, v)| (*k, v.as_slice())).collect();
-        assert!(AxialTable::new(&DEFAULT_VALUES, &axes, Torsion::SaintVenant, true, points).rows.is_none());
+        assert!(matches!(AxialTable::new(&DEFAULT_VALUES, &axes, Torsion::SaintVenant, true, points).rows, Rows::None));
         let (_, _, _, valid) = grid_vs_points(&axes_values);
         assert!(valid.iter().any(|v| *v) && !valid.iter().all(|v| *v));
         // One row per point, over several jobs; and a short drive axis last.
@@ -2189,13 +2286,13 @@ pub(crate) mod tests {
         let thickness: Vec<f64> = (0..90).map(|i| 0.0025 + 3e-5 * i as f64).collect();
         let axes: Vec<(usize, &[f64])> = vec![(LEAF_WIDTH, &w), (SPRING_COUNT, &n_springs), (LEAF_THICKNESS, &thickness)];
         let table = AxialTable::new(&DEFAULT_VALUES, &axes, Torsion::SaintVenant, true, w.len() * 3 * thickness.len());
-        assert!(table.springs.is_none() && table.rows.is_none());
+        assert!(table.springs.is_none() && matches!(table.rows, Rows::None));
         let (_, _, _, valid) = grid_vs_points(&[(LEAF_WIDTH, w), (SPRING_COUNT, n_springs), (LEAF_THICKNESS, thickness)]);
         assert!(valid.iter().any(|v| *v) && !valid.iter().all(|v| *v));
         // The table is built where rows are shared by a block or more.
         let long: Vec<f64> = (0..8).map(|i| 50.0 + i as f64).collect();
         let axes: Vec<(usize, &[f64])> = vec![(LEAF_THICKNESS, &axes_values[1].1), (FREQUENCY_HZ, &long)];
-        assert!(AxialTable::new(&DEFAULT_VALUES, &axes, Torsion::SaintVenant, true, 32).rows.is_some());
+        assert!(AxialTable::new(&DEFAULT_VALUES, &axes, Torsion::SaintVenant, true, 32).has_rows());
     }
 
     #[test]
