@@ -649,12 +649,35 @@ impl AxialTable {
     #[inline(always)]
     fn build_rows<T: LaneGroup>(&self, base: &DesignValues, axes: &[(usize, &[f64])], first: usize, last: usize) -> Vec<AxialRow> {
         let mut rows = vec![AxialRow::default(); last - first + 1];
+        self.fill_rows::<T>(base, axes, first, &mut rows);
+        rows
+    }
+
+    /// Rows `start..start + rows.len()` of the grid with these axes, from the spring
+    /// packs (none without them: then there are no rows either).
+    #[inline(always)]
+    fn fill_rows<T: LaneGroup>(&self, base: &DesignValues, axes: &[(usize, &[f64])], start: usize, rows: &mut [AxialRow]) {
         if let Some(springs) = &self.springs {
             let table_axes: Vec<(usize, &[f64])> = self.positions.iter().map(|&p| axes[p]).collect();
             let (pack_strides, inertia_axes) = (&self.row_pack_strides[..], &self.row_inertia_axes[..]);
-            TableJob { base, table_axes: &table_axes, pack_strides, inertia_axes, springs, start: first, rows: &mut rows }.run::<T>();
+            TableJob { base, table_axes: &table_axes, pack_strides, inertia_axes, springs, start, rows }.run::<T>();
         }
-        rows
+    }
+}
+
+/// Rows `start..start + rows.len()` of a shared axial table ([`AxialTable::fill_rows`]).
+struct RowsJob<'j> {
+    table: &'j AxialTable,
+    base: &'j DesignValues,
+    axes: &'j [(usize, &'j [f64])],
+    start: usize,
+    rows: &'j mut [AxialRow],
+}
+
+impl Job for RowsJob<'_> {
+    #[inline(always)]
+    fn run<T: LaneGroup>(self) {
+        self.table.fill_rows::<T>(self.base, self.axes, self.start, self.rows);
     }
 }
 
@@ -725,21 +748,8 @@ impl AxialTable {
         // Whether the rows come first: every axis before the last spring or inertia axis
         // is one of them, or of length 1.
         let rows_first = positions.last().is_none_or(|&last| (0..last).all(|p| is_axial_key(axes[p].0) || axes[p].1.len() == 1));
-        let rows = match springs.as_deref() {
-            None => Rows::None,
-            Some(_) if points / size < LANES => Rows::None,
-            Some(_) if rows_first => Rows::PerJob,
-            Some(springs) => {
-                let mut rows = vec![AxialRow::default(); size];
-                let table_axes: Vec<(usize, &[f64])> = positions.iter().map(|&p| axes[p]).collect();
-                run_jobs(rows.chunks_mut(JOB).collect(), |j, rows| {
-                    let (table_axes, pack_strides, inertia_axes) = (&table_axes[..], &pack_strides[..], &inertia_axes[..]);
-                    features.run(TableJob { base, table_axes, pack_strides, inertia_axes, springs, start: j * JOB, rows });
-                });
-                Rows::Shared(rows)
-            }
-        };
-        AxialTable {
+        let shares_rows = springs.is_some() && points / size >= LANES;
+        let mut table = AxialTable {
             positions,
             inertia_positions,
             spring_positions,
@@ -747,10 +757,18 @@ impl AxialTable {
             springs,
             torsion,
             fixed_ok,
-            rows,
+            rows: Rows::None,
             row_pack_strides: pack_strides,
             row_inertia_axes: inertia_axes,
+        };
+        if shares_rows && rows_first {
+            table.rows = Rows::PerJob;
+        } else if shares_rows {
+            let mut rows = vec![AxialRow::default(); size];
+            run_jobs(rows.chunks_mut(JOB).collect(), |j, rows| features.run(RowsJob { table: &table, base, axes, start: j * JOB, rows }));
+            table.rows = Rows::Shared(rows);
         }
+        table
     }
 }
 
