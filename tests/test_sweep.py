@@ -430,6 +430,26 @@ def test_grid_labels_and_units():
     assert abs(v - analyze_outputs(BASE.replace(**{"springs.leaf.thickness": 0.004}))["semi_major"]) < 1e-10 * v
 
 
+
+@pytest.mark.parametrize("shape, dtype", [(1, np.float64), (13, np.float64), ((3, 4, 5), np.float64), (7, bool), ((2, 3), bool), (0, np.float64), (np.int64(9), np.float64)])
+def test_grid_buffers_start_on_a_cache_line(shape, dtype):
+    # numpy's own memory starts 16 bytes into a line; the grid kernel's stores want lines.
+    a = S._line_aligned_empty(shape, dtype)
+    want = (int(shape),) if np.ndim(shape) == 0 else tuple(shape)
+    assert a.shape == want and a.dtype == dtype and a.flags.c_contiguous and a.flags.writeable
+    assert a.size == 0 or a.ctypes.data % 64 == 0
+    a[...] = 1
+    assert np.all(a == 1)
+
+
+def test_a_grid_in_memory_and_its_chunk_buffers_are_line_aligned():
+    axes = {"springs.leaf.thickness": [0.003, 0.004], "drive.frequency_hz": np.linspace(90, 110, 16)}
+    plan = S._Plan(BASE.to_flat(), axes, list(OUTPUTS), S._chunk_shape((2, 16), list(axes), 16))
+    assert all(b.ctypes.data % 64 == 0 for b in S._buffers(plan).values())
+    writer = S._MemoryWriter(plan)
+    assert all(a.ctypes.data % 64 == 0 for a in writer.data.values())
+    assert not writer.data["valid"].any()  # nothing evaluated yet: nothing valid
+
 # ---------------------------------------------------------------------------- bad input
 
 

@@ -619,7 +619,7 @@ def _evaluate(
     # (tested first: `np.require` costs a few µs an array, per chunk).
     sub_axes = [a if a.dtype == np.float64 and a.flags.c_contiguous and a.flags.aligned else np.require(a, np.float64, ["C", "A"]) for a in sub_axes]
     if into is None:
-        into = {name: np.empty(size) for name in outputs} | {"valid": np.empty(size, dtype=bool)}
+        into = {name: _line_aligned_empty(size) for name in outputs} | {"valid": _line_aligned_empty(size, bool)}
     flat = {name: into[name][:size] for name in [*outputs, "valid"]}
     _core.sweep_grid_into(base, keys, sub_axes, outputs, [flat[name] for name in outputs], flat["valid"])
     return {name: arr.reshape(shape) for name, arr in flat.items()}
@@ -628,7 +628,32 @@ def _evaluate(
 def _buffers(plan: "_Plan") -> dict[str, NDArray[Any]]:
     """Flat buffers for the largest chunk, reused from chunk to chunk."""
     size = math.prod(plan.chunks)
-    return {name: np.empty(size) for name in plan.outputs} | {"valid": np.empty(size, dtype=bool)}
+    return {name: _line_aligned_empty(size) for name in plan.outputs} | {"valid": _line_aligned_empty(size, bool)}
+
+
+#: Bytes in a cache line (x86-64 and most aarch64 processors).
+_CACHE_LINE = 64
+
+
+def _line_aligned_empty(shape: int | tuple[int, ...], dtype: Any = np.float64) -> NDArray[Any]:
+    """An uninitialised C-contiguous array whose first element starts a cache line.
+
+    Why: numpy aligns its memory on 16 bytes, and the grid kernel writes each output 32
+    bytes at a time (AVX2; 64 with AVX-512), so that from 16 bytes past a line one store
+    in two (every store) spans two lines, which costs the processor two. Measured on the
+    development VM (AMD EPYC, AVX2; the benchmark's 10⁷-point grid in its default chunks
+    into reused buffers, two threads, alternated runs, best of 15): 9.7–9.8e7 points/s
+    into buffers 16 bytes past a line, 9.95–10.0e7 into aligned ones. A grid in memory
+    gets aligned arrays too, so that its chunks' views are (when a chunk starts at a
+    multiple of 8 points, as the default chunks do); there the first touch of its new
+    pages weighs more and the difference is within the noise.
+    """
+    dtype = np.dtype(dtype)
+    shape = (int(shape),) if isinstance(shape, (int, np.integer)) else tuple(shape)
+    nbytes = math.prod(shape) * dtype.itemsize
+    raw = np.empty(nbytes + _CACHE_LINE, dtype=np.uint8)
+    start = -raw.ctypes.data % _CACHE_LINE
+    return raw[start : start + nbytes].view(dtype).reshape(shape)
 
 
 def _variable_attrs(name: str) -> dict[str, str]:
@@ -669,8 +694,9 @@ class _MemoryWriter:
         _require_memory(n * (8 * len(plan.outputs) + 1), f"the grid's {n} points ({len(plan.outputs)} outputs and valid)",
                         "stream it to a store (store='grid.zarr', or vbf sweep), ask for fewer outputs, or make it smaller")
         self.plan = plan
-        self.data = {name: np.empty(plan.shape) for name in plan.outputs}
-        self.data["valid"] = np.zeros(plan.shape, dtype=bool)
+        self.data = {name: _line_aligned_empty(plan.shape) for name in plan.outputs}
+        self.data["valid"] = _line_aligned_empty(plan.shape, bool)
+        self.data["valid"][...] = False
         self.done: set[tuple[int, ...]] = set()
 
     def target(self, slices: tuple[slice, ...]) -> dict[str, NDArray[Any]] | None:
