@@ -38,11 +38,23 @@ fn best_of(runs: usize, mut f: impl FnMut()) -> f64 {
 fn outputs<'a>(values: &'a mut [Vec<f64>], valid: &'a mut [bool]) -> Outputs<'a> {
     let mut out = Outputs::none();
     let k: usize = std::env::var("OUTPUTS").ok().and_then(|s| s.parse().ok()).unwrap_or(N_OUTPUTS);
+    let n = valid.len();
     for (slot, v) in out.values.iter_mut().zip(values.iter_mut()).take(k) {
-        *slot = Some(v.as_mut_slice());
+        // The first n values from a cache line on where the buffer has room for it
+        // (see `line_aligned_buffers`), else from its start.
+        let start = v.as_ptr().align_offset(64).min(v.len() - n);
+        *slot = Some(&mut v[start..start + n]);
     }
     out.valid = Some(valid);
     out
+}
+
+/// Output buffers for `n` points whose values start on a cache line (with `outputs`), as
+/// vbf.grid's chunk buffers do (python/vbf/sweep.py, `_line_aligned_empty`): Vec's own
+/// large allocations start 16 bytes past a line, like numpy's, where one AVX2 store in
+/// two spans two lines (measured through vbf.grid: the grid 1–2 % slower).
+fn line_aligned_buffers(n: usize) -> Vec<Vec<f64>> {
+    (0..N_OUTPUTS).map(|_| vec![0.0; n + 8]).collect()
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -103,7 +115,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     base.0[LEAF_SPACING] = 0.006;
     let chunk: usize = axes[2..].iter().map(|a| a.1.len()).product();
     let chunks = axes[0].1.len() * axes[1].1.len();
-    let mut values: Vec<Vec<f64>> = (0..N_OUTPUTS).map(|_| vec![0.0; chunk]).collect();
+    let mut values = line_aligned_buffers(chunk);
     let mut valid = vec![false; chunk];
     let t = best_of(3, || {
         for c in 0..chunks {
