@@ -430,7 +430,6 @@ def test_grid_labels_and_units():
     assert abs(v - analyze_outputs(BASE.replace(**{"springs.leaf.thickness": 0.004}))["semi_major"]) < 1e-10 * v
 
 
-
 @pytest.mark.parametrize("shape, dtype", [(1, np.float64), (13, np.float64), ((3, 4, 5), np.float64), (7, bool), ((2, 3), bool), (0, np.float64), (np.int64(9), np.float64)])
 def test_grid_buffers_start_on_a_cache_line(shape, dtype):
     # numpy's own memory starts 16 bytes into a line; the grid kernel's stores want lines.
@@ -449,6 +448,7 @@ def test_a_grid_in_memory_and_its_chunk_buffers_are_line_aligned():
     writer = S._MemoryWriter(plan)
     assert all(a.ctypes.data % 64 == 0 for a in writer.data.values())
     assert not writer.data["valid"].any()  # nothing evaluated yet: nothing valid
+
 
 # ---------------------------------------------------------------------------- bad input
 
