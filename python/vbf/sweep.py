@@ -619,7 +619,7 @@ def _evaluate(
     # (tested first: `np.require` costs a few µs an array, per chunk).
     sub_axes = [a if a.dtype == np.float64 and a.flags.c_contiguous and a.flags.aligned else np.require(a, np.float64, ["C", "A"]) for a in sub_axes]
     if into is None:
-        into = {name: _line_aligned_empty(size) for name in outputs} | {"valid": _line_aligned_empty(size, bool)}
+        into = _output_arrays(outputs, size)
     flat = {name: into[name][:size] for name in [*outputs, "valid"]}
     _core.sweep_grid_into(base, keys, sub_axes, outputs, [flat[name] for name in outputs], flat["valid"])
     return {name: arr.reshape(shape) for name, arr in flat.items()}
@@ -627,8 +627,13 @@ def _evaluate(
 
 def _buffers(plan: "_Plan") -> dict[str, NDArray[Any]]:
     """Flat buffers for the largest chunk, reused from chunk to chunk."""
-    size = math.prod(plan.chunks)
-    return {name: _line_aligned_empty(size) for name in plan.outputs} | {"valid": _line_aligned_empty(size, bool)}
+    return _output_arrays(plan.outputs, math.prod(plan.chunks))
+
+
+def _output_arrays(outputs: list[str], shape: int | tuple[int, ...]) -> dict[str, NDArray[Any]]:
+    """Uninitialised arrays of ``shape`` for the outputs and ``valid``, each starting on
+    a cache line (:func:`_line_aligned_empty`)."""
+    return {name: _line_aligned_empty(shape) for name in outputs} | {"valid": _line_aligned_empty(shape, bool)}
 
 
 #: Bytes in a cache line (x86-64 and most aarch64 processors).
@@ -694,8 +699,7 @@ class _MemoryWriter:
         _require_memory(n * (8 * len(plan.outputs) + 1), f"the grid's {n} points ({len(plan.outputs)} outputs and valid)",
                         "stream it to a store (store='grid.zarr', or vbf sweep), ask for fewer outputs, or make it smaller")
         self.plan = plan
-        self.data = {name: _line_aligned_empty(plan.shape) for name in plan.outputs}
-        self.data["valid"] = _line_aligned_empty(plan.shape, bool)
+        self.data = _output_arrays(plan.outputs, plan.shape)
         self.data["valid"][...] = False
         self.done: set[tuple[int, ...]] = set()
 
