@@ -691,17 +691,17 @@ struct AxialRow {
     f_high: f64,
     n11: f64,
     m: f64,
-    ok: bool,
+    flaw: f64,
 }
 
-/// The spring pack of one combination of the spring axes: ξ, γ, u and whether the
-/// spring keys are valid.
+/// The spring pack of one combination of the spring axes: ξ, γ, u and the flaw of the
+/// spring keys (see [`flaw`]).
 #[derive(Debug, Clone, Copy, Default)]
 struct SpringRow {
     xi: f64,
     gamma: f64,
     u: f64,
-    ok: bool,
+    flaw: f64,
 }
 
 /// For each axis of `positions`, its length and its stride among the spring axes
@@ -803,7 +803,7 @@ impl Job for SpringTableJob<'_> {
             }
             let s = spring_block::<T>(&keys, torsion, fixed_ok);
             for lane in 0..m {
-                rows[done + lane] = SpringRow { xi: s.xi[lane], gamma: s.gamma[lane], u: s.u[lane], ok: s.ok[lane] };
+                rows[done + lane] = SpringRow { xi: s.xi[lane], gamma: s.gamma[lane], u: s.u[lane], flaw: s.flaw[lane] };
             }
             done += m;
         }
@@ -845,7 +845,7 @@ impl Job for TableJob<'_> {
                 }
                 let r = springs[pack];
                 pack = odometer_step(&mut idx, pack, table_axes, pack_strides, d);
-                (s.xi[lane], s.gamma[lane], s.u[lane], s.ok[lane]) = (r.xi, r.gamma, r.u, r.ok);
+                (s.xi[lane], s.gamma[lane], s.u[lane], s.flaw[lane]) = (r.xi, r.gamma, r.u, r.flaw);
             }
             let a = axial_from_springs(&s, &keys);
             for lane in 0..m {
@@ -857,7 +857,7 @@ impl Job for TableJob<'_> {
                     f_high: a.f_high[lane],
                     n11: a.n11[lane],
                     m: a.m[lane],
-                    ok: a.ok[lane],
+                    flaw: a.flaw[lane],
                 };
             }
             done += m;
@@ -882,7 +882,7 @@ struct TrigRow {
     st: f64,
     ct: f64,
     inv_gct: f64,
-    ok: bool,
+    flaw: f64,
 }
 
 impl<'a> GridPlan<'a> {
@@ -916,7 +916,7 @@ impl<'a> GridPlan<'a> {
                 let mut lane = [0.0; LANES];
                 lane[..c.len()].copy_from_slice(c);
                 let t = trig_block(&lane);
-                (0..c.len()).map(move |j| TrigRow { st: t.st[j], ct: t.ct[j], inv_gct: t.inv_gct[j], ok: t.ok[j] })
+                (0..c.len()).map(move |j| TrigRow { st: t.st[j], ct: t.ct[j], inv_gct: t.inv_gct[j], flaw: t.flaw[j] })
             })
             .collect();
         let drive_axes = (0..axes.len()).filter(|&p| !is_axial_key(axes[p].0) && Some(p) != angle_axis).collect();
@@ -992,7 +992,7 @@ impl Job for GridJob<'_, '_> {
                         f_high: [r.f_high; LANES],
                         n11: [r.n11; LANES],
                         m: [r.m; LANES],
-                        ok: [r.ok; LANES],
+                        flaw: [r.flaw; LANES],
                     };
                 }
                 trig = TrigBlock::splat(plan.trig(&idx));
@@ -1037,13 +1037,13 @@ impl Job for GridJob<'_, '_> {
                         axial.f_high[lane] = r.f_high;
                         axial.n11[lane] = r.n11;
                         axial.m[lane] = r.m;
-                        axial.ok[lane] = r.ok;
+                        axial.flaw[lane] = r.flaw;
                     }
                     None => {
                         match &table.springs {
                             Some(packs) => {
                                 let r = packs[row];
-                                (springs.xi[lane], springs.gamma[lane], springs.u[lane], springs.ok[lane]) = (r.xi, r.gamma, r.u, r.ok);
+                                (springs.xi[lane], springs.gamma[lane], springs.u[lane], springs.flaw[lane]) = (r.xi, r.gamma, r.u, r.flaw);
                             }
                             None => {
                                 for &p in &table.spring_positions {
@@ -1062,7 +1062,7 @@ impl Job for GridJob<'_, '_> {
                 trig.st[lane] = t.st;
                 trig.ct[lane] = t.ct;
                 trig.inv_gct[lane] = t.inv_gct;
-                trig.ok[lane] = t.ok;
+                trig.flaw[lane] = t.flaw;
                 for &p in &plan.drive_axes {
                     let (k, a) = axes[p];
                     keys[k][lane] = a[idx[p]];
@@ -1108,31 +1108,93 @@ struct SpringBlock {
     xi: Lane,
     gamma: Lane,
     u: Lane,
-    ok: [bool; LANES],
+    flaw: Lane,
 }
 
+/// Whether a lane is valid, as a number, its flaw: zero (of either sign) where it is,
+/// NaN or a positive number where it is not (this function gives NaN; [`Bounds::flaw`]
+/// may give a count's fractional part). The flaws of everything a point depends on
+/// (its spring, bowl, track and drive keys, its outputs) combine by addition, and as
+/// none is negative the point is valid exactly where their sum is zero: one test per
+/// point, at the end. A boolean mask per check, combined per block and packed into
+/// and out of the blocks' `[bool; LANES]`, had cost the per-point kernel more
+/// instructions than all its arithmetic but the response's (see [`Bounds`]).
 #[inline(always)]
-fn positive(x: f64) -> bool {
-    x.is_finite() && x > 0.0
+fn flaw(ok: bool) -> f64 {
+    if ok { 0.0 } else { f64::NAN }
 }
 
-/// Mirrors [`crate::error::require_count`].
-#[inline(always)]
-fn count_ok(x: f64, minimum: f64) -> bool {
-    x.is_finite() && x == x.trunc() && x >= minimum && x <= 1.0e6
+/// The checks of [`Design::from_values`] on a block's keys, folded into one test and
+/// a [`flaw`]: `least` gathers quantities that are all positive exactly when the
+/// checks hold, by their least; `zeros` sums x·0 for every value that must be finite
+/// (±0 for a finite x, NaN for ±∞ and NaN) and the counts' fractional parts. Every
+/// value that enters `least` enters `zeros` too, so a NaN that the least skips is
+/// caught there. Tested against the library's checks on every pair and triple of
+/// awkward values (`bounds_equal_the_checks_they_fold`).
+///
+/// Measured (the kernel example, AMD EPYC, alternated builds, best of 6): a test per
+/// check and a mask per block took 820 of the per-point kernel's 3050 instructions
+/// per block of 8 points (the code without any checks: 2230); with `Bounds` and flaws,
+/// 2570. The per-point kernel at 10⁶ points 2.85 → 3.30e7 points/s on two threads
+/// (+16 %), 1.49 → 1.63e7 on one; the benchmark's grid +3–4 % on two threads, +8 % on
+/// one (benches/README.md, eighth pass).
+#[derive(Clone, Copy)]
+struct Bounds<T> {
+    least: T,
+    zeros: T,
 }
 
-/// Mirrors the angle check of [`Design::from_values`].
+impl<T: LaneGroup> Bounds<T> {
+    #[inline(always)]
+    fn new() -> Bounds<T> {
+        Bounds { least: T::splat(f64::INFINITY), zeros: T::splat(0.0) }
+    }
+
+    /// `x` must be positive (`x > 0`) and finite: [`crate::error::require_positive`].
+    #[inline(always)]
+    fn positive(self, x: T) -> Bounds<T> {
+        Bounds { least: x.lesser(self.least), zeros: self.finite(x).zeros }
+    }
+
+    /// `x` must be finite.
+    #[inline(always)]
+    fn finite(self, x: T) -> Bounds<T> {
+        // x·0 + zeros in one instruction (x·0 is exact, so fused or not it is the same).
+        Bounds { least: self.least, zeros: x.mul_add(T::splat(0.0), self.zeros) }
+    }
+
+    /// `x` must be an integer from `minimum` to 1e6: [`crate::error::require_count`].
+    /// For an integer x, x ≥ minimum is x − minimum + 1 > 0 and x ≤ 1e6 is
+    /// 1e6 + 1 − x > 0 (exact: small integers); x is an integer when x − trunc x is 0,
+    /// which is NaN for ±∞ and NaN and never negative for a positive x, so that in
+    /// `zeros` it cannot cancel another count's (a negative x fails `least`).
+    #[inline(always)]
+    fn count(self, x: T, minimum: f64) -> Bounds<T> {
+        let least = (x - T::splat(minimum - 1.0)).lesser((T::splat(1.0e6 + 1.0) - x).lesser(self.least));
+        Bounds { least, zeros: self.zeros + (x - x.map(f64::trunc)) }
+    }
+
+    /// The flaw of the lanes (see [`flaw`]): zero where every check holds, else NaN or,
+    /// where only a count is not an integer, its fractional part (positive: the count
+    /// passed `least`).
+    #[inline(always)]
+    fn flaw(self) -> T {
+        self.zeros + T::select(self.least.test(|x| x > 0.0), T::splat(0.0), T::splat(f64::NAN))
+    }
+}
+
+/// Mirrors the angle check of [`Design::from_values`] (|x| < 90 is false for NaN and ±∞).
 #[inline(always)]
 fn angle_ok(degrees: f64) -> bool {
-    degrees.is_finite() && degrees.abs() < 90.0
+    degrees.abs() < 90.0
 }
 
 /// ξ, γ, u of each lane from the spring keys (file units), and whether those keys are valid.
 #[inline(always)]
 fn spring_block<T: LaneGroup>(keys: &[Lane; N_KEYS], torsion: Torsion, fixed_ok: bool) -> SpringBlock {
     use index::*;
-    let mut s = SpringBlock { xi: [0.0; LANES], gamma: [0.0; LANES], u: [0.0; LANES], ok: [false; LANES] };
+    let mut s = SpringBlock::default();
+    let flaw_of_fixed = flaw(fixed_ok);
     for j in 0..LANES / T::WIDTH {
         let at = |k: usize| T::gather(&keys[k], j);
         let n = at(SPRING_COUNT);
@@ -1141,19 +1203,24 @@ fn spring_block<T: LaneGroup>(keys: &[Lane; N_KEYS], torsion: Torsion, fixed_ok:
         let (l, v, w) = (at(LEAF_LENGTH), at(LEAF_THICKNESS), at(LEAF_WIDTH));
         let (leaves, h) = (at(LEAF_COUNT), at(LEAF_SPACING));
         let (e, g) = (at(YOUNGS_MODULUS), at(SHEAR_MODULUS));
-        let ok = T::mask(fixed_ok)
-            & n.test(|n| count_ok(n, 2.0))
-            & r.test(positive)
-            & incline.test(angle_ok)
-            & l.test(positive)
-            & v.test(positive)
-            & w.test(positive)
-            & v.compare(w, |v, w| v <= w)
-            & e.test(positive)
-            & g.test(positive)
-            & leaves.test(|x| count_ok(x, 1.0))
-            & h.test(positive)
-            & h.compare(v, |h, v| h >= v);
+        // The checks of `Design::from_values`. a − b > 0 is a > b exactly (the difference
+        // of two finite numbers is 0 only when they are equal); 90° − |β| > 0 is false
+        // for NaN and ±∞.
+        let flaw = Bounds::new()
+            .count(n, 2.0)
+            .positive(r)
+            .positive(T::splat(90.0) - incline.map(f64::abs))
+            .positive(l)
+            .positive(v)
+            .positive(w)
+            .positive(e)
+            .positive(g)
+            .count(leaves, 1.0)
+            .positive(h)
+            .flaw();
+        // v ≤ w and v ≤ h (both finite: checked above), and the keys that do not vary.
+        let order = (w - v).lesser(h - v);
+        let flaw = flaw + T::select(order.test(|x| x >= 0.0), T::splat(flaw_of_fixed), T::splat(f64::NAN));
         // Divisions are the slow part of a vector unit: by constants and by l once.
         let twelfth = T::splat(1.0 / 12.0);
         let area = v * w;
@@ -1178,7 +1245,7 @@ fn spring_block<T: LaneGroup>(keys: &[Lane; N_KEYS], torsion: Torsion, fixed_ok:
         xi.scatter(&mut s.xi, j);
         gamma.scatter(&mut s.gamma, j);
         u.scatter(&mut s.u, j);
-        T::scatter_mask(ok, &mut s.ok, j);
+        flaw.scatter(&mut s.flaw, j);
     }
     s
 }
@@ -1194,7 +1261,7 @@ struct AxialBlock {
     f_high: Lane,
     n11: Lane,
     m: Lane,
-    ok: [bool; LANES],
+    flaw: Lane,
 }
 
 #[inline(always)]
@@ -1210,7 +1277,6 @@ fn axial_from_springs(s: &SpringBlock, keys: &[Lane; N_KEYS]) -> AxialBlock {
     for j in 0..LANES {
         let (xi, gamma, u) = (s.xi[j], s.gamma[j], s.u[j]);
         let (m, k, k1, cz) = (keys[MASS][j], keys[RADIUS_OF_GYRATION][j], keys[RADIUS_OF_GYRATION_TILT][j], keys[COM_HEIGHT][j]);
-        let ok = s.ok[j] && positive(m) && positive(k) && positive(k1) && cz.is_finite() && k1 > cz.abs();
         // Natural frequencies as in AxialSystem: det(K − λN) = aλ² − bλ + c, N = diag(m k², m).
         let n11 = m * k * k;
         let aq = n11 * m;
@@ -1227,8 +1293,11 @@ fn axial_from_springs(s: &SpringBlock, keys: &[Lane; N_KEYS]) -> AxialBlock {
         a.f_high[j] = f_high;
         a.n11[j] = n11;
         a.m[j] = m;
-        // These five are outputs: checked here, once per table row in a grid.
-        a.ok[j] = ok && xi.is_finite() && gamma.is_finite() && u.is_finite() && f_low.is_finite() && f_high.is_finite();
+        // The bowl's keys (k1 > |cz| as k1 − |cz| > 0, exact as in `spring_block`, which
+        // with k1 finite makes cz finite) and the five outputs above, checked here: once
+        // per table row in a grid.
+        let checks = Bounds::new().positive(m).positive(k).positive(k1).positive(k1 - cz.abs());
+        a.flaw[j] = s.flaw[j] + checks.finite(xi).finite(gamma).finite(u).finite(f_low).finite(f_high).flaw();
     }
     a
 }
@@ -1239,14 +1308,14 @@ struct TrigBlock {
     st: Lane,
     ct: Lane,
     inv_gct: Lane,
-    ok: [bool; LANES],
+    flaw: Lane,
 }
 
 impl TrigBlock {
     /// Every lane the same row.
     #[inline(always)]
     fn splat(t: TrigRow) -> TrigBlock {
-        TrigBlock { st: [t.st; LANES], ct: [t.ct; LANES], inv_gct: [t.inv_gct; LANES], ok: [t.ok; LANES] }
+        TrigBlock { st: [t.st; LANES], ct: [t.ct; LANES], inv_gct: [t.inv_gct; LANES], flaw: [t.flaw; LANES] }
     }
 }
 
@@ -1258,7 +1327,7 @@ fn trig_block(angle_deg: &Lane) -> TrigBlock {
         t.st[j] = st;
         t.ct[j] = ct;
         t.inv_gct[j] = 1.0 / (STANDARD_GRAVITY * ct);
-        t.ok[j] = angle_ok(angle_deg[j]);
+        t.flaw[j] = flaw(angle_ok(angle_deg[j]));
     }
     t
 }
@@ -1308,7 +1377,7 @@ struct DriveBlock {
     /// The drive's amplitude in units of the unit wrench.
     amplitude: Lane,
     radius: Lane,
-    ok: [bool; LANES],
+    flaw: Lane,
 }
 
 #[inline(always)]
@@ -1340,12 +1409,9 @@ fn drive_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> DriveBlo
         d.damping[j] = nu;
         d.amplitude[j] = if infinite { amplitude } else { amplitude * unscale };
         d.radius[j] = radius;
-        d.ok[j] = a.ok[j]
-            && t.ok[j]
-            && positive(radius)
-            && !(pitch.is_nan() || pitch == f64::NEG_INFINITY)
-            && positive(amplitude)
-            && positive(nu);
+        // A pitch may be +∞ (a pure moment), not −∞ or NaN.
+        let checks = Bounds::new().positive(radius).positive(amplitude).positive(nu);
+        d.flaw[j] = a.flaw[j] + t.flaw[j] + checks.flaw() + flaw(pitch > f64::NEG_INFINITY);
     }
     d
 }
@@ -1359,7 +1425,8 @@ fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &AxialBlock, d:
         let (xi, u, n11, m) = (at(&a.xi), at(&a.u), at(&a.n11), at(&a.m));
         let (f1, f2, radius, amplitude) = (at(&d.f1), at(&d.f2), at(&d.radius), at(&d.amplitude));
         let f = at(frequency_hz);
-        let ok = T::gather_mask(&d.ok, j) & f.test(positive);
+        // f > 0 here, f finite with the outputs below.
+        let flaw = at(&d.flaw) + T::select(f.test(|f| f > 0.0), T::splat(0.0), T::splat(f64::NAN));
 
         // Steady state X = adj(Z) W / det Z, Z = K(1 + iων) − ω²N, N = diag(n11, m),
         // W = (f1, f2): with z11 = ξ − ω²n11, z22 = u − ω²m (the real parts of Z's
@@ -1427,12 +1494,12 @@ fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &AxialBlock, d:
             at(&a.xi), at(&a.gamma), u, at(&a.f_low), at(&a.f_high), theta_amplitude, theta_phase, z_amplitude, z_phase,
             phase_difference, semi_major, semi_minor, tilt * T::splat(180.0 / PI), throw_number,
         ];
-        // Whether the other nine are finite (the first five: in `a.ok`), in one test:
+        // Whether the other nine are finite (the first five: in `a.flaw`), in one test:
         // x·0 is ±0 for a finite x and NaN for ±∞ and NaN, so the sum of the nine
         // products is 0 exactly when all nine are finite (a multiply and an add each
         // instead of a test and a conjunction, and one test).
-        let zeros = values[5..].iter().fold(zero, |sum, &v| sum + v * zero);
-        let ok = ok & zeros.test(|z| z == 0.0);
+        let zeros = values[5..].iter().fold(f * zero, |sum, &v| v.mul_add(zero, sum));
+        let ok = (flaw + zeros).test(|z| z == 0.0);
         for (o, v) in values.into_iter().enumerate() {
             let v = if PATCH_INVALID { v } else { T::select(ok, v, T::splat(f64::NAN)) };
             v.scatter(&mut out.values[o], j);
@@ -1486,14 +1553,14 @@ trait LaneGroup: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = S
     /// Group `j` of a block's lanes: j, j + LANES/WIDTH, …
     fn gather(lanes: &Lane, j: usize) -> Self;
     fn scatter(self, lanes: &mut Lane, j: usize);
-    fn gather_mask(ok: &[bool; LANES], j: usize) -> Self::Mask;
     fn scatter_mask(mask: Self::Mask, ok: &mut [bool; LANES], j: usize);
-    fn mask(b: bool) -> Self::Mask;
     fn map(self, f: impl Fn(f64) -> f64) -> Self;
     fn test(self, f: impl Fn(f64) -> bool) -> Self::Mask;
-    fn compare(self, other: Self, f: impl Fn(f64, f64) -> bool) -> Self::Mask;
     /// `yes` where `mask` holds, `no` elsewhere.
     fn select(mask: Self::Mask, yes: Self, no: Self) -> Self;
+    /// The lesser of each lane and `other`'s, `other` where either is NaN (one
+    /// instruction on x86, `minpd`).
+    fn lesser(self, other: Self) -> Self;
 
     // The elementary functions, each written out per lane in each implementation:
     // passed as functions through `zip` and `map`, the compiler's AVX2 grid kernel
@@ -1502,6 +1569,8 @@ trait LaneGroup: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = S
     // stayed a call of its own compiled without FMA (a library call per multiply-add:
     // 1.7e7 against 2.9e7 points/s).
     fn sqrt(self) -> Self;
+    /// self·a + b, rounded once (see [`fastmath`] on fused multiply-adds).
+    fn mul_add(self, a: Self, b: Self) -> Self;
     fn atan2(y: Self, x: Self) -> Self;
     fn sin_cos_small(self) -> (Self, Self);
     fn saint_venant_torsion_constant(v: Self, w: Self) -> Self;
@@ -1527,18 +1596,8 @@ impl LaneGroup for f64 {
     }
 
     #[inline(always)]
-    fn gather_mask(ok: &[bool; LANES], j: usize) -> bool {
-        ok[j]
-    }
-
-    #[inline(always)]
     fn scatter_mask(mask: bool, ok: &mut [bool; LANES], j: usize) {
         ok[j] = mask;
-    }
-
-    #[inline(always)]
-    fn mask(b: bool) -> bool {
-        b
     }
 
     #[inline(always)]
@@ -1552,13 +1611,18 @@ impl LaneGroup for f64 {
     }
 
     #[inline(always)]
-    fn compare(self, other: f64, f: impl Fn(f64, f64) -> bool) -> bool {
-        f(self, other)
+    fn lesser(self, other: f64) -> f64 {
+        if self < other { self } else { other }
     }
 
     #[inline(always)]
     fn select(mask: bool, yes: f64, no: f64) -> f64 {
         if mask { yes } else { no }
+    }
+
+    #[inline(always)]
+    fn mul_add(self, a: f64, b: f64) -> f64 {
+        f64::mul_add(self, a, b)
     }
 
     #[inline(always)]
@@ -1612,18 +1676,8 @@ impl LaneGroup for P {
     }
 
     #[inline(always)]
-    fn gather_mask(ok: &[bool; LANES], j: usize) -> B {
-        B([ok[j], ok[j + HALF]])
-    }
-
-    #[inline(always)]
     fn scatter_mask(mask: B, ok: &mut [bool; LANES], j: usize) {
         (ok[j], ok[j + HALF]) = (mask.0[0], mask.0[1]);
-    }
-
-    #[inline(always)]
-    fn mask(b: bool) -> B {
-        B([b, b])
     }
 
     #[inline(always)]
@@ -1637,8 +1691,8 @@ impl LaneGroup for P {
     }
 
     #[inline(always)]
-    fn compare(self, other: P, f: impl Fn(f64, f64) -> bool) -> B {
-        B([f(self.0[0], other.0[0]), f(self.0[1], other.0[1])])
+    fn lesser(self, other: P) -> P {
+        P([if self.0[0] < other.0[0] { self.0[0] } else { other.0[0] }, if self.0[1] < other.0[1] { self.0[1] } else { other.0[1] }])
     }
 
     #[inline(always)]
@@ -1649,6 +1703,11 @@ impl LaneGroup for P {
     #[inline(always)]
     fn atan2(y: P, x: P) -> P {
         P([fastmath::atan2(y.0[0], x.0[0]), fastmath::atan2(y.0[1], x.0[1])])
+    }
+
+    #[inline(always)]
+    fn mul_add(self, a: P, b: P) -> P {
+        P([self.0[0].mul_add(a.0[0], b.0[0]), self.0[1].mul_add(a.0[1], b.0[1])])
     }
 
     #[inline(always)]
@@ -1672,7 +1731,7 @@ impl BitAnd for B {
     type Output = B;
     #[inline(always)]
     fn bitand(self, other: B) -> B {
-        B([self.0[0] && other.0[0], self.0[1] && other.0[1]])
+        B([self.0[0] & other.0[0], self.0[1] & other.0[1]])
     }
 }
 
@@ -2006,7 +2065,7 @@ pub(crate) mod tests {
             let keys: [Lane; N_KEYS] = std::array::from_fn(|i| [v.0[i]; LANES]);
             let s = spring_block::<f64>(&keys, Torsion::of(&v), true);
             let scale = (k[(2, 2)] * k[(5, 5)]).sqrt();
-            assert!(s.ok[0]);
+            assert_eq!(s.flaw[0], 0.0);
             assert!(close(s.xi[0], k[(2, 2)], 1e-12, 0.0), "{} {}", s.xi[0], k[(2, 2)]);
             assert!(close(s.u[0], k[(5, 5)], 1e-12, 0.0));
             assert!(close(s.gamma[0], k[(2, 5)], 1e-12, 1e-13 * scale), "{} {}", s.gamma[0], k[(2, 5)]);
@@ -2118,6 +2177,50 @@ pub(crate) mod tests {
             invalid += usize::from(!expected);
         }
         assert!(invalid > 5000 && invalid < 19_000, "{invalid}");
+    }
+
+    /// The folded checks of `Bounds` against the library's own, on every pair and
+    /// triple of awkward values (what the random designs above rarely combine: NaN
+    /// beside a value the least keeps, fractions of opposite signs, the edges of the
+    /// ranges, subnormal numbers).
+    #[test]
+    fn bounds_equal_the_checks_they_fold() {
+        use crate::error::{require_count, require_positive};
+        let awkward = [
+            0.0, -0.0, 5e-324, -5e-324, 1e-300, 0.5, -0.5, 1.0, -1.0, 1.5, -1.5, 2.0, 2.5, 3.0,
+            999_999.5, 1.0e6, 1.0e6 + 1.0, 1e300, f64::MAX, -f64::MAX, f64::INFINITY, f64::NEG_INFINITY, f64::NAN,
+        ];
+        let positive = |x: f64| require_positive("x", x).is_ok();
+        let count = |x: f64, minimum: usize| require_count("x", x, minimum).is_ok();
+        // A flaw is zero, NaN or positive: never negative, so that flaws add up to zero
+        // only where each is zero.
+        let valid = |b: Bounds<f64>| {
+            let f = b.flaw();
+            assert!(f >= 0.0 || f.is_nan(), "{f}");
+            f == 0.0
+        };
+        for &a in &awkward {
+            assert_eq!(valid(Bounds::new().positive(a)), positive(a), "{a}");
+            assert_eq!(valid(Bounds::new().count(a, 2.0)), count(a, 2), "{a}");
+            assert_eq!(valid(Bounds::new().finite(a)), a.is_finite(), "{a}");
+            for &b in &awkward {
+                assert_eq!(valid(Bounds::new().positive(a).positive(b)), positive(a) && positive(b), "{a} {b}");
+                assert_eq!(valid(Bounds::new().count(a, 2.0).count(b, 1.0)), count(a, 2) && count(b, 1), "{a} {b}");
+                for &c in &awkward {
+                    let expected = positive(a) && count(b, 1) && positive(c);
+                    assert_eq!(valid(Bounds::new().positive(a).count(b, 1.0).positive(c)), expected, "{a} {b} {c}");
+                    let expected = count(a, 2) && positive(b) && c.is_finite();
+                    assert_eq!(valid(Bounds::new().count(a, 2.0).positive(b).finite(c)), expected, "{a} {b} {c}");
+                }
+            }
+        }
+        // k1 > |cz| as k1 − |cz| > 0, with k1 positive and cz finite: as `Design::from_values`.
+        for &k1 in &awkward {
+            for &cz in &awkward {
+                let expected = positive(k1) && cz.is_finite() && k1 > cz.abs();
+                assert_eq!(valid(Bounds::new().positive(k1).positive(k1 - cz.abs())), expected, "{k1} {cz}");
+            }
+        }
     }
 
     /// Every output written, into `values` (one vector per output) and `valid`.
