@@ -1189,7 +1189,7 @@ fn angle_ok(degrees: f64) -> bool {
     degrees.abs() < 90.0
 }
 
-/// ξ, γ, u of each lane from the spring keys (file units), and whether those keys are valid.
+/// ξ, γ, u of each lane from the spring keys (file units), and the keys' flaw.
 #[inline(always)]
 fn spring_block<T: LaneGroup>(keys: &[Lane; N_KEYS], torsion: Torsion, fixed_ok: bool) -> SpringBlock {
     use index::*;
@@ -1496,7 +1496,7 @@ fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &AxialBlock, d:
         ];
         // Whether the other nine are finite (the first five: in `a.flaw`), in one test:
         // x·0 is ±0 for a finite x and NaN for ±∞ and NaN, so the sum of the nine
-        // products is 0 exactly when all nine are finite (a multiply and an add each
+        // products is 0 exactly when all nine are finite (a fused multiply-add each
         // instead of a test and a conjunction, and one test).
         let zeros = values[5..].iter().fold(f * zero, |sum, &v| v.mul_add(zero, sum));
         let ok = (flaw + zeros).test(|z| z == 0.0);
