@@ -28,8 +28,10 @@
 //! one thread) over contiguous jobs of [`JOB`] points,
 //! and inside a job in blocks of [`LANES`] points whose arithmetic is branch-free and
 //! free of library calls (the elementary functions are the polynomial ones of
-//! [`fastmath`]), so the compiler vectorises it; the block code is compiled for AVX2
-//! and AVX-512 as well and chosen at run time. Nothing is allocated per point. A grid
+//! [`fastmath`]), so the compiler vectorises it; the validity checks are arithmetic
+//! too, a flaw per lane that the blocks add up (`flaw`, `Bounds`). The block code is
+//! compiled for AVX2 and AVX-512 as well and chosen at run time. Nothing is allocated
+//! per point. A grid
 //! evaluates the spring pack — ξ, γ, u (the leaf's torsion series, the incline's sine
 //! and cosine, the checks of the spring keys) — once per combination of its spring
 //! axes, the inertia and the natural frequencies once per combination of those and the
