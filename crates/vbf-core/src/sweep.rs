@@ -1137,7 +1137,7 @@ fn flaw(ok: bool) -> f64 {
 /// Measured (the kernel example, AMD EPYC, alternated builds, best of 6): a test per
 /// check and a mask per block took 820 of the per-point kernel's 3050 instructions
 /// per block of 8 points (the code without any checks: 2230); with `Bounds` and flaws,
-/// 2570. The per-point kernel at 10⁶ points 2.85 → 3.30e7 points/s on two threads
+/// 2540. The per-point kernel at 10⁶ points 2.85 → 3.30e7 points/s on two threads
 /// (+16 %), 1.49 → 1.63e7 on one; the benchmark's grid +3–4 % on two threads, +8 % on
 /// one (benches/README.md, eighth pass).
 #[derive(Clone, Copy)]
@@ -1147,9 +1147,18 @@ struct Bounds<T> {
 }
 
 impl<T: LaneGroup> Bounds<T> {
-    #[inline(always)]
+    /// No check yet (the tests start here; the kernels start from [`Bounds::of_positive`]).
+    #[cfg(test)]
     fn new() -> Bounds<T> {
         Bounds { least: T::splat(f64::INFINITY), zeros: T::splat(0.0) }
+    }
+
+    /// The checks that `x` is positive and finite: `Bounds::new().positive(x)` without
+    /// its comparison with ∞, which the compiler keeps (x < ∞ becomes x ≠ ∞: a compare
+    /// and a blend).
+    #[inline(always)]
+    fn of_positive(x: T) -> Bounds<T> {
+        Bounds { least: x, zeros: x * T::splat(0.0) }
     }
 
     /// `x` must be positive (`x > 0`) and finite: [`crate::error::require_positive`].
@@ -1208,9 +1217,8 @@ fn spring_block<T: LaneGroup>(keys: &[Lane; N_KEYS], torsion: Torsion, fixed_ok:
         // The checks of `Design::from_values`. a − b > 0 is a > b exactly (the difference
         // of two finite numbers is 0 only when they are equal); 90° − |β| > 0 is false
         // for NaN and ±∞.
-        let flaw = Bounds::new()
+        let flaw = Bounds::of_positive(r)
             .count(n, 2.0)
-            .positive(r)
             .positive(T::splat(90.0) - incline.map(f64::abs))
             .positive(l)
             .positive(v)
@@ -1298,7 +1306,7 @@ fn axial_from_springs(s: &SpringBlock, keys: &[Lane; N_KEYS]) -> AxialBlock {
         // The bowl's keys (k1 > |cz| as k1 − |cz| > 0, exact as in `spring_block`, which
         // with k1 finite makes cz finite) and the five outputs above, checked here: once
         // per table row in a grid.
-        let checks = Bounds::new().positive(m).positive(k).positive(k1).positive(k1 - cz.abs());
+        let checks = Bounds::of_positive(m).positive(k).positive(k1).positive(k1 - cz.abs());
         a.flaw[j] = s.flaw[j] + checks.finite(xi).finite(gamma).finite(u).finite(f_low).finite(f_high).flaw();
     }
     a
@@ -1412,7 +1420,7 @@ fn drive_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> DriveBlo
         d.amplitude[j] = if infinite { amplitude } else { amplitude * unscale };
         d.radius[j] = radius;
         // A pitch may be +∞ (a pure moment), not −∞ or NaN.
-        let checks = Bounds::new().positive(radius).positive(amplitude).positive(nu);
+        let checks = Bounds::of_positive(radius).positive(amplitude).positive(nu);
         d.flaw[j] = a.flaw[j] + t.flaw[j] + checks.flaw() + flaw(pitch > f64::NEG_INFINITY);
     }
     d
@@ -1427,9 +1435,6 @@ fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &AxialBlock, d:
         let (xi, u, n11, m) = (at(&a.xi), at(&a.u), at(&a.n11), at(&a.m));
         let (f1, f2, radius, amplitude) = (at(&d.f1), at(&d.f2), at(&d.radius), at(&d.amplitude));
         let f = at(frequency_hz);
-        // f > 0 here, f finite with the outputs below.
-        let flaw = at(&d.flaw) + T::select(f.test(|f| f > 0.0), T::splat(0.0), T::splat(f64::NAN));
-
         // Steady state X = adj(Z) W / det Z, Z = K(1 + iων) − ω²N, N = diag(n11, m),
         // W = (f1, f2): with z11 = ξ − ω²n11, z22 = u − ω²m (the real parts of Z's
         // diagonal), det Z = z11 z22 − γ² − (ων)² det K + iων (ξ z22 + u z11 − 2γ²),
@@ -1496,12 +1501,10 @@ fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &AxialBlock, d:
             at(&a.xi), at(&a.gamma), u, at(&a.f_low), at(&a.f_high), theta_amplitude, theta_phase, z_amplitude, z_phase,
             phase_difference, semi_major, semi_minor, tilt * T::splat(180.0 / PI), throw_number,
         ];
-        // Whether the other nine are finite (the first five: in `a.flaw`), in one test:
-        // x·0 is ±0 for a finite x and NaN for ±∞ and NaN, so the sum of the nine
-        // products is 0 exactly when all nine are finite (a fused multiply-add each
-        // instead of a test and a conjunction, and one test).
-        let zeros = values[5..].iter().fold(f * zero, |sum, &v| v.mul_add(zero, sum));
-        let ok = (flaw + zeros).test(|z| z == 0.0);
+        // The frequency positive and finite, and the other nine outputs finite (the first
+        // five: in `a.flaw`).
+        let checks = values[5..].iter().fold(Bounds::of_positive(f), |b, &v| b.finite(v));
+        let ok = (at(&d.flaw) + checks.flaw()).test(|z| z == 0.0);
         for (o, v) in values.into_iter().enumerate() {
             let v = if PATCH_INVALID { v } else { T::select(ok, v, T::splat(f64::NAN)) };
             v.scatter(&mut out.values[o], j);
@@ -2203,10 +2206,13 @@ pub(crate) mod tests {
         };
         for &a in &awkward {
             assert_eq!(valid(Bounds::new().positive(a)), positive(a), "{a}");
+            assert_eq!(valid(Bounds::of_positive(a)), positive(a), "{a}");
             assert_eq!(valid(Bounds::new().count(a, 2.0)), count(a, 2), "{a}");
             assert_eq!(valid(Bounds::new().finite(a)), a.is_finite(), "{a}");
             for &b in &awkward {
                 assert_eq!(valid(Bounds::new().positive(a).positive(b)), positive(a) && positive(b), "{a} {b}");
+                assert_eq!(valid(Bounds::of_positive(a).count(b, 1.0)), positive(a) && count(b, 1), "{a} {b}");
+                assert_eq!(valid(Bounds::of_positive(a).finite(b)), positive(a) && b.is_finite(), "{a} {b}");
                 assert_eq!(valid(Bounds::new().count(a, 2.0).count(b, 1.0)), count(a, 2) && count(b, 1), "{a} {b}");
                 for &c in &awkward {
                     let expected = positive(a) && count(b, 1) && positive(c);
