@@ -49,7 +49,7 @@ use crate::response::AxialSystem;
 use crate::track::STANDARD_GRAVITY;
 use rayon::prelude::*;
 use std::f64::consts::PI;
-use std::ops::{Add, BitAnd, Div, Mul, Sub};
+use std::ops::{Add, BitAnd, Div, Mul, Neg, Sub};
 
 /// One output of a sweep.
 #[derive(Debug, Clone, Copy)]
@@ -1237,21 +1237,21 @@ fn spring_block<T: LaneGroup>(keys: &[Lane; N_KEYS], torsion: Torsion, fixed_ok:
         let jx = v * v * v * w * twelfth;
         let jy = v * w * w * w * twelfth;
         let jt = match torsion {
-            Torsion::Polar => v * w * (v * v + w * w) * twelfth,
+            Torsion::Polar => v * w * v.mul_add(v, w * w) * twelfth,
             _ => T::saint_venant_torsion_constant(v, w),
         };
         let inv_l = T::splat(1.0) / l;
         let inv_l3 = inv_l * inv_l * inv_l;
         let sum_y2 = h * h * leaves * (leaves * leaves - T::splat(1.0)) * twelfth;
         let d2 = leaves * e * jy * inv_l;
-        let d3 = leaves * g * jt * inv_l + sum_y2 * T::splat(12.0) * e * jy * inv_l3;
+        let d3 = (leaves * g * jt).mul_add(inv_l, sum_y2 * T::splat(12.0) * e * jy * inv_l3);
         let d5 = leaves * T::splat(12.0) * e * jx * inv_l3;
         let d6 = leaves * e * area * inv_l;
         let (sb, cb) = (incline * T::splat(PI / 180.0)).sin_cos_small();
         let (s2, c2) = (sb * sb, cb * cb);
-        let xi = n * (d2 * s2 + d3 * c2 + r * r * (d5 * c2 + d6 * s2));
+        let xi = n * d2.mul_add(s2, d3.mul_add(c2, r * r * d5.mul_add(c2, d6 * s2)));
         let gamma = n * r * (d5 - d6) * sb * cb;
-        let u = n * (d5 * s2 + d6 * c2);
+        let u = n * d5.mul_add(s2, d6 * c2);
         xi.scatter(&mut s.xi, j);
         gamma.scatter(&mut s.gamma, j);
         u.scatter(&mut s.u, j);
@@ -1290,9 +1290,9 @@ fn axial_from_springs(s: &SpringBlock, keys: &[Lane; N_KEYS]) -> AxialBlock {
         // Natural frequencies as in AxialSystem: det(K − λN) = aλ² − bλ + c, N = diag(m k², m).
         let n11 = m * k * k;
         let aq = n11 * m;
-        let bq = xi * m + u * n11;
-        let c = xi * u - gamma * gamma;
-        let disc = (bq * bq - 4.0 * aq * c).max(0.0).sqrt();
+        let bq = xi.mul_add(m, u * n11);
+        let c = xi.mul_add(u, -(gamma * gamma));
+        let disc = bq.mul_add(bq, -4.0 * aq * c).max(0.0).sqrt();
         let high = (bq + disc) / (2.0 * aq);
         let low = c / (aq * high);
         let (f_low, f_high) = (low.sqrt() * (0.5 / PI), high.sqrt() * (0.5 / PI));
@@ -1409,13 +1409,13 @@ fn drive_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> DriveBlo
         let (s, unscale) = power_of_two_scale(pitch.abs().max(1.0));
         let (f1, f2) = if infinite { (1.0, 0.0) } else { (pitch * s, s) };
         d.gamma_sq[j] = gamma * gamma;
-        d.det_k[j] = xi * u - gamma * gamma;
+        d.det_k[j] = xi.mul_add(u, -(gamma * gamma));
         d.f1[j] = f1;
         d.f2[j] = f2;
         d.gamma_f1[j] = gamma * f1;
         d.gamma_f2[j] = gamma * f2;
-        d.p_im[j] = u * f1 - gamma * f2;
-        d.q_im[j] = xi * f2 - gamma * f1;
+        d.p_im[j] = u.mul_add(f1, -(gamma * f2));
+        d.q_im[j] = xi.mul_add(f2, -(gamma * f1));
         d.damping[j] = nu;
         d.amplitude[j] = if infinite { amplitude } else { amplitude * unscale };
         d.radius[j] = radius;
@@ -1443,26 +1443,26 @@ fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &AxialBlock, d:
         let wn = omega * at(&d.damping);
         let w2 = omega * omega;
         let gamma_sq = at(&d.gamma_sq);
-        let z11 = xi - w2 * n11;
-        let z22 = u - w2 * m;
-        let det_r = (z11 * z22 - gamma_sq) - wn * wn * at(&d.det_k);
-        let det_i = wn * ((xi * z22 + u * z11) - (gamma_sq + gamma_sq));
-        let (p_r, p_i) = (z22 * f1 - at(&d.gamma_f2), wn * at(&d.p_im));
-        let (q_r, q_i) = (z11 * f2 - at(&d.gamma_f1), wn * at(&d.q_im));
-        let inv_norm = T::splat(1.0) / (det_r * det_r + det_i * det_i);
-        let th_r = (p_r * det_r + p_i * det_i) * inv_norm;
-        let th_i = (p_i * det_r - p_r * det_i) * inv_norm;
-        let z_r = (q_r * det_r + q_i * det_i) * inv_norm;
-        let z_i = (q_i * det_r - q_r * det_i) * inv_norm;
+        let z11 = (-w2).mul_add(n11, xi);
+        let z22 = (-w2).mul_add(m, u);
+        let det_r = (-(wn * wn)).mul_add(at(&d.det_k), z11.mul_add(z22, -gamma_sq));
+        let det_i = wn * xi.mul_add(z22, u.mul_add(z11, -(gamma_sq + gamma_sq)));
+        let (p_r, p_i) = (z22.mul_add(f1, -at(&d.gamma_f2)), wn * at(&d.p_im));
+        let (q_r, q_i) = (z11.mul_add(f2, -at(&d.gamma_f1)), wn * at(&d.q_im));
+        let inv_norm = T::splat(1.0) / det_r.mul_add(det_r, det_i * det_i);
+        let th_r = p_r.mul_add(det_r, p_i * det_i) * inv_norm;
+        let th_i = p_i.mul_add(det_r, -(p_r * det_i)) * inv_norm;
+        let z_r = q_r.mul_add(det_r, q_i * det_i) * inv_norm;
+        let z_i = q_i.mul_add(det_r, -(q_r * det_i)) * inv_norm;
 
         // The track point moves by (dy, dz) = (R θz, z).
         let (dy_r, dy_i) = (radius * th_r, radius * th_i);
 
         // The phase of a zero amplitude (θz with p = 0 and β = 0) is reported as 0.
         let zero = T::splat(0.0);
-        let theta_amplitude = (th_r * th_r + th_i * th_i).sqrt() * amplitude;
+        let theta_amplitude = th_r.mul_add(th_r, th_i * th_i).sqrt() * amplitude;
         let theta_phase = T::select(theta_amplitude.test(|x| x == 0.0), zero, T::atan2(th_i, th_r));
-        let szz = z_r * z_r + z_i * z_i;
+        let szz = z_r.mul_add(z_r, z_i * z_i);
         let z_amplitude = szz.sqrt() * amplitude;
         let z_phase = T::select(z_amplitude.test(|x| x == 0.0), zero, T::atan2(z_i, z_r));
         let phase_difference = (z_phase - theta_phase).map(|d| {
@@ -1477,13 +1477,14 @@ fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &AxialBlock, d:
         // (ab = |Im(conj dy z)| cancels as much in a thin ellipse): the 1e-10 of a the
         // sweep promises against `vbf.analyze`.
         let half = T::splat(0.5);
-        let r_plus = ((dy_r - z_i) * (dy_r - z_i) + (dy_i + z_r) * (dy_i + z_r)).sqrt();
-        let r_minus = ((dy_r + z_i) * (dy_r + z_i) + (z_r - dy_i) * (z_r - dy_i)).sqrt();
+        let (a_r, a_i, b_r, b_i) = (dy_r - z_i, dy_i + z_r, dy_r + z_i, z_r - dy_i);
+        let r_plus = a_r.mul_add(a_r, a_i * a_i).sqrt();
+        let r_minus = b_r.mul_add(b_r, b_i * b_i).sqrt();
         let half_amplitude = half * amplitude;
         let semi_major = (r_plus + r_minus) * half_amplitude;
         let semi_minor = (r_plus - r_minus).map(f64::abs) * half_amplitude;
-        let syy = dy_r * dy_r + dy_i * dy_i;
-        let syz = dy_r * z_r + dy_i * z_i;
+        let syy = dy_r.mul_add(dy_r, dy_i * dy_i);
+        let syz = dy_r.mul_add(z_r, dy_i * z_i);
         let half_difference = half * (syy - szz);
         // ½ atan2(2 syz, syy − szz), the factors of 2 dropped (exact: atan2 reads a ratio).
         let tilt = (half * T::atan2(syz, half_difference)).map(|t| if t <= -std::f64::consts::FRAC_PI_2 { t + PI } else { t });
@@ -1493,8 +1494,8 @@ fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &AxialBlock, d:
 
         // Throw number: the normal n = (−sin θt, cos θt) of the track.
         let (st, ct) = (at(&t.st), at(&t.ct));
-        let (n_r, n_i) = (z_r * ct - dy_r * st, z_i * ct - dy_i * st);
-        let normal_amplitude = (n_r * n_r + n_i * n_i).sqrt() * amplitude;
+        let (n_r, n_i) = (z_r.mul_add(ct, -(dy_r * st)), z_i.mul_add(ct, -(dy_i * st)));
+        let normal_amplitude = n_r.mul_add(n_r, n_i * n_i).sqrt() * amplitude;
         let throw_number = normal_amplitude * w2 * at(&t.inv_gct);
 
         let values = [
@@ -1550,7 +1551,7 @@ fn nan_where_invalid(out: &mut ResultBlock) {
 /// over the whole block or four lanes at a time, the compiler's code was 1.5–2.6×
 /// slower. With AVX-512 one lane is right: the loop over eight lanes is one
 /// iteration of 512-bit instructions, which pairs would split into 256-bit ones.
-trait LaneGroup: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> {
+trait LaneGroup: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self> {
     type Mask: Copy + BitAnd<Output = Self::Mask>;
     /// Lanes per group.
     const WIDTH: usize;
@@ -1751,6 +1752,14 @@ macro_rules! lanewise {
         }
     };
 }
+impl Neg for P {
+    type Output = P;
+    #[inline(always)]
+    fn neg(self) -> P {
+        P([-self.0[0], -self.0[1]])
+    }
+}
+
 lanewise!(Add, add, +);
 lanewise!(Sub, sub, -);
 lanewise!(Mul, mul, *);
@@ -1870,7 +1879,7 @@ pub mod fastmath {
         for &c in &ATAN_P[1..] {
             p = p.mul_add(z, c);
         }
-        let mut r = t + t * z * p;
+        let mut r = (t * z).mul_add(p, t);
         r = if reduce { r + FRAC_PI_4 } else { r };
         r = if swap { FRAC_PI_2 - r } else { r };
         r = if x.is_sign_negative() { PI - r } else { r };
