@@ -1426,6 +1426,13 @@ fn drive_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> DriveBlo
     d
 }
 
+/// |re + i·im|², the first square fused into the sum (as `num_complex`'s `norm_sqr`, with
+/// one rounding fewer).
+#[inline(always)]
+fn norm_sqr<T: LaneGroup>(re: T, im: T) -> T {
+    re.mul_add(re, im * im)
+}
+
 /// The steady state, the track ellipse and the throw number of each lane at its drive
 /// frequency: the half of [`response_block`] that depends on it.
 #[inline(always)]
@@ -1449,7 +1456,7 @@ fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &AxialBlock, d:
         let det_i = wn * xi.mul_add(z22, u.mul_add(z11, -(gamma_sq + gamma_sq)));
         let (p_r, p_i) = (z22.mul_add(f1, -at(&d.gamma_f2)), wn * at(&d.p_im));
         let (q_r, q_i) = (z11.mul_add(f2, -at(&d.gamma_f1)), wn * at(&d.q_im));
-        let inv_norm = T::splat(1.0) / det_r.mul_add(det_r, det_i * det_i);
+        let inv_norm = T::splat(1.0) / norm_sqr(det_r, det_i);
         let th_r = p_r.mul_add(det_r, p_i * det_i) * inv_norm;
         let th_i = p_i.mul_add(det_r, -(p_r * det_i)) * inv_norm;
         let z_r = q_r.mul_add(det_r, q_i * det_i) * inv_norm;
@@ -1460,9 +1467,9 @@ fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &AxialBlock, d:
 
         // The phase of a zero amplitude (θz with p = 0 and β = 0) is reported as 0.
         let zero = T::splat(0.0);
-        let theta_amplitude = th_r.mul_add(th_r, th_i * th_i).sqrt() * amplitude;
+        let theta_amplitude = norm_sqr(th_r, th_i).sqrt() * amplitude;
         let theta_phase = T::select(theta_amplitude.test(|x| x == 0.0), zero, T::atan2(th_i, th_r));
-        let szz = z_r.mul_add(z_r, z_i * z_i);
+        let szz = norm_sqr(z_r, z_i);
         let z_amplitude = szz.sqrt() * amplitude;
         let z_phase = T::select(z_amplitude.test(|x| x == 0.0), zero, T::atan2(z_i, z_r));
         let phase_difference = (z_phase - theta_phase).map(|d| {
@@ -1477,13 +1484,12 @@ fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &AxialBlock, d:
         // (ab = |Im(conj dy z)| cancels as much in a thin ellipse): the 1e-10 of a the
         // sweep promises against `vbf.analyze`.
         let half = T::splat(0.5);
-        let (a_r, a_i, b_r, b_i) = (dy_r - z_i, dy_i + z_r, dy_r + z_i, z_r - dy_i);
-        let r_plus = a_r.mul_add(a_r, a_i * a_i).sqrt();
-        let r_minus = b_r.mul_add(b_r, b_i * b_i).sqrt();
+        let r_plus = norm_sqr(dy_r - z_i, dy_i + z_r).sqrt();
+        let r_minus = norm_sqr(dy_r + z_i, z_r - dy_i).sqrt();
         let half_amplitude = half * amplitude;
         let semi_major = (r_plus + r_minus) * half_amplitude;
         let semi_minor = (r_plus - r_minus).map(f64::abs) * half_amplitude;
-        let syy = dy_r.mul_add(dy_r, dy_i * dy_i);
+        let syy = norm_sqr(dy_r, dy_i);
         let syz = dy_r.mul_add(z_r, dy_i * z_i);
         let half_difference = half * (syy - szz);
         // ½ atan2(2 syz, syy − szz), the factors of 2 dropped (exact: atan2 reads a ratio).
@@ -1495,7 +1501,7 @@ fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &AxialBlock, d:
         // Throw number: the normal n = (−sin θt, cos θt) of the track.
         let (st, ct) = (at(&t.st), at(&t.ct));
         let (n_r, n_i) = (z_r.mul_add(ct, -(dy_r * st)), z_i.mul_add(ct, -(dy_i * st)));
-        let normal_amplitude = n_r.mul_add(n_r, n_i * n_i).sqrt() * amplitude;
+        let normal_amplitude = norm_sqr(n_r, n_i).sqrt() * amplitude;
         let throw_number = normal_amplitude * w2 * at(&t.inv_gct);
 
         let values = [
