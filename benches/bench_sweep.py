@@ -446,7 +446,7 @@ def measure(sizes_points, grid_sizes, numpy_max, threads, check):
     for gn in grid_sizes:
         axes = grid_axes(gn)
         n = math.prod(len(a) for a in axes.values())
-        plan = S._Plan(flat, dict(axes), list(OUTPUTS), S._chunk_shape(tuple(len(a) for a in axes.values()), list(axes), None))
+        plan = S._Plan(flat, dict(axes), list(OUTPUTS), S._chunk_shape(tuple(len(a) for a in axes.values()), list(axes), None), base)
         chunks = [(slices, plan.sub_axes(slices)) for _, slices in plan.chunk_list()]
         buffers = S._buffers(plan)
         size = math.prod(plan.chunks)
@@ -454,7 +454,7 @@ def measure(sizes_points, grid_sizes, numpy_max, threads, check):
 
         def run_vbf():
             for _, sub in chunks:
-                S._evaluate(flat, plan.keys, sub, plan.outputs, buffers)
+                S._evaluate(base, plan.keys, sub, plan.outputs, buffers)
 
         def run_numba():
             for _, sub in chunks:

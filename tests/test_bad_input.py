@@ -439,9 +439,9 @@ def test_inputs_a_fuzzer_found_are_errors_that_name_them(tmp_path, capsys):
 @pytest.mark.parametrize(
     "call",
     [
-        lambda n: vbf._core.analyze(DEFAULT.to_flat(), n),
-        lambda n: vbf._core.circumference(DEFAULT.to_flat(), n),
-        lambda n: vbf._core.tolerance(DEFAULT.to_flat(), 2, 0, n),
+        lambda n: vbf._core.analyze(DEFAULT, n),
+        lambda n: vbf._core.circumference(DEFAULT, n),
+        lambda n: vbf._core.tolerance(DEFAULT, 2, 0, n),
     ],
 )
 def test_counts_given_to_the_compiled_module_are_named(call):
@@ -459,9 +459,8 @@ def test_counts_given_to_the_compiled_module_are_named(call):
 
 
 def test_tolerance_seed_and_samples_given_to_the_compiled_module_are_named():
-    flat = DEFAULT.to_flat()
     with pytest.raises(ValueError, match=r"^seed = -1: must be an integer ≥ 0$"):
-        vbf._core.tolerance(flat, 2, -1)
+        vbf._core.tolerance(DEFAULT, 2, -1)
     with pytest.raises(ValueError, match=r"^samples = -3: must be an integer ≥ 0$"):
-        vbf._core.tolerance(flat, -3)
-    assert vbf._core.tolerance(flat, 2, 2**64 - 1)["valid"].shape == (2,)
+        vbf._core.tolerance(DEFAULT, -3)
+    assert vbf._core.tolerance(DEFAULT, 2, 2**64 - 1)["valid"].shape == (2,)

@@ -591,9 +591,9 @@ def test_the_working_state_tuning_uses_is_the_analysis_s(design: vbf.Design) -> 
         a = vbf.analyze(design)
     except ValueError:
         with pytest.raises(ValueError):
-            vbf._core.working_state(design.to_flat())
+            vbf._core.working_state(design)
         return
-    s = vbf._core.working_state(design.to_flat())
+    s = vbf._core.working_state(design)
     assert s["axial_hz"] == list(a.modes["axial_hz"])
     assert (s["nearest_mode_hz"], s["margin"]) == (a.resonance["_nearest_mode_hz"], a.resonance["margin"])
     assert (s["semi_major"], s["semi_minor"], s["area"]) == (a.track["semi_major"], a.track["semi_minor"], a.track["area"])

@@ -443,7 +443,7 @@ def test_grid_buffers_start_on_a_cache_line(shape, dtype):
 
 def test_a_grid_in_memory_and_its_chunk_buffers_are_line_aligned():
     axes = {"springs.leaf.thickness": [0.003, 0.004], "drive.frequency_hz": np.linspace(90, 110, 16)}
-    plan = S._Plan(BASE.to_flat(), axes, list(OUTPUTS), S._chunk_shape((2, 16), list(axes), 16))
+    plan = S._Plan(BASE.to_flat(), axes, list(OUTPUTS), S._chunk_shape((2, 16), list(axes), 16), BASE)
     assert all(b.ctypes.data % 64 == 0 for b in S._buffers(plan).values())
     writer = S._MemoryWriter(plan)
     assert all(a.ctypes.data % 64 == 0 for a in writer.data.values())
@@ -676,7 +676,7 @@ def test_summary_keeps_the_grids_first_invalid_point_in_any_chunk_order():
     parts = []
     for _, slices in plan.chunk_list():
         sub = plan.sub_axes(slices)
-        parts.append(objective.partial(S._evaluate(plan.base, plan.keys, sub, plan.outputs), dict(zip(plan.keys, sub)), plan.base, slices))
+        parts.append(objective.partial(S._evaluate(plan.design, plan.keys, sub, plan.outputs), dict(zip(plan.keys, sub)), plan.base, slices))
     assert len(parts) == 6 and sum(p.invalid for p in parts) == 2 + 4 + 2  # 2 points a chunk
     for order in (parts, parts[::-1], parts[1:] + parts[:1]):
         summary = objective.summary()
@@ -685,7 +685,7 @@ def test_summary_keeps_the_grids_first_invalid_point_in_any_chunk_order():
         assert summary.first_invalid == ((0, 0), {"springs.leaf.thickness": 0.003, "drive.frequency_hz": -1.0})
     # Without invalid points there is none to show.
     valid_only = S._plan(BASE, {"drive.frequency_hz": [50.0]}, None, None)
-    block = S._evaluate(valid_only.base, valid_only.keys, valid_only.sub_axes((slice(0, 1),)), valid_only.outputs)
+    block = S._evaluate(valid_only.design, valid_only.keys, valid_only.sub_axes((slice(0, 1),)), valid_only.outputs)
     assert objective.partial(block, {"drive.frequency_hz": np.array([50.0])}, valid_only.base, (slice(0, 1),)).first_invalid is None
 
 

@@ -474,19 +474,20 @@ def test_keys_of_the_base_and_stack_tables_are_tuned_differentiated_tabulated_an
 
 
 def test_the_table_keys_tune_knows_are_those_the_model_reads() -> None:
-    """tune's list of [base] keys and pattern of [[springs.stack]] keys mirror
-    crates/vbf-core/src/layout.rs: each is a key a design may give."""
-    from vbf.design import _BASE_KEYS, _STACK_KEY
-
+    """The schema's [base] keys and [[springs.stack]] keys (the one list tune, sweeps and
+    validation read) are each a key a design may give, and no other is."""
+    schema = {e["key"]: e for e in vbf.schema()}
+    base_keys = [k for k in schema if k.startswith("base.")]
+    assert len(base_keys) == 11
     flat = vbf.Design.from_toml("examples/designs/on-feet.toml").to_flat()
-    for key in _BASE_KEYS:
+    for key in base_keys:
         if key not in flat:  # the feet's viscous damping, instead of their loss factor
             vbf.Design({k: v for k, v in flat.items() if k != "base.feet.loss_factor"} | {key: 1e-3})
     stack = {"azimuth_deg": 121.0, "radius": 0.17, "incline_deg": 20.0, "height": 0.0, "leaf.length": 0.15, "leaf.thickness": 0.004,
              "leaf.width": 0.05, "leaf.count": 4, "leaf.spacing": 0.0045, "leaf.youngs_modulus": 2.0e11, "leaf.shear_modulus": 7.9e10,
              "leaf.torsion": "polar"}
+    assert sorted(k[len("springs.stack[i]."):] for k in schema if k.startswith("springs.stack[i].")) == sorted(stack)
     for field, value in stack.items():
-        assert _STACK_KEY.fullmatch(f"springs.stack[0].{field}")
         vbf.Design(flat | {f"springs.stack[0].{field}": value})
     with pytest.raises(ValueError, match="base.feet.stiffness"):
         vbf.Design(flat | {"base.feet.stiffness": 1e5})

@@ -8,7 +8,7 @@
 
 from . import _core, offaxis  # offaxis: vbf.offaxis.tolerance(...) after `import vbf`, as docs/off-axis.md writes it
 from .convey import convey, convey_design, feed_around
-from .design import KEYS, Design
+from .design import KEYS, Design, PlausibilityWarning, schema
 from .fit import FitResult, fit, synthesize_sweep
 from .model import (
     Analysis,
@@ -35,6 +35,7 @@ __all__ = [
     "KEYS",
     "Analysis",
     "Design",
+    "PlausibilityWarning",
     "FitResult",
     "LeafTable",
     "Sensitivities",
@@ -58,6 +59,7 @@ __all__ = [
     "pack_stiffness",
     "rotation_x",
     "rotation_z",
+    "schema",
     "sensitivities",
     "skew",
     "solve_modes",

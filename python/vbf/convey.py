@@ -197,7 +197,8 @@ def convey_trace(
 
 
 def track_motion(design: Any) -> dict[str, float]:
-    """The track's motion at the part, in the track frame, from the bowl model.
+    """The track's motion at the part, in the track frame, from the bowl model
+    (``vbf_core::feed::track_motion``).
 
     ``design`` is a :class:`vbf.Design` or its :class:`vbf.Analysis`. The complex track
     displacement (dy, dz) (y tangential horizontal, z axial) is turned into the track
@@ -207,27 +208,9 @@ def track_motion(design: Any) -> dict[str, float]:
     0 (``azimuth_deg``), the analysis's: where stacks differ or the bowl stands on a base,
     the motion elsewhere differs (``vbf around``).
     """
-    from .model import Analysis, analyze
+    from .model import Analysis
 
-    analysis = design if isinstance(design, Analysis) else analyze(design)
-    d = analysis.design
-    dy, dz = complex(analysis.response["_track_y"]), complex(analysis.response["_track_z"])
-    theta_deg = float(d["bowl.track_angle_deg"])
-    c, s = math.cos(math.radians(theta_deg)), math.sin(math.radians(theta_deg))
-    d_t = c * dy + s * dz
-    d_n = -s * dy + c * dz
-    delta = float(_phase_deg(d_t, d_n))
-    f = float(d["drive.frequency_hz"])
-    omega = 2 * math.pi * f
-    return {
-        "tangential_amplitude": abs(d_t),
-        "normal_amplitude": abs(d_n),
-        "phase_deg": delta,
-        "frequency_hz": f,
-        "track_angle_deg": theta_deg,
-        "throw_number": abs(d_n) * omega**2 / (STANDARD_GRAVITY * c),
-        "azimuth_deg": 0.0,
-    }
+    return dict(_core.track_motion(design.design if isinstance(design, Analysis) else design))
 
 
 def _phase_deg(d_t: Any, d_n: Any) -> NDArray[np.float64]:
@@ -277,48 +260,13 @@ def convey_design(design: Any, *, cycles: int = 1000, initial_phase_deg: float =
     d = design.design if isinstance(design, Analysis) else design
     if not isinstance(d, Design):
         raise TypeError(f"design: expected a vbf.Design or vbf.Analysis, got {type(design).__name__}")
-    part = part_of(d)
+    part_of(d)
     # The options are checked here, under their own names: the core's refusal below is
     # reported as one of the track motion (it had blamed the drive for `cycles = 0`).
     initial_phase_deg, cycles = _python_value(initial_phase_deg), _cycles(cycles)
     if isinstance(initial_phase_deg, bool) or not isinstance(initial_phase_deg, (int, float, np.integer, np.floating)) or not math.isfinite(initial_phase_deg):
         raise ValueError(f"initial_phase_deg = {initial_phase_deg!r}: must be a finite number (degrees)")
-    motion = track_motion(design)
-    try:
-        r = convey(
-            motion["tangential_amplitude"],
-            motion["normal_amplitude"],
-            motion["phase_deg"],
-            motion["frequency_hz"],
-            motion["track_angle_deg"],
-            part["mu_static"],
-            part["mu_kinetic"],
-            part["restitution"],
-            part_length=part["length"],
-            gap=part["gap"],
-            cycles=cycles,
-            initial_phase_deg=initial_phase_deg,
-        )
-    except _PartLengthError as e:
-        raise ValueError(f"part.length = {_show(part['length'])}: {str(e).split(': ', 1)[1]}") from None
-    except ValueError as e:
-        # The design's own values are checked already: what the core can still refuse is
-        # the track motion they make (a peak acceleration beyond 1e6 g), in the names of
-        # its arguments. Say which design values the motion comes from.
-        raise ValueError(f"the track's motion at the drive (drive.amplitude = {_show(d['drive.amplitude'])}, "
-                         f"drive.frequency_hz = {_show(d['drive.frequency_hz'])}) cannot be simulated: {e}") from None
-    v = float(r["mean_velocity"])
-    return {
-        "mean_velocity": v,
-        "velocity_mm_s": 1e3 * v,
-        "parts_per_minute": float(r["parts_per_minute"]),
-        "regime": str(r["regime"]),
-        "period": int(r["period"]),
-        "slide_fraction": float(r["slide_fraction"]),
-        "backward_fraction": float(r["backward_fraction"]),
-        "flight_fraction": float(r["flight_fraction"]),
-        **motion,
-    }
+    return dict(_core.feed(d, cycles, float(initial_phase_deg)))
 
 
 def feed_around(design: Design, points: int = 72, *, cycles: int = 1000) -> dict[str, Any]:
@@ -349,37 +297,14 @@ def feed_around(design: Design, points: int = 72, *, cycles: int = 1000) -> dict
     >>> bool(abs(r["min_velocity_mm_s"] - r["max_velocity_mm_s"]) < 1e-9)   # a symmetric bowl
     True
     """
-    from .offaxis import circumference
-
     if not isinstance(design, Design):
         raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
-    part = part_of(design)
-    cycles = _cycles(cycles)
-    c = circumference(design, points)
-    along, normal = np.asarray(c["_along"]), np.asarray(c["_normal"])
-    phase = _phase_deg(along, normal)  # as track_motion's
-    f, theta = float(design["drive.frequency_hz"]), float(design["bowl.track_angle_deg"])
-    r = convey(np.abs(along), np.abs(normal), phase, f, theta, part["mu_static"], part["mu_kinetic"], part["restitution"],
-               part_length=part["length"], gap=part["gap"], cycles=cycles)
-    v = 1e3 * np.asarray(r["mean_velocity"], dtype=float)
-    up = np.isfinite(v) & (v > 0)
-    slowest = int(np.argmin(np.where(np.isfinite(v), v, -np.inf)))
-    azimuth = np.round(np.asarray(c["azimuth_deg"]), 9)  # 15°, not 14.999999999999998
-    return {
-        "azimuth_deg": azimuth,
-        "velocity_mm_s": v,
-        "regime": r["regime"],
-        "throw_number": np.asarray(c["throw_number"]),
-        "tangential_amplitude": np.abs(along),
-        "normal_amplitude": np.abs(normal),
-        "phase_deg": phase,
-        "transit_velocity_mm_s": float(1.0 / np.mean(1.0 / v)) if up.all() else math.nan,
-        "min_velocity_mm_s": float(v[slowest]),
-        "min_azimuth_deg": float(azimuth[slowest]),
-        "max_velocity_mm_s": float(np.max(v[np.isfinite(v)])) if np.isfinite(v).any() else math.nan,
-        "parts_per_minute": 60.0 * 1e-3 * float(v[slowest]) / (part["length"] + part["gap"]) if up.all() else 0.0,
-        "stalls_deg": [float(a) for a in azimuth[~up]],
-    }
+    part_of(design)
+    from .model import _points
+
+    r = dict(_core.feed_around(design, _points(points), _cycles(cycles)))
+    r["regime"] = np.asarray(r["regime"], dtype="<U16")
+    return r
 
 
 def stalls_note(stalls: list[float], points: int) -> str:
@@ -404,25 +329,6 @@ def _azimuth_ranges(azimuths: list[float], step: float) -> str:
     if len(runs) > 1 and runs[0][0] == 0.0 and abs(runs[-1][-1] + step - 360.0) < 1e-6:
         runs[0] = runs.pop() + runs[0]
     return ", ".join(f"{r[0]:g}°–{r[-1]:g}°" if len(r) > 1 else f"{r[0]:g}°" for r in runs)
-
-
-def feed_section(analysis: Any) -> dict[str, Any] | None:
-    """The ``feed`` section of ``vbf analyze`` (None without a ``[part]`` table)."""
-    if analysis.design.get("part.mu_static") is None:
-        return None
-    try:
-        r = convey_design(analysis)
-    except ValueError as e:  # the rest of the analysis stands without it
-        return {"error": str(e)}
-    keys = ("velocity_mm_s", "parts_per_minute", "regime", "period", "slide_fraction", "backward_fraction", "flight_fraction")
-    section = {k: r[k] for k in keys}
-    if analysis.circumference is not None:
-        # The track moves differently around the bowl: so does the feed (at the
-        # circumference's azimuths; vbf feed --around for every azimuth's numbers).
-        a = feed_around(analysis.design, len(analysis.circumference["azimuth_deg"]))
-        around = ("transit_velocity_mm_s", "min_velocity_mm_s", "min_azimuth_deg", "max_velocity_mm_s", "parts_per_minute", "stalls_deg")
-        section["around"] = {k: a[k] for k in around} | {"points": len(a["azimuth_deg"])}
-    return section
 
 
 def azimuth_note(circumference: dict[str, Any] | None) -> str:

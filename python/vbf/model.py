@@ -35,10 +35,10 @@ __all__ = [
 ]
 
 
-def _design(design: Design) -> dict[str, Any]:
+def _design(design: Design) -> Design:
     if not isinstance(design, Design):
         raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
-    return design.to_flat()
+    return design
 
 
 def _real(name: str, value: Any) -> float:
@@ -304,18 +304,11 @@ class Analysis:
     def feed(self) -> dict[str, Any] | None:
         """Feed velocity (mm/s), parts per minute and regime of the design's part
         (``vbf.convey_design``); None when the design has no ``[part]`` table."""
-        if not hasattr(self, "_feed"):
-            from .convey import feed_section
-
-            self._feed = feed_section(self)
-        return self._feed
+        return self._raw.get("feed")
 
     def to_dict(self) -> dict[str, Any]:
         """The ``vbf analyze --json`` object: plain floats, lists, strings and bools."""
-        out = _plain(self._raw)
-        if self.feed is not None:
-            out["feed"] = dict(self.feed)
-        return out
+        return _plain(self._raw)
 
     def to_json(self, indent: int | None = 2) -> str:
         """The ``--json`` object as text (non-finite numbers as null)."""

@@ -430,13 +430,13 @@ def sweep(
         fresh = 0 if out is not None else len(names)
         _require_memory(n * (8 * (expanded + fresh) + (fresh > 0)), f"the sweep's {n} points ({expanded} parameters copied to full columns, {fresh} fresh outputs)",
                         "sweep fewer points at a time, or a grid streamed to a store (vbf.grid(..., store='grid.zarr'))")
-    keys, columns = [], []
+    keys, columns, constants = [], [], {}
     for k, a in arrays.items():
         if a.size == 1 and k not in _PASSIVE:
             # A constant: no column; checked per point all the same. (Not a passive key:
             # in the design, a [part] key alone would be an incomplete table, an error,
             # where the kernel checks it per point as invalid.)
-            base[k] = float(a.reshape(-1)[0])
+            constants[k] = float(a.reshape(-1)[0])
         else:
             keys.append(k)
             if a.shape != shape:
@@ -448,7 +448,7 @@ def sweep(
     if out is not None:
         flat = _check_out(out, names, shape)
         try:
-            _core.sweep_points_into(base, keys, columns, names, [flat[name] for name in names], flat["valid"])
+            _core.sweep_points_into(design, constants, keys, columns, names, [flat[name] for name in names], flat["valid"])
         except TypeError as e:
             if "borrowed" not in str(e):
                 raise
@@ -460,7 +460,7 @@ def sweep(
     block = _output_block(len(names), n)
     rows = list(block) if n else [np.empty(0) for _ in names]  # empty rows would alias
     valid = np.zeros(n, dtype=bool)  # valid bools before the kernel writes them
-    _core.sweep_points_into(base, keys, columns, names, rows, valid)
+    _core.sweep_points_into(design, constants, keys, columns, names, rows, valid)
     _keep(block)
     if len(shape) != 1:
         rows, valid = [row.reshape(shape) for row in rows], valid.reshape(shape)
@@ -480,7 +480,7 @@ def _common_call(design: Design, params: dict[str, Any], outputs: Sequence[str] 
     if type(first) is not np.ndarray or first.ndim != 1 or first.shape[0] == 0:
         return None
     n = first.shape[0]
-    base = _design(design)  # its TypeError first, as in the general path
+    _design(design)  # its TypeError first, as in the general path
     if out is None:
         names = _check_outputs(outputs)
         if n * 8 * (len(params) + len(names) + 1) >= 2**30:  # the general path checks the memory
@@ -488,7 +488,7 @@ def _common_call(design: Design, params: dict[str, Any], outputs: Sequence[str] 
         block = _output_block(len(names), n)
         rows = list(block)
         valid = np.zeros(n, dtype=bool)
-        if not _core.sweep_points_common(base, params, names, rows, valid):
+        if not _core.sweep_points_common(design, params, names, rows, valid):
             return None
         _keep(block)
         result: dict[str, NDArray[Any]] = dict(zip(names, rows))
@@ -499,7 +499,7 @@ def _common_call(design: Design, params: dict[str, Any], outputs: Sequence[str] 
     names = _check_outputs([name for name in out if name != "valid"] if outputs is None else outputs)
     if len(out) != len(names) + 1 or "valid" not in out or not all(name in out for name in names):
         return None  # an array missing or one too many: the general path names it
-    if not _core.sweep_points_common(base, params, names, [out[name] for name in names], out["valid"]):
+    if not _core.sweep_points_common(design, params, names, [out[name] for name in names], out["valid"]):
         return None
     return {name: out[name] for name in [*names, "valid"]}
 
@@ -565,6 +565,8 @@ class _Plan:
     axes: dict[str, NDArray[np.float64]]
     outputs: list[str]
     chunks: tuple[int, ...]
+    #: The base as the parsed design the kernels take.
+    design: Design
     keys: list[str] = field(init=False)
     shape: tuple[int, ...] = field(init=False)
 
@@ -604,7 +606,7 @@ class _Plan:
 
 
 def _evaluate(
-    base: dict[str, Any],
+    design: Design,
     keys: list[str],
     sub_axes: list[NDArray[np.float64]],
     outputs: list[str],
@@ -621,7 +623,7 @@ def _evaluate(
     if into is None:
         into = _output_arrays(outputs, size)
     flat = {name: into[name][:size] for name in [*outputs, "valid"]}
-    _core.sweep_grid_into(base, keys, sub_axes, outputs, [flat[name] for name in outputs], flat["valid"])
+    _core.sweep_grid_into(design, {}, keys, sub_axes, outputs, [flat[name] for name in outputs], flat["valid"])
     return {name: arr.reshape(shape) for name, arr in flat.items()}
 
 
@@ -680,7 +682,7 @@ def _dataset_attrs(plan: _Plan) -> dict[str, Any]:
     return {
         "title": "vbf design grid",
         "vbf_version": __version__,
-        "design": Design(plan.base).to_toml(),
+        "design": plan.design.to_toml(),
         "axes": json.dumps(plan.keys),
         "vbf_fingerprint": plan.fingerprint(),
     }
@@ -1057,9 +1059,9 @@ def _progress(progress: Progress, total: int) -> Callable[[int, int], None] | No
 # ---------------------------------------------------------------------------- engines
 
 
-def _dask_task(base, keys, sub_axes, outputs, store, slices, cid, objective):  # pragma: no cover - runs on workers
+def _dask_task(design, base, keys, sub_axes, outputs, store, slices, cid, objective):  # pragma: no cover - runs on workers
     """One chunk on a dask worker: evaluate, write the Zarr region, summarise."""
-    block = _evaluate(base, keys, sub_axes, outputs)
+    block = _evaluate(design, keys, sub_axes, outputs)
     _write_zarr_region(store, keys, slices, block)
     part = objective.partial(block, dict(zip(keys, sub_axes)), base, slices) if objective is not None else None
     return cid, part
@@ -1123,7 +1125,7 @@ def _run(plan: _Plan, writer: Any, engine: Any = None, client: Any = None, progr
                 if into is None:
                     buffers = buffers or _buffers(plan)
                     into = buffers
-                block = _evaluate(plan.base, plan.keys, sub, plan.outputs, into)
+                block = _evaluate(plan.design, plan.keys, sub, plan.outputs, into)
                 part = objective.partial(block, dict(zip(plan.keys, sub)), plan.base, slices) if summary is not None else None
                 writer.write(cid, slices, block, part, objective)
                 if part is not None:
@@ -1137,7 +1139,7 @@ def _run(plan: _Plan, writer: Any, engine: Any = None, client: Any = None, progr
             try:
                 by_id = dict(pending)
                 for cid, s in pending:
-                    futures.append(c.submit(_dask_task, plan.base, plan.keys, plan.sub_axes(s), plan.outputs, str(writer.tmp), s, cid, objective, pure=False))
+                    futures.append(c.submit(_dask_task, plan.design, plan.base, plan.keys, plan.sub_axes(s), plan.outputs, str(writer.tmp), s, cid, objective, pure=False))
                 for fut in as_completed(futures):
                     cid, part = fut.result()
                     writer.mark_done(cid, part, objective)
@@ -1192,7 +1194,7 @@ def _plan(design: Design, axes: Mapping[str, ArrayLike], outputs: Sequence[str] 
     _check_tables(base, keys)
     shape = tuple(len(a) for a in arrays.values())
     default = FULL_MODEL_CHUNK_POINTS if _is_full(base, keys) else DEFAULT_CHUNK_POINTS
-    return _Plan(base, arrays, names, _chunk_shape(shape, keys, chunk, default))
+    return _Plan(base, arrays, names, _chunk_shape(shape, keys, chunk, default), design)
 
 
 def grid(

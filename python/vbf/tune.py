@@ -200,7 +200,7 @@ def _state(design: Design, value: float = math.nan) -> _State:
     # The analysis's numbers, without its search of the resonance peak over frequency,
     # which tuning does not use: 0.01 ms a design instead of 4 (0.03 instead of 9.5 on
     # feet), for the hundreds a tune or a table of sensitivities evaluates.
-    a = _core.working_state(design.to_flat())
+    a = _core.working_state(design)
     state = _State(
         value=value,
         design=design,

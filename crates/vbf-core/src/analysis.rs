@@ -3,6 +3,7 @@
 use crate::circumference::{around, Circumference};
 use crate::design::Design;
 use crate::error::{Result, VbfError};
+use crate::feed::{feed, feed_around, track_motion, Feed, FeedAround};
 use crate::layout::FullDesign;
 use crate::model::{bowl_twist, Model};
 use crate::response::Modes;
@@ -87,6 +88,32 @@ pub struct Analysis {
     pub circumference: Option<Circumference>,
     /// The base and the floor (designs with a base on feet).
     pub base: Option<BaseResponse>,
+    /// The part's feed, for a design with a `[part]` table: at azimuth 0, and around the
+    /// bowl where the track moves differently at every azimuth (a circumference); or why
+    /// the part could not be simulated (the rest of the analysis stands without it).
+    pub feed: Option<std::result::Result<FeedReport, String>>,
+}
+
+/// The `feed` section of an analysis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeedReport {
+    pub at_zero: Feed,
+    pub around: Option<FeedAround>,
+}
+
+/// The feed of an analysed design (None without a `[part]` table).
+fn feed_report(full: &FullDesign, a: &Analysis) -> Option<std::result::Result<FeedReport, String>> {
+    full.design.part?;
+    let options = crate::convey::Options::default();
+    let motion = track_motion(full, a.response.track_y, a.response.track_z);
+    let report = feed(full, &motion, &options).and_then(|at_zero| {
+        let around = match &a.circumference {
+            Some(c) => Some(feed_around(full, c, &options)?),
+            None => None,
+        };
+        Ok(FeedReport { at_zero, around })
+    });
+    Some(report.map_err(|e| e.to_string()))
 }
 
 /// The base's motion and what the feet pass to the floor, at one frequency.
@@ -121,6 +148,15 @@ impl BaseResponse {
         };
         Some(BaseResponse { frequency_hz: omega / (2.0 * PI), twist, floor_wrench, force_amplitude, moment_amplitude, transmissibility })
     }
+}
+
+/// Everything `vbf analyze` reports about a design with its optional tables: the
+/// symmetric model of the paper in closed form where it applies, else the general model
+/// (unequal stacks, a base on feet); the feed of its part when it has one.
+pub fn analyze_design(full: &FullDesign, options: AroundOptions) -> Result<Analysis> {
+    let mut a = analyze_full(full, options)?;
+    a.feed = feed_report(full, &a);
+    Ok(a)
 }
 
 /// The paper's symmetric, fixed-base design.
@@ -372,6 +408,7 @@ fn analyze_model(
         hop,
         circumference,
         base,
+        feed: None,
     };
     analysis.check_finite()?;
     Ok(analysis)

@@ -1,6 +1,6 @@
 //! The bowl as a rigid body (§V): its inertia (eqs. 29–31) and the drive wrench (eq. 32).
 
-use crate::error::{require_finite, require_positive, Result, VbfError};
+use crate::error::{require_finite, Result, VbfError};
 use crate::screw::skew;
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
@@ -19,10 +19,11 @@ pub struct BowlInertia {
 
 impl BowlInertia {
     pub fn validate(&self) -> Result<()> {
-        require_positive("bowl.mass", self.mass)?;
-        require_positive("bowl.radius_of_gyration", self.radius_of_gyration)?;
-        require_positive("bowl.radius_of_gyration_tilt", self.radius_of_gyration_tilt)?;
-        require_finite("bowl.com_height", self.com_height)?;
+        use crate::schema::{index, KEYS};
+        KEYS[index::MASS].check(self.mass)?;
+        KEYS[index::RADIUS_OF_GYRATION].check(self.radius_of_gyration)?;
+        KEYS[index::RADIUS_OF_GYRATION_TILT].check(self.radius_of_gyration_tilt)?;
+        KEYS[index::COM_HEIGHT].check(self.com_height)?;
         // N is positive definite iff its Schur complement D − C Cᵀ/m = m diag(k1² − cz²,
         // k1² − cz², k²) is: k1 about the origin must exceed the centre of mass height.
         if self.radius_of_gyration_tilt <= self.com_height.abs() {

@@ -6,109 +6,12 @@
 //! [`Design::from_values`] checks every value and converts it to SI.
 
 use crate::bowl::{drive_wrench, BowlInertia};
-use crate::error::{require_count, require_finite, require_positive, Result, VbfError};
+use crate::error::{Result, VbfError};
 use crate::spring::{pack_stiffness, stack_stiffness, symmetric_stiffness, Leaf, Torsion};
 use nalgebra::{Matrix6, Vector3, Vector6};
 use std::f64::consts::PI;
 
-/// What values a key takes.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Kind {
-    /// A finite real number.
-    Real,
-    /// A whole number ≥ the minimum.
-    Count(usize),
-    /// One of the strings; held as its index.
-    Choice(&'static [&'static str]),
-    /// A real number or the string "inf" (a pure torque).
-    Pitch,
-}
-
-/// The default of a key, when it has one.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Default {
-    Required,
-    Value(f64),
-    /// The value of another key (spacing defaults to the thickness).
-    SameAs(usize),
-    /// A key of an optional table: absent (NaN) when no key of its table is given;
-    /// when the table is given, required (`None`) or defaulted (`Some`).
-    Optional(Option<f64>),
-}
-
-/// One key of the design file.
-#[derive(Debug, Clone, Copy)]
-pub struct Key {
-    pub name: &'static str,
-    pub kind: Kind,
-    pub default: Default,
-    pub unit: &'static str,
-    pub description: &'static str,
-}
-
-/// Indices into [`KEYS`] and [`DesignValues`].
-pub mod index {
-    pub const MASS: usize = 0;
-    pub const RADIUS_OF_GYRATION: usize = 1;
-    pub const RADIUS_OF_GYRATION_TILT: usize = 2;
-    pub const COM_HEIGHT: usize = 3;
-    pub const TRACK_RADIUS: usize = 4;
-    pub const TRACK_ANGLE_DEG: usize = 5;
-    pub const TRACK_HEIGHT: usize = 6;
-    pub const SPRING_COUNT: usize = 7;
-    pub const SPRING_RADIUS: usize = 8;
-    pub const INCLINE_DEG: usize = 9;
-    pub const LEAF_LENGTH: usize = 10;
-    pub const LEAF_THICKNESS: usize = 11;
-    pub const LEAF_WIDTH: usize = 12;
-    pub const LEAF_COUNT: usize = 13;
-    pub const LEAF_SPACING: usize = 14;
-    pub const YOUNGS_MODULUS: usize = 15;
-    pub const SHEAR_MODULUS: usize = 16;
-    pub const TORSION: usize = 17;
-    pub const FREQUENCY_HZ: usize = 18;
-    pub const AMPLITUDE: usize = 19;
-    pub const PITCH: usize = 20;
-    pub const DAMPING: usize = 21;
-    pub const PART_MU_STATIC: usize = 22;
-    pub const PART_MU_KINETIC: usize = 23;
-    pub const PART_RESTITUTION: usize = 24;
-    pub const PART_LENGTH: usize = 25;
-    pub const PART_GAP: usize = 26;
-}
-
-pub const N_KEYS: usize = 27;
-
-/// Every key of the design file, in file order.
-pub const KEYS: [Key; N_KEYS] = [
-    Key { name: "bowl.mass", kind: Kind::Real, default: Default::Required, unit: "kg", description: "m, mass of the vibrating bowl" },
-    Key { name: "bowl.radius_of_gyration", kind: Kind::Real, default: Default::Required, unit: "m", description: "k, radius of gyration about the bowl axis" },
-    Key { name: "bowl.radius_of_gyration_tilt", kind: Kind::Real, default: Default::Required, unit: "m", description: "k1, radius of gyration about horizontal axes through the origin" },
-    Key { name: "bowl.com_height", kind: Kind::Real, default: Default::Required, unit: "m", description: "c_z, height of the centre of mass above the origin" },
-    Key { name: "bowl.track_radius", kind: Kind::Real, default: Default::Required, unit: "m", description: "R, radius of the track point" },
-    Key { name: "bowl.track_angle_deg", kind: Kind::Real, default: Default::Value(0.0), unit: "deg", description: "θt, helix angle of the track" },
-    Key { name: "bowl.track_height", kind: Kind::Real, default: Default::Value(0.0), unit: "m", description: "h_t, height of the track point above the origin (default 0: in the plane of the stacks' centres, the paper's q = (R, 0, 0))" },
-    Key { name: "springs.count", kind: Kind::Count(2), default: Default::Required, unit: "", description: "n, number of spring stacks" },
-    Key { name: "springs.radius", kind: Kind::Real, default: Default::Required, unit: "m", description: "r, radius of the stacks' centres" },
-    Key { name: "springs.incline_deg", kind: Kind::Real, default: Default::Required, unit: "deg", description: "β, incline of the stacks about the radial axis" },
-    Key { name: "springs.leaf.length", kind: Kind::Real, default: Default::Required, unit: "m", description: "l, free length of a leaf" },
-    Key { name: "springs.leaf.thickness", kind: Kind::Real, default: Default::Required, unit: "m", description: "v, thickness of a leaf" },
-    Key { name: "springs.leaf.width", kind: Kind::Real, default: Default::Required, unit: "m", description: "w, width of a leaf" },
-    Key { name: "springs.leaf.count", kind: Kind::Count(1), default: Default::Required, unit: "", description: "L, leaves per stack" },
-    Key { name: "springs.leaf.spacing", kind: Kind::Real, default: Default::SameAs(index::LEAF_THICKNESS), unit: "m", description: "h, centre-to-centre spacing of the leaves" },
-    Key { name: "springs.leaf.youngs_modulus", kind: Kind::Real, default: Default::Value(206e9), unit: "Pa", description: "E, Young's modulus (default: spring steel)" },
-    Key { name: "springs.leaf.shear_modulus", kind: Kind::Real, default: Default::Value(79.3e9), unit: "Pa", description: "G, shear modulus (default: steel)" },
-    Key { name: "springs.leaf.torsion", kind: Kind::Choice(&Torsion::NAMES), default: Default::Value(0.0), unit: "", description: "torsion constant: saint-venant (exact) or polar (the paper's eq. 18)" },
-    Key { name: "drive.frequency_hz", kind: Kind::Real, default: Default::Required, unit: "Hz", description: "f, drive frequency" },
-    Key { name: "drive.amplitude", kind: Kind::Real, default: Default::Required, unit: "N", description: "A, drive force along the axis (N·m of torque when pitch = inf)" },
-    Key { name: "drive.pitch", kind: Kind::Pitch, default: Default::Required, unit: "m", description: "p, pitch of the drive wrench, or \"inf\" for a pure torque" },
-    Key { name: "drive.damping", kind: Kind::Real, default: Default::Required, unit: "s", description: "ν, proportional damping: C = νK" },
-    Key { name: "part.mu_static", kind: Kind::Real, default: Default::Optional(None), unit: "", description: "μs, static friction coefficient of part on track" },
-    Key { name: "part.mu_kinetic", kind: Kind::Real, default: Default::Optional(None), unit: "", description: "μk ≤ μs, kinetic friction coefficient" },
-    Key { name: "part.restitution", kind: Kind::Real, default: Default::Optional(Some(0.0)), unit: "", description: "e in [0, 1), normal coefficient of restitution" },
-    Key { name: "part.length", kind: Kind::Real, default: Default::Optional(None), unit: "m", description: "length of a part along the track" },
-    Key { name: "part.gap", kind: Kind::Real, default: Default::Optional(Some(0.0)), unit: "m", description: "gap between consecutive parts" },
-];
+pub use crate::schema::{index, key_index, Default, Key, Kind, Range, KEYS, N_KEYS};
 
 /// The embedded default design, in file units (see docs/default-design.md for the sources).
 pub const DEFAULT_VALUES: DesignValues = DesignValues([
@@ -118,14 +21,6 @@ pub const DEFAULT_VALUES: DesignValues = DesignValues([
     100.0, 200.0, 0.0, 6e-5, // drive
     f64::NAN, f64::NAN, f64::NAN, f64::NAN, f64::NAN, // no [part] table
 ]);
-
-/// Index of a key by its dotted name.
-pub fn key_index(name: &str) -> Result<usize> {
-    KEYS.iter().position(|k| k.name == name).ok_or_else(|| VbfError::UnknownKey {
-        key: name.to_string(),
-        valid: KEYS.iter().map(|k| k.name.to_string()).collect(),
-    })
-}
 
 /// A value as it appears in a design file.
 #[derive(Debug, Clone, PartialEq)]
@@ -168,7 +63,7 @@ impl DesignValues {
                 (None, Default::Optional(None)) => return Err(VbfError::MissingKey { key: KEYS[i].name.into() }),
                 (None, Default::Value(v)) => v,
                 (None, Default::SameAs(j)) => given[j].ok_or_else(|| VbfError::MissingKey { key: KEYS[j].name.into() })?,
-                (None, Default::Required) => return Err(VbfError::MissingKey { key: KEYS[i].name.into() }),
+                (None, Default::Required | Default::AsDesign(_)) => return Err(VbfError::MissingKey { key: KEYS[i].name.into() }),
             };
         }
         Ok(DesignValues(values))
@@ -245,29 +140,18 @@ impl Part {
         if v[PART_MU_STATIC].is_nan() && v[PART_MU_KINETIC].is_nan() && v[PART_LENGTH].is_nan() {
             return Ok(None);
         }
-        let name = |i: usize| KEYS[i].name;
-        let non_negative = |i: usize| -> Result<f64> {
-            let x = require_finite(name(i), v[i])?;
-            if x < 0.0 {
-                return Err(VbfError::invalid(name(i), x, "must be ≥ 0"));
-            }
-            Ok(x)
-        };
-        let mu_static = non_negative(PART_MU_STATIC)?;
-        let mu_kinetic = non_negative(PART_MU_KINETIC)?;
+        let checked = |i: usize| KEYS[i].check(v[i]);
+        let mu_static = checked(PART_MU_STATIC)?;
+        let mu_kinetic = checked(PART_MU_KINETIC)?;
         if mu_kinetic > mu_static {
-            return Err(VbfError::invalid(name(PART_MU_KINETIC), mu_kinetic, format!("must be ≤ part.mu_static = {mu_static:?}")));
-        }
-        let restitution = non_negative(PART_RESTITUTION)?;
-        if restitution >= 1.0 {
-            return Err(VbfError::invalid(name(PART_RESTITUTION), restitution, "must be in [0, 1)"));
+            return Err(VbfError::invalid(KEYS[PART_MU_KINETIC].name, mu_kinetic, format!("must be ≤ part.mu_static = {mu_static:?}")));
         }
         Ok(Some(Part {
             mu_static,
             mu_kinetic,
-            restitution,
-            length: require_positive(name(PART_LENGTH), v[PART_LENGTH])?,
-            gap: non_negative(PART_GAP)?,
+            restitution: checked(PART_RESTITUTION)?,
+            length: checked(PART_LENGTH)?,
+            gap: checked(PART_GAP)?,
         }))
     }
 }
@@ -307,25 +191,14 @@ pub struct Design {
     pub part: Option<Part>,
 }
 
-fn angle(key: &str, degrees: f64) -> Result<f64> {
-    require_finite(key, degrees)?;
-    if degrees.abs() >= 90.0 {
-        return Err(VbfError::invalid(key, degrees, "must be in (-90, 90) degrees"));
-    }
-    Ok(degrees.to_radians())
-}
-
 impl Design {
     /// Checks every value (naming the key in the error) and converts to SI.
     pub fn from_values(values: &DesignValues) -> Result<Design> {
         use index::*;
         let v = &values.0;
-        let name = |i: usize| KEYS[i].name;
-        let torsion = match v[TORSION] {
-            0.0 => Torsion::SaintVenant,
-            1.0 => Torsion::Polar,
-            x => return Err(VbfError::invalid(name(TORSION), x, "must be one of \"saint-venant\", \"polar\"")),
-        };
+        // Each key against its domain in the schema; the rules that join keys after.
+        let checked = |i: usize| KEYS[i].check(v[i]);
+        let torsion = if checked(TORSION)? == 0.0 { Torsion::SaintVenant } else { Torsion::Polar };
         let bowl = BowlInertia {
             mass: v[MASS],
             radius_of_gyration: v[RADIUS_OF_GYRATION],
@@ -342,38 +215,35 @@ impl Design {
             torsion,
         };
         leaf.validate("springs.leaf.")?;
-        let leaf_count = require_count(name(LEAF_COUNT), v[LEAF_COUNT], 1)?;
-        let leaf_spacing = require_positive(name(LEAF_SPACING), v[LEAF_SPACING])?;
+        let leaf_count = KEYS[LEAF_COUNT].count_as(KEYS[LEAF_COUNT].name, v[LEAF_COUNT])?;
+        let leaf_spacing = checked(LEAF_SPACING)?;
         if leaf_spacing < leaf.thickness {
             return Err(VbfError::invalid(
-                name(LEAF_SPACING),
+                KEYS[LEAF_SPACING].name,
                 leaf_spacing,
                 format!("must be ≥ springs.leaf.thickness = {:?} (leaves cannot overlap)", leaf.thickness),
             ));
         }
-        let frequency = require_positive(name(FREQUENCY_HZ), v[FREQUENCY_HZ])?;
-        let pitch = v[PITCH];
-        if pitch.is_nan() || pitch == f64::NEG_INFINITY {
-            return Err(VbfError::invalid(name(PITCH), pitch, "must be finite or \"inf\""));
-        }
+        let frequency = checked(FREQUENCY_HZ)?;
+        let pitch = checked(PITCH)?;
         Ok(Design {
             bowl,
-            track_radius: require_positive(name(TRACK_RADIUS), v[TRACK_RADIUS])?,
-            track_angle: angle(name(TRACK_ANGLE_DEG), v[TRACK_ANGLE_DEG])?,
-            track_height: require_finite(name(TRACK_HEIGHT), v[TRACK_HEIGHT])?,
-            spring_count: require_count(name(SPRING_COUNT), v[SPRING_COUNT], 2)?,
-            spring_radius: require_positive(name(SPRING_RADIUS), v[SPRING_RADIUS])?,
-            incline: angle(name(INCLINE_DEG), v[INCLINE_DEG])?,
+            track_radius: checked(TRACK_RADIUS)?,
+            track_angle: checked(TRACK_ANGLE_DEG)?.to_radians(),
+            track_height: checked(TRACK_HEIGHT)?,
+            spring_count: KEYS[SPRING_COUNT].count_as(KEYS[SPRING_COUNT].name, v[SPRING_COUNT])?,
+            spring_radius: checked(SPRING_RADIUS)?,
+            incline: checked(INCLINE_DEG)?.to_radians(),
             leaf,
             leaf_count,
             leaf_spacing,
             drive_omega: 2.0 * PI * frequency,
             // A zero drive moves nothing and leaves the ellipse undefined.
-            drive_amplitude: require_positive(name(AMPLITUDE), v[AMPLITUDE])?,
+            drive_amplitude: checked(AMPLITUDE)?,
             drive_pitch: pitch,
             // ν > 0 keeps Z(ω) = K(1 + iων) − ω²N invertible at every real ω (its imaginary
             // part ων K is positive definite), so every steady state and resonance exists.
-            damping: require_positive(name(DAMPING), v[DAMPING])?,
+            damping: checked(DAMPING)?,
             part: Part::from_values(v)?,
         })
     }

@@ -20,6 +20,9 @@ pub enum VbfError {
     Shape { name: String, message: String },
     /// A model that cannot be solved: singular or indefinite matrices, overflow.
     Model { message: String },
+    /// A value of the wrong type (a list, a bool, None): `bowl.mass = [1]: must be a
+    /// number`. The bindings raise it as a `TypeError`.
+    WrongType { key: String, value: String, expected: String },
 }
 
 impl VbfError {
@@ -59,6 +62,7 @@ impl fmt::Display for VbfError {
             }
             VbfError::Shape { name, message } => write!(f, "{name}: {message}"),
             VbfError::Model { message } => write!(f, "{message}"),
+            VbfError::WrongType { key, value, expected } => write!(f, "{key} = {value}: must be {expected}"),
         }
     }
 }
@@ -163,6 +167,58 @@ pub fn show(value: f64) -> String {
     }
 }
 
+/// A number as Python's `repr` writes it (and so a TOML file, as vbf writes them):
+/// the shortest round-trip digits, `12.0` for a whole number, an exponent of at least
+/// two digits with its sign beyond 1e16 and below 1e-4 (`6e-05`, `1e+16`).
+pub fn python_repr(value: f64) -> String {
+    if value.is_nan() {
+        return "nan".into();
+    }
+    if value.is_infinite() {
+        return if value > 0.0 { "inf".into() } else { "-inf".into() };
+    }
+    let text = format!("{value:?}"); // Rust's shortest round-trip form: 12.0, 6e-5, 1e16
+    match text.split_once('e') {
+        Some((mantissa, exponent)) => {
+            let (sign, digits) = exponent.strip_prefix('-').map_or(("+", exponent), |d| ("-", d));
+            format!("{mantissa}e{sign}{digits:0>2}")
+        }
+        None => text,
+    }
+}
+
+/// A number as Python's `format(value, f".{precision}g")` writes it: `precision`
+/// significant digits, trailing zeros dropped, an exponent (of at least two digits)
+/// when it is below −4 or at least `precision`. The warnings and hints read as the
+/// Python messages they replace did.
+pub fn format_g(value: f64, precision: usize) -> String {
+    if !value.is_finite() {
+        return python_repr(value);
+    }
+    let p = precision.max(1);
+    if value == 0.0 {
+        return if value.is_sign_negative() { "-0".into() } else { "0".into() };
+    }
+    // The exponent after rounding to p digits, as the scientific form gives it.
+    let scientific = format!("{:.*e}", p - 1, value);
+    let (mantissa, exponent) = scientific.split_once('e').unwrap_or((&scientific, "0"));
+    let exponent: i32 = exponent.parse().unwrap_or(0);
+    let trim = |s: &str| -> String {
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s.to_string()
+        }
+    };
+    if exponent < -4 || exponent >= p as i32 {
+        let sign = if exponent < 0 { "-" } else { "+" };
+        format!("{}e{sign}{:02}", trim(mantissa), exponent.abs())
+    } else {
+        let decimals = (p as i32 - 1 - exponent).max(0) as usize;
+        trim(&format!("{value:.decimals$}"))
+    }
+}
+
 pub type Result<T> = std::result::Result<T, VbfError>;
 
 /// Fails unless `value` is finite.
@@ -242,6 +298,18 @@ mod tests {
         assert_eq!(did_you_mean("a.c", &names(&["a.b.c", "a.d.c"])), None);
         let e = VbfError::UnknownKey { key: "bowl.mas".into(), valid: names(&["bowl.mass", "bowl.com_height"]) };
         assert_eq!(e.to_string(), "unknown key \"bowl.mas\" (did you mean \"bowl.mass\"?); valid keys: bowl.mass, bowl.com_height");
+    }
+
+    #[test]
+    fn numbers_read_as_python_writes_them() {
+        let repr = [(12.0, "12.0"), (0.004, "0.004"), (6e-5, "6e-05"), (206e9, "206000000000.0"), (1e16, "1e+16"), (1.5e300, "1.5e+300"), (1e-4, "0.0001"), (-2.5e-7, "-2.5e-07"), (f64::INFINITY, "inf")];
+        for (x, text) in repr {
+            assert_eq!(python_repr(x), text, "{x}");
+        }
+        let g = [(50.0, 6, "50"), (0.05, 6, "0.05"), (6.9627, 3, "6.96"), (5.7493e-5, 4, "5.749e-05"), (1e6, 6, "1e+06"), (123456.0, 6, "123456"), (0.0001, 6, "0.0001"), (2.581e-3, 4, "0.002581"), (99.96, 3, "100"), (0.0, 6, "0")];
+        for (x, p, text) in g {
+            assert_eq!(format_g(x, p), text, "{x} .{p}g");
+        }
     }
 
     #[test]

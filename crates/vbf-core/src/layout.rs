@@ -13,8 +13,9 @@
 //!   standard deviation or a half-width, in the key's unit.
 
 use crate::bowl::BowlInertia;
-use crate::design::{key_index, Design, DesignValues, Value, KEYS};
-use crate::error::{require_count, require_finite, require_positive, show, Result, VbfError};
+use crate::design::{key_index, Design, DesignValues, Value};
+use crate::error::{show, Result, VbfError};
+use crate::schema::{self, BASE_KEYS, STACK_KEYS, STACK_PREFIX, TOLERANCE_NAMES};
 use crate::spring::{pack_stiffness, Leaf, Torsion};
 use crate::screw::{rotation_x, rotation_z, transform_stiffness};
 use nalgebra::{Matrix3, Matrix6, Vector3};
@@ -48,8 +49,11 @@ impl Stack {
     }
 }
 
-const STACK_FIELDS: [&str; 4] = ["azimuth_deg", "radius", "incline_deg", "height"];
-const LEAF_FIELDS: [&str; 8] = ["length", "thickness", "width", "count", "spacing", "youngs_modulus", "shear_modulus", "torsion"];
+/// The fields of a `[[springs.stack]]` entry ([`STACK_KEYS`] without their prefix): the
+/// stack's own four, then its leaf's eight (`leaf.length`, …).
+fn stack_field(j: usize) -> &'static str {
+    &STACK_KEYS[j].name[STACK_PREFIX.len()..]
+}
 
 /// Overrides of one `[[springs.stack]]` entry, in file units; `None` = as the design.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -66,8 +70,6 @@ pub enum Distribution {
     /// Uniform on ± this half-width.
     Uniform(f64),
 }
-
-pub const TOLERANCE_NAMES: [&str; 4] = ["leaf_thickness", "incline_deg", "radius", "azimuth_deg"];
 
 /// The `[tolerances]` table: per-stack deviations drawn independently for every stack.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -98,20 +100,6 @@ pub struct Base {
     pub feet: Feet,
 }
 
-const BASE_KEYS: [&str; 11] = [
-    "base.mass",
-    "base.radius_of_gyration",
-    "base.radius_of_gyration_tilt",
-    "base.com_height",
-    "base.feet.count",
-    "base.feet.radius",
-    "base.feet.height",
-    "base.feet.stiffness_along",
-    "base.feet.stiffness_across",
-    "base.feet.loss_factor",
-    "base.feet.damping",
-];
-
 /// A design with its optional tables.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FullDesign {
@@ -134,25 +122,13 @@ fn stack_key(name: &str) -> Option<(usize, &str)> {
 /// the torsion choice): `springs.stack[i].radius`, `base.feet.count`, ….
 pub fn is_table_number_key(name: &str) -> bool {
     match stack_key(name) {
-        Some((_, field)) => match field.strip_prefix("leaf.") {
-            Some(leaf) => leaf != "torsion" && LEAF_FIELDS.contains(&leaf),
-            None => STACK_FIELDS.contains(&field),
-        },
-        None => BASE_KEYS.contains(&name),
+        Some((_, field)) => field != "leaf.torsion" && (0..STACK_KEYS.len()).any(|j| stack_field(j) == field),
+        None => BASE_KEYS.iter().any(|k| k.name == name),
     }
 }
 
-fn all_key_names() -> Vec<String> {
-    let mut names: Vec<String> = KEYS.iter().map(|k| k.name.to_string()).collect();
-    names.extend(STACK_FIELDS.iter().map(|f| format!("springs.stack[i].{f}")));
-    names.extend(LEAF_FIELDS.iter().map(|f| format!("springs.stack[i].leaf.{f}")));
-    names.extend(BASE_KEYS.iter().map(|k| k.to_string()));
-    names.extend(TOLERANCE_NAMES.iter().map(|t| format!("tolerances.{t}.normal|uniform")));
-    names
-}
-
 fn unknown(name: &str) -> VbfError {
-    VbfError::UnknownKey { key: name.to_string(), valid: all_key_names() }
+    VbfError::UnknownKey { key: name.to_string(), valid: schema::key_names() }
 }
 
 fn number(name: &str, value: &Value) -> Result<f64> {
@@ -174,7 +150,7 @@ impl FullDesign {
                 stacks.push((i, field, value));
             } else if name.starts_with("springs.stack") {
                 return Err(unknown(name));
-            } else if let Some(j) = BASE_KEYS.iter().position(|k| *k == name) {
+            } else if let Some(j) = BASE_KEYS.iter().position(|k| k.name == name) {
                 base[j] = Some(number(name, &value)?);
             } else if let Some(rest) = name.strip_prefix("tolerances.") {
                 if TOLERANCE_NAMES.contains(&rest) {
@@ -184,10 +160,7 @@ impl FullDesign {
                 let (what, kind) = rest.split_once('.').ok_or_else(|| unknown(name))?;
                 let t = TOLERANCE_NAMES.iter().position(|n| *n == what).ok_or_else(|| unknown(name))?;
                 let width = number(name, &value)?;
-                require_finite(name, width)?;
-                if width < 0.0 {
-                    return Err(VbfError::invalid(name, width, "must be ≥ 0"));
-                }
+                schema::entry(name).ok_or_else(|| unknown(name))?.check(width)?;
                 if tolerances.of[t].is_some() {
                     return Err(VbfError::model(format!("tolerances.{what}: give one of normal or uniform, not both")));
                 }
@@ -228,9 +201,9 @@ impl FullDesign {
             if overrides.len() <= i {
                 overrides.resize(i + 1, StackOverride::default());
             }
-            if let Some(leaf_field) = field.strip_prefix("leaf.") {
-                let j = LEAF_FIELDS.iter().position(|f| *f == leaf_field).ok_or_else(|| unknown(&name))?;
-                let v = if leaf_field == "torsion" {
+            let j = (0..STACK_KEYS.len()).position(|j| stack_field(j) == field).ok_or_else(|| unknown(&name))?;
+            if j >= 4 {
+                let v = if field == "leaf.torsion" {
                     match &value {
                         Value::Text(s) => s.parse::<Torsion>().map(|t| if t == Torsion::SaintVenant { 0.0 } else { 1.0 }).map_err(|_| {
                             VbfError::InvalidChoice { key: name.clone(), value: s.clone(), allowed: Torsion::NAMES.iter().map(|n| n.to_string()).collect() }
@@ -240,9 +213,8 @@ impl FullDesign {
                 } else {
                     number(&name, &value)?
                 };
-                overrides[i].leaf[j] = Some(v);
+                overrides[i].leaf[j - 4] = Some(v);
             } else {
-                let j = STACK_FIELDS.iter().position(|f| *f == field).ok_or_else(|| unknown(&name))?;
                 overrides[i].fields[j] = Some(number(&name, &value)?);
             }
         }
@@ -253,7 +225,7 @@ impl FullDesign {
         if given.iter().all(|g| g.is_none()) {
             return Ok(None);
         }
-        let get = |j: usize| given[j].ok_or_else(|| VbfError::MissingKey { key: BASE_KEYS[j].into() });
+        let get = |j: usize| given[j].ok_or_else(|| VbfError::MissingKey { key: BASE_KEYS[j].name.into() });
         let inertia = BowlInertia { mass: get(0)?, radius_of_gyration: get(1)?, radius_of_gyration_tilt: get(2)?, com_height: get(3)? };
         // The bowl's checks, renamed to the base's keys.
         inertia.validate().map_err(|e| match e {
@@ -266,20 +238,17 @@ impl FullDesign {
         })?;
         let (loss_factor, damping) = (given[9].unwrap_or(0.0), given[10].unwrap_or(0.0));
         for (j, v) in [(9, loss_factor), (10, damping)] {
-            require_finite(BASE_KEYS[j], v)?;
-            if v < 0.0 {
-                return Err(VbfError::invalid(BASE_KEYS[j], v, "must be ≥ 0"));
-            }
+            BASE_KEYS[j].check(v)?;
         }
         if given[9].is_some() && given[10].is_some() {
             return Err(VbfError::model("base.feet: give loss_factor or damping, not both".to_string()));
         }
         let feet = Feet {
-            count: require_count(BASE_KEYS[4], get(4)?, 3)?,
-            radius: require_positive(BASE_KEYS[5], get(5)?)?,
-            height: require_finite(BASE_KEYS[6], get(6)?)?,
-            stiffness_along: require_positive(BASE_KEYS[7], get(7)?)?,
-            stiffness_across: require_positive(BASE_KEYS[8], get(8)?)?,
+            count: BASE_KEYS[4].count_as(BASE_KEYS[4].name, get(4)?)?,
+            radius: BASE_KEYS[5].check(get(5)?)?,
+            height: BASE_KEYS[6].check(get(6)?)?,
+            stiffness_along: BASE_KEYS[7].check(get(7)?)?,
+            stiffness_across: BASE_KEYS[8].check(get(8)?)?,
             loss_factor,
             damping,
         };
@@ -290,15 +259,11 @@ impl FullDesign {
     pub fn to_pairs(&self) -> Vec<(String, Value)> {
         let mut pairs: Vec<(String, Value)> = self.values.to_pairs().into_iter().map(|(k, v)| (k.to_string(), v)).collect();
         for (i, o) in self.stack_overrides.iter().enumerate() {
-            for (f, v) in STACK_FIELDS.iter().zip(o.fields.iter()) {
+            for (j, v) in o.fields.iter().chain(o.leaf.iter()).enumerate() {
                 if let Some(v) = v {
-                    pairs.push((format!("springs.stack[{i}].{f}"), Value::Number(*v)));
-                }
-            }
-            for (f, v) in LEAF_FIELDS.iter().zip(o.leaf.iter()) {
-                if let Some(v) = v {
-                    let value = if *f == "torsion" { Value::Text(Torsion::NAMES[*v as usize].to_string()) } else { Value::Number(*v) };
-                    pairs.push((format!("springs.stack[{i}].leaf.{f}"), value));
+                    let field = stack_field(j);
+                    let value = if field == "leaf.torsion" { Value::Text(Torsion::NAMES[*v as usize].to_string()) } else { Value::Number(*v) };
+                    pairs.push((format!("springs.stack[{i}].{field}"), value));
                 }
             }
         }
@@ -306,12 +271,12 @@ impl FullDesign {
             let i = &b.inertia;
             let f = &b.feet;
             let mut values = vec![i.mass, i.radius_of_gyration, i.radius_of_gyration_tilt, i.com_height, f.count as f64, f.radius, f.height, f.stiffness_along, f.stiffness_across];
-            let mut names: Vec<&str> = BASE_KEYS[..9].to_vec();
+            let mut names: Vec<&str> = BASE_KEYS[..9].iter().map(|k| k.name).collect();
             if f.damping > 0.0 {
-                names.push(BASE_KEYS[10]);
+                names.push(BASE_KEYS[10].name);
                 values.push(f.damping);
             } else {
-                names.push(BASE_KEYS[9]);
+                names.push(BASE_KEYS[9].name);
                 values.push(f.loss_factor);
             }
             pairs.extend(names.into_iter().zip(values).map(|(k, v)| (k.to_string(), Value::Number(v))));
@@ -366,27 +331,22 @@ impl FullDesign {
 /// checked and converted, errors naming `springs.stack[i].…`.
 pub fn apply_override(d: &Design, i: usize, o: &StackOverride) -> Result<Stack> {
     let key = |f: &str| format!("springs.stack[{i}].{f}");
-    let angle = |f: &str, deg: f64| -> Result<f64> {
-        require_finite(&key(f), deg)?;
-        if f == "incline_deg" && deg.abs() >= 90.0 {
-            return Err(VbfError::invalid(&key(f), deg, "must be in (-90, 90) degrees"));
-        }
-        Ok(deg.to_radians())
-    };
+    // Field j's override checked against its domain in the schema, under its own name.
+    let checked = |j: usize, v: f64| STACK_KEYS[j].check_as(&key(stack_field(j)), v);
     let azimuth = match o.fields[0] {
-        Some(deg) => angle("azimuth_deg", deg)?,
+        Some(deg) => checked(0, deg)?.to_radians(),
         None => 2.0 * PI * i as f64 / d.spring_count as f64,
     };
     let radius = match o.fields[1] {
-        Some(r) => require_positive(&key("radius"), r)?,
+        Some(r) => checked(1, r)?,
         None => d.spring_radius,
     };
     let incline = match o.fields[2] {
-        Some(deg) => angle("incline_deg", deg)?,
+        Some(deg) => checked(2, deg)?.to_radians(),
         None => d.incline,
     };
     let height = match o.fields[3] {
-        Some(h) => require_finite(&key("height"), h)?,
+        Some(h) => checked(3, h)?,
         None => 0.0,
     };
     let mut leaf = d.leaf;
@@ -401,14 +361,14 @@ pub fn apply_override(d: &Design, i: usize, o: &StackOverride) -> Result<Stack> 
     }
     leaf.validate(&key("leaf."))?;
     let leaf_count = match l[3] {
-        Some(c) => require_count(&key("leaf.count"), c, 1)?,
+        Some(c) => STACK_KEYS[7].count_as(&key("leaf.count"), c)?,
         None => d.leaf_count,
     };
     // A thicker leaf without a new spacing keeps the design's spacing, or lies directly on
     // its neighbour when that spacing is now too small.
     let spacing = match l[4] {
         Some(h) => {
-            require_positive(&key("leaf.spacing"), h)?;
+            checked(8, h)?;
             if h < leaf.thickness {
                 return Err(VbfError::invalid(&key("leaf.spacing"), h, format!("must be ≥ {} = {}", key("leaf.thickness"), show(leaf.thickness))));
             }

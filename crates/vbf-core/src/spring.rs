@@ -106,9 +106,10 @@ pub struct Leaf {
 impl Leaf {
     pub fn validate(&self, prefix: &str) -> Result<()> {
         let key = |k: &str| format!("{prefix}{k}");
-        require_positive(&key("length"), self.length)?;
-        require_positive(&key("thickness"), self.thickness)?;
-        require_positive(&key("width"), self.width)?;
+        use crate::schema::{index, KEYS};
+        KEYS[index::LEAF_LENGTH].check_as(&key("length"), self.length)?;
+        KEYS[index::LEAF_THICKNESS].check_as(&key("thickness"), self.thickness)?;
+        KEYS[index::LEAF_WIDTH].check_as(&key("width"), self.width)?;
         if self.thickness > self.width {
             return Err(VbfError::invalid(
                 &key("thickness"),
@@ -116,8 +117,8 @@ impl Leaf {
                 format!("must be ≤ {}width = {:?}", prefix, self.width),
             ));
         }
-        require_positive(&key("youngs_modulus"), self.youngs_modulus)?;
-        require_positive(&key("shear_modulus"), self.shear_modulus)?;
+        KEYS[index::YOUNGS_MODULUS].check_as(&key("youngs_modulus"), self.youngs_modulus)?;
+        KEYS[index::SHEAR_MODULUS].check_as(&key("shear_modulus"), self.shear_modulus)?;
         Ok(())
     }
 

@@ -1,7 +1,8 @@
 //! Bindings of the off-axis capabilities: the track around the circumference, the base on
 //! feet, tolerance studies, and the modes of the full model.
 
-use crate::{array_arg, complex, count_arg, dmatrix_to_py, full_design, to_array, usize_arg, value_error};
+use crate::convert;
+use crate::{complex, design_arg, py_error};
 use numpy::Complex64;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -13,21 +14,21 @@ pub(crate) fn circumference_dict<'py>(py: Python<'py>, c: &Circumference) -> PyR
     let d = PyDict::new(py);
     let n = c.points.len();
     let col = |f: &dyn Fn(&vbf_core::circumference::TrackPoint) -> f64| c.points.iter().map(f).collect::<Vec<f64>>();
-    d.set_item("azimuth_deg", to_array(py, col(&|p| p.azimuth.to_degrees()), &[n])?)?;
-    d.set_item("along_amplitude", to_array(py, col(&|p| p.along.norm()), &[n])?)?;
-    d.set_item("normal_amplitude", to_array(py, col(&|p| p.normal.norm()), &[n])?)?;
-    d.set_item("radial_amplitude", to_array(py, col(&|p| p.radial.norm()), &[n])?)?;
-    d.set_item("semi_major", to_array(py, col(&|p| p.ellipse.semi_major), &[n])?)?;
-    d.set_item("semi_minor", to_array(py, col(&|p| p.ellipse.semi_minor), &[n])?)?;
-    d.set_item("tilt_deg", to_array(py, col(&|p| p.ellipse.tilt.to_degrees()), &[n])?)?;
-    d.set_item("semi_major_3d", to_array(py, col(&|p| p.semi_major_3d), &[n])?)?;
-    d.set_item("semi_minor_3d", to_array(py, col(&|p| p.semi_minor_3d), &[n])?)?;
-    d.set_item("throw_number", to_array(py, col(&|p| p.throw_number), &[n])?)?;
+    d.set_item("azimuth_deg", convert::to_array(py, col(&|p| p.azimuth.to_degrees()), &[n])?)?;
+    d.set_item("along_amplitude", convert::to_array(py, col(&|p| p.along.norm()), &[n])?)?;
+    d.set_item("normal_amplitude", convert::to_array(py, col(&|p| p.normal.norm()), &[n])?)?;
+    d.set_item("radial_amplitude", convert::to_array(py, col(&|p| p.radial.norm()), &[n])?)?;
+    d.set_item("semi_major", convert::to_array(py, col(&|p| p.ellipse.semi_major), &[n])?)?;
+    d.set_item("semi_minor", convert::to_array(py, col(&|p| p.ellipse.semi_minor), &[n])?)?;
+    d.set_item("tilt_deg", convert::to_array(py, col(&|p| p.ellipse.tilt.to_degrees()), &[n])?)?;
+    d.set_item("semi_major_3d", convert::to_array(py, col(&|p| p.semi_major_3d), &[n])?)?;
+    d.set_item("semi_minor_3d", convert::to_array(py, col(&|p| p.semi_minor_3d), &[n])?)?;
+    d.set_item("throw_number", convert::to_array(py, col(&|p| p.throw_number), &[n])?)?;
     let disp: Vec<Complex64> = c.points.iter().flat_map(|p| p.displacement.iter().map(|x| complex(*x)).collect::<Vec<_>>()).collect();
-    d.set_item("_displacement", to_array(py, disp, &[n, 3])?)?;
+    d.set_item("_displacement", convert::to_array(py, disp, &[n, 3])?)?;
     // The complex along-track and normal displacements, whose phase the feed needs.
-    d.set_item("_along", to_array(py, c.points.iter().map(|p| complex(p.along)).collect::<Vec<_>>(), &[n])?)?;
-    d.set_item("_normal", to_array(py, c.points.iter().map(|p| complex(p.normal)).collect::<Vec<_>>(), &[n])?)?;
+    d.set_item("_along", convert::to_array(py, c.points.iter().map(|p| complex(p.along)).collect::<Vec<_>>(), &[n])?)?;
+    d.set_item("_normal", convert::to_array(py, c.points.iter().map(|p| complex(p.normal)).collect::<Vec<_>>(), &[n])?)?;
     d.set_item("mean_along_amplitude", c.mean_along)?;
     d.set_item("worst_ratio", c.worst_ratio)?;
     d.set_item("dead_spot_fraction", c.fraction)?;
@@ -45,66 +46,66 @@ pub(crate) fn base_dict<'py>(py: Python<'py>, b: &BaseResponse) -> PyResult<Boun
     d.set_item("transmissibility", b.transmissibility)?;
     d.set_item("z_amplitude", b.twist[5].norm())?;
     d.set_item("theta_amplitude", b.twist[2].norm())?;
-    d.set_item("_twist", to_array(py, b.twist.iter().map(|x| complex(*x)).collect(), &[6])?)?;
-    d.set_item("_floor_wrench", to_array(py, b.floor_wrench.iter().map(|x| complex(*x)).collect(), &[6])?)?;
+    d.set_item("_twist", convert::to_array(py, b.twist.iter().map(|x| complex(*x)).collect(), &[6])?)?;
+    d.set_item("_floor_wrench", convert::to_array(py, b.floor_wrench.iter().map(|x| complex(*x)).collect(), &[6])?)?;
     Ok(d)
 }
 
 /// The track at `points` azimuths at the drive frequency, and its dead spots.
 #[pyfunction]
 #[pyo3(signature = (design, points = None, fraction = 0.5), text_signature = "(design, points=72, fraction=0.5)")]
-fn circumference<'py>(py: Python<'py>, design: &Bound<'py, PyDict>, points: Option<&Bound<'py, PyAny>>, fraction: f64) -> PyResult<Bound<'py, PyDict>> {
-    let points = usize_arg("points", points, 72)?;
-    let full = full_design(design)?;
+fn circumference<'py>(py: Python<'py>, design: &Bound<'py, PyAny>, points: Option<&Bound<'py, PyAny>>, fraction: f64) -> PyResult<Bound<'py, PyDict>> {
+    let points = convert::usize_count("points", points, 72)?;
+    let full = &design_arg(design)?.full;
     let d = &full.design;
-    let model = Model::from_full(&full).map_err(value_error)?;
-    let twist = model.steady_state(d.drive_omega).map_err(value_error)?;
-    let c = vbf_core::circumference::around(&twist, d.track_radius, d.track_height, d.track_angle, d.drive_omega, points, fraction).map_err(value_error)?;
+    let model = Model::from_full(full).map_err(py_error)?;
+    let twist = model.steady_state(d.drive_omega).map_err(py_error)?;
+    let c = vbf_core::circumference::around(&twist, d.track_radius, d.track_height, d.track_angle, d.drive_omega, points, fraction).map_err(py_error)?;
     circumference_dict(py, &c)
 }
 
 /// The base's motion and the floor force over frequencies (Hz), for a design with a base.
 #[pyfunction]
-fn base_response<'py>(py: Python<'py>, design: &Bound<'py, PyDict>, frequency_hz: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
-    let full = full_design(design)?;
-    let (f, shape) = array_arg("frequency_hz", frequency_hz)?;
-    let r = py.detach(|| vbf_core::analysis::base_response(&full, &f)).map_err(value_error)?;
+fn base_response<'py>(py: Python<'py>, design: &Bound<'py, PyAny>, frequency_hz: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    let full = &design_arg(design)?.full;
+    let (f, shape) = convert::array("frequency_hz", frequency_hz)?;
+    let r = py.detach(|| vbf_core::analysis::base_response(full, &f)).map_err(py_error)?;
     let out = PyDict::new(py);
     let col = |g: &dyn Fn(&BaseResponse) -> f64| r.iter().map(g).collect::<Vec<f64>>();
-    out.set_item("force_amplitude", to_array(py, col(&|b| b.force_amplitude), &shape)?)?;
-    out.set_item("moment_amplitude", to_array(py, col(&|b| b.moment_amplitude), &shape)?)?;
-    out.set_item("transmissibility", to_array(py, col(&|b| b.transmissibility), &shape)?)?;
+    out.set_item("force_amplitude", convert::to_array(py, col(&|b| b.force_amplitude), &shape)?)?;
+    out.set_item("moment_amplitude", convert::to_array(py, col(&|b| b.moment_amplitude), &shape)?)?;
+    out.set_item("transmissibility", convert::to_array(py, col(&|b| b.transmissibility), &shape)?)?;
     let mut six = shape.clone();
     six.push(6);
     let twist: Vec<Complex64> = r.iter().flat_map(|b| b.twist.iter().map(|x| complex(*x)).collect::<Vec<_>>()).collect();
     let wrench: Vec<Complex64> = r.iter().flat_map(|b| b.floor_wrench.iter().map(|x| complex(*x)).collect::<Vec<_>>()).collect();
-    out.set_item("base_twist", to_array(py, twist, &six)?)?;
-    out.set_item("floor_wrench", to_array(py, wrench, &six)?)?;
+    out.set_item("base_twist", convert::to_array(py, twist, &six)?)?;
+    out.set_item("floor_wrench", convert::to_array(py, wrench, &six)?)?;
     Ok(out)
 }
 
 /// Natural frequencies (Hz) and N-orthonormal mode shapes of the design's full model
 /// (6 DOF, or 12 with a base).
 #[pyfunction]
-fn design_modes<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<crate::ModesPair<'py>> {
-    let full = full_design(design)?;
-    let model = Model::from_full(&full).map_err(value_error)?;
-    let m = model.modes().map_err(value_error)?;
+fn design_modes<'py>(py: Python<'py>, design: &Bound<'py, PyAny>) -> PyResult<crate::ModesPair<'py>> {
+    let full = &design_arg(design)?.full;
+    let model = Model::from_full(full).map_err(py_error)?;
+    let m = model.modes().map_err(py_error)?;
     let n = m.frequencies_hz.len();
-    Ok((to_array(py, m.frequencies_hz, &[n])?, dmatrix_to_py(py, &m.shapes)?))
+    Ok((convert::to_array(py, m.frequencies_hz, &[n])?, convert::dmatrix(py, &m.shapes)?))
 }
 
 /// The full model's matrices: (N, K, C, H, W).
 #[pyfunction]
-fn design_matrices<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyDict>> {
-    let full = full_design(design)?;
-    let model = Model::from_full(&full).map_err(value_error)?;
+fn design_matrices<'py>(py: Python<'py>, design: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    let full = &design_arg(design)?.full;
+    let model = Model::from_full(full).map_err(py_error)?;
     let d = PyDict::new(py);
-    d.set_item("inertia", dmatrix_to_py(py, &model.inertia)?)?;
-    d.set_item("stiffness", dmatrix_to_py(py, &model.stiffness)?)?;
-    d.set_item("viscous", dmatrix_to_py(py, &model.viscous)?)?;
-    d.set_item("structural", dmatrix_to_py(py, &model.structural)?)?;
-    d.set_item("wrench", to_array(py, model.wrench.iter().copied().collect(), &[model.dof()])?)?;
+    d.set_item("inertia", convert::dmatrix(py, &model.inertia)?)?;
+    d.set_item("stiffness", convert::dmatrix(py, &model.stiffness)?)?;
+    d.set_item("viscous", convert::dmatrix(py, &model.viscous)?)?;
+    d.set_item("structural", convert::dmatrix(py, &model.structural)?)?;
+    d.set_item("wrench", convert::to_array(py, model.wrench.iter().copied().collect(), &[model.dof()])?)?;
     Ok(d)
 }
 
@@ -113,27 +114,27 @@ fn design_matrices<'py>(py: Python<'py>, design: &Bound<'py, PyDict>) -> PyResul
 #[pyo3(signature = (design, samples, seed = None, points = None), text_signature = "(design, samples, seed=0, points=72)")]
 fn tolerance<'py>(
     py: Python<'py>,
-    design: &Bound<'py, PyDict>,
+    design: &Bound<'py, PyAny>,
     samples: &Bound<'py, PyAny>,
     seed: Option<&Bound<'py, PyAny>>,
     points: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let (samples, seed, points) = (usize_arg("samples", Some(samples), 0)?, count_arg("seed", seed, 0)?, usize_arg("points", points, 72)?);
-    let full = full_design(design)?;
-    let runs = py.detach(|| vbf_core::tolerance::run(&full, samples, seed, points)).map_err(value_error)?;
+    let (samples, seed, points) = (convert::usize_count("samples", Some(samples), 0)?, convert::count("seed", seed, 0)?, convert::usize_count("points", points, 72)?);
+    let full = &design_arg(design)?.full;
+    let runs = py.detach(|| vbf_core::tolerance::run(full, samples, seed, points)).map_err(py_error)?;
     let out = PyDict::new(py);
     let n_modes = runs.first().map(|s| s.frequencies_hz.len()).unwrap_or(0);
     let n_pairs = runs.first().map(|s| s.pair_splits.len()).unwrap_or(0);
     let flat = |g: &dyn Fn(&vbf_core::tolerance::Sample) -> Vec<f64>| runs.iter().flat_map(g).collect::<Vec<f64>>();
-    out.set_item("frequencies_hz", to_array(py, flat(&|s| s.frequencies_hz.clone()), &[samples, n_modes])?)?;
-    out.set_item("pair_splits", to_array(py, flat(&|s| s.pair_splits.clone()), &[samples, n_pairs])?)?;
+    out.set_item("frequencies_hz", convert::to_array(py, flat(&|s| s.frequencies_hz.clone()), &[samples, n_modes])?)?;
+    out.set_item("pair_splits", convert::to_array(py, flat(&|s| s.pair_splits.clone()), &[samples, n_pairs])?)?;
     let col = |g: &dyn Fn(&vbf_core::tolerance::Sample) -> f64| runs.iter().map(g).collect::<Vec<f64>>();
-    out.set_item("working_hz", to_array(py, col(&|s| s.working_hz), &[samples])?)?;
-    out.set_item("margin", to_array(py, col(&|s| s.margin), &[samples])?)?;
-    out.set_item("worst_dead_spot", to_array(py, col(&|s| s.worst_dead_spot), &[samples])?)?;
-    out.set_item("throw_min", to_array(py, col(&|s| s.throw_min), &[samples])?)?;
-    out.set_item("throw_max", to_array(py, col(&|s| s.throw_max), &[samples])?)?;
-    out.set_item("valid", to_array(py, runs.iter().map(|s| s.valid).collect::<Vec<bool>>(), &[samples])?)?;
+    out.set_item("working_hz", convert::to_array(py, col(&|s| s.working_hz), &[samples])?)?;
+    out.set_item("margin", convert::to_array(py, col(&|s| s.margin), &[samples])?)?;
+    out.set_item("worst_dead_spot", convert::to_array(py, col(&|s| s.worst_dead_spot), &[samples])?)?;
+    out.set_item("throw_min", convert::to_array(py, col(&|s| s.throw_min), &[samples])?)?;
+    out.set_item("throw_max", convert::to_array(py, col(&|s| s.throw_max), &[samples])?)?;
+    out.set_item("valid", convert::to_array(py, runs.iter().map(|s| s.valid).collect::<Vec<bool>>(), &[samples])?)?;
     Ok(out)
 }
 

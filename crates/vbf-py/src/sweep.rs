@@ -8,7 +8,7 @@ use vbf_core::design::{key_index, DesignValues, Value};
 use vbf_core::sweep::{self, Outputs, OUTPUTS};
 use vbf_core::sweep_full;
 
-use crate::{number, value_error};
+use crate::{convert, design_arg, py_error};
 
 /// A sweep's fixed values: the symmetric model's, or a design with `[[springs.stack]]`
 /// or `[base]` tables (or a sweep of their keys), which the general model evaluates
@@ -18,25 +18,34 @@ enum SweepBase {
     Full(Vec<(String, Value)>),
 }
 
-/// A flat `{dotted key: value}` dict as a sweep's fixed values, unchecked: a sweep checks
-/// every point itself, so a fixed value out of range makes the points invalid, not an
-/// error. Tolerances do not change the nominal design and are set aside.
-fn sweep_base(design: &Bound<'_, PyDict>, keys: &[String]) -> PyResult<SweepBase> {
-    // The keys borrowed, not copied: every call of a sweep reads the whole design.
-    let items: Vec<(Bound<'_, PyString>, Bound<'_, PyAny>)> =
-        design.iter().map(|(k, v)| Ok((k.cast_into::<PyString>()?, v))).collect::<PyResult<_>>()?;
-    let mut pairs: Vec<(&str, Value)> = Vec::with_capacity(items.len());
-    for (key, v) in &items {
-        let key = key.to_str()?;
-        let value = if v.is_instance_of::<PyString>() { Value::Text(v.extract()?) } else { Value::Number(number(key, v)?) };
-        pairs.push((key, value));
+/// A design as a sweep's fixed values, with `constants` (key → value, file units) put in
+/// unchecked: a sweep checks every point itself, so a constant out of range makes the
+/// points invalid, not an error. Tolerances do not change the nominal design and are
+/// set aside.
+fn sweep_base(design: &Bound<'_, PyAny>, constants: Option<&Bound<'_, PyDict>>, keys: &[String]) -> PyResult<SweepBase> {
+    let design = design_arg(design)?;
+    let mut fixed: Vec<(String, f64)> = Vec::new();
+    for (k, v) in constants.map(|c| c.iter().collect::<Vec<_>>()).unwrap_or_default() {
+        let key: String = k.extract()?;
+        let value = convert::number(&key, &v)?;
+        fixed.push((key, value));
     }
-    let swept: Vec<&str> = keys.iter().map(String::as_str).collect();
-    if sweep_full::needs_full_model(pairs.iter().map(|p| p.0), &swept) {
-        return Ok(SweepBase::Full(pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect()));
+    let swept: Vec<&str> = keys.iter().map(String::as_str).chain(fixed.iter().map(|(k, _)| k.as_str())).collect();
+    if sweep_full::needs_full_model(design.pairs().iter().map(|p| p.0.as_str()), &swept) {
+        let mut pairs = design.pairs().to_vec();
+        for (key, value) in fixed {
+            match pairs.iter_mut().find(|(k, _)| *k == key) {
+                Some(pair) => pair.1 = Value::Number(value),
+                None => pairs.push((key, Value::Number(value))),
+            }
+        }
+        return Ok(SweepBase::Full(pairs));
     }
-    pairs.retain(|(k, _)| !k.starts_with("tolerances."));
-    DesignValues::from_pairs(pairs).map(SweepBase::Symmetric).map_err(value_error)
+    let mut values: DesignValues = design.full.values;
+    for (key, value) in fixed {
+        values = values.with(key_index(&key).map_err(py_error)?, value);
+    }
+    Ok(SweepBase::Symmetric(values))
 }
 
 /// Each key with its array's values (contiguous), in order, for the general model.
@@ -48,7 +57,7 @@ fn named<'a>(keys: &'a [String], arrays: &'a [PyReadonlyArray1<'_, f64>], what: 
 }
 
 fn key_indices(keys: &[String]) -> PyResult<Vec<usize>> {
-    keys.iter().map(|k| key_index(k).map_err(value_error)).collect()
+    keys.iter().map(|k| key_index(k).map_err(py_error)).collect()
 }
 
 /// Each key's index with its array's values (contiguous), in order; `what` names the
@@ -97,9 +106,11 @@ pub fn sweep_passive_keys() -> Vec<&'static str> {
 /// borrowed", turned into a ValueError by `vbf.sweep`). A design with `[[springs.stack]]`
 /// or `[base]` tables, or a key of theirs, goes to the general model ([`SweepBase`]).
 #[pyfunction]
+#[allow(clippy::too_many_arguments)]
 pub fn sweep_points_into<'py>(
     py: Python<'py>,
-    design: &Bound<'py, PyDict>,
+    design: &Bound<'py, PyAny>,
+    constants: &Bound<'py, PyDict>,
     keys: Vec<String>,
     columns: Vec<PyReadonlyArray1<'py, f64>>,
     outputs: Vec<String>,
@@ -107,14 +118,14 @@ pub fn sweep_points_into<'py>(
     mut valid: PyReadwriteArray1<'py, bool>,
 ) -> PyResult<()> {
     let slots = given(&outputs, &mut out, &mut valid)?;
-    match sweep_base(design, &keys)? {
+    match sweep_base(design, Some(constants), &keys)? {
         SweepBase::Symmetric(base) => {
             let cols = keyed(&keys, &columns, "columns")?;
-            py.detach(|| sweep::evaluate_points(&base, &cols, slots)).map_err(value_error)
+            py.detach(|| sweep::evaluate_points(&base, &cols, slots)).map_err(py_error)
         }
         SweepBase::Full(base) => {
             let cols = named(&keys, &columns, "columns")?;
-            py.detach(|| sweep_full::evaluate_full_points(&base, &cols, slots)).map_err(value_error)
+            py.detach(|| sweep_full::evaluate_full_points(&base, &cols, slots)).map_err(py_error)
         }
     }
 }
@@ -133,7 +144,7 @@ pub fn sweep_points_into<'py>(
 #[pyfunction]
 pub fn sweep_points_common<'py>(
     py: Python<'py>,
-    design: &Bound<'py, PyDict>,
+    design: &Bound<'py, PyAny>,
     params: &Bound<'py, PyDict>,
     outputs: &Bound<'py, PyList>,
     out: &Bound<'py, PyList>,
@@ -180,8 +191,8 @@ pub fn sweep_points_common<'py>(
     }
     slots.valid = Some(valid);
     // A design with tables takes the general path (its checks and the general model).
-    let SweepBase::Symmetric(base) = sweep_base(design, &[])? else { return Ok(false) };
-    py.detach(|| sweep::evaluate_points(&base, &cols, slots)).map_err(value_error)?;
+    let SweepBase::Symmetric(base) = sweep_base(design, None, &[])? else { return Ok(false) };
+    py.detach(|| sweep::evaluate_points(&base, &cols, slots)).map_err(py_error)?;
     Ok(true)
 }
 
@@ -189,9 +200,11 @@ pub fn sweep_points_common<'py>(
 /// `out[i]` (contiguous float64, one per name in `outputs`) and `valid` (bool), each of
 /// the grid's size. Designs and keys of the tables as in [`sweep_points_into`].
 #[pyfunction]
+#[allow(clippy::too_many_arguments)]
 pub fn sweep_grid_into<'py>(
     py: Python<'py>,
-    design: &Bound<'py, PyDict>,
+    design: &Bound<'py, PyAny>,
+    constants: &Bound<'py, PyDict>,
     keys: Vec<String>,
     axes: Vec<PyReadonlyArray1<'py, f64>>,
     outputs: Vec<String>,
@@ -199,14 +212,14 @@ pub fn sweep_grid_into<'py>(
     mut valid: PyReadwriteArray1<'py, bool>,
 ) -> PyResult<()> {
     let slots = given(&outputs, &mut out, &mut valid)?;
-    match sweep_base(design, &keys)? {
+    match sweep_base(design, Some(constants), &keys)? {
         SweepBase::Symmetric(base) => {
             let ax = keyed(&keys, &axes, "axes")?;
-            py.detach(|| sweep::evaluate_grid(&base, &ax, slots)).map_err(value_error)
+            py.detach(|| sweep::evaluate_grid(&base, &ax, slots)).map_err(py_error)
         }
         SweepBase::Full(base) => {
             let ax = named(&keys, &axes, "axes")?;
-            py.detach(|| sweep_full::evaluate_full_grid(&base, &ax, slots)).map_err(value_error)
+            py.detach(|| sweep_full::evaluate_full_grid(&base, &ax, slots)).map_err(py_error)
         }
     }
 }
@@ -218,7 +231,7 @@ fn given<'a>(outputs: &[String], out: &'a mut [PyReadwriteArray1<'_, f64>], vali
     }
     let mut slots = Outputs::none();
     for (name, array) in outputs.iter().zip(out.iter_mut()) {
-        let o = sweep::output_index(name).map_err(value_error)?;
+        let o = sweep::output_index(name).map_err(py_error)?;
         if slots.values[o].is_some() {
             return Err(PyValueError::new_err(format!("output {name} is given twice")));
         }

@@ -1,0 +1,180 @@
+//! Values a design accepts but no feeder has: most often a unit slip (a width typed in
+//! millimetres into a file in metres), or a damping ratio typed for the damping ν.
+//!
+//! A value is a slip when it lies outside its key's plausible range (the schema's) and
+//! inside it once read in a unit people type by mistake ([`SLIPS`]): that unit is named.
+//! A value outside its range that no such unit explains is left alone: a large bowl or
+//! an odd leaf is the designer's to choose.
+
+use crate::analysis::working_state;
+use crate::design::Value;
+use crate::error::{format_g, VbfError};
+use crate::layout::FullDesign;
+use crate::model::Model;
+use crate::schema::{self, Key};
+use std::f64::consts::PI;
+
+/// Units people type by mistake for a key's unit: (the unit typed, its factor to the key's).
+pub const SLIPS: [(&str, &[(&str, f64)]); 3] = [("m", &[("mm", 1e-3)]), ("kg", &[("g", 1e-3)]), ("Pa", &[("GPa", 1e9), ("MPa", 1e6)])];
+
+fn slips_of(unit: &str) -> &'static [(&'static str, f64)] {
+    SLIPS.iter().find(|(u, _)| *u == unit).map_or(&[], |(_, s)| s)
+}
+
+fn plausible(key: &Key, value: f64) -> bool {
+    key.plausible.is_none_or(|(lo, hi)| lo <= value && value <= hi)
+}
+
+/// The unit a value was most likely typed in, and the factor to the key's unit: the first
+/// of the key's [`SLIPS`] that brings an implausible value into the plausible range.
+pub fn likely_slip(key: &Key, value: f64) -> Option<(&'static str, f64)> {
+    if !value.is_finite() || plausible(key, value) {
+        return None;
+    }
+    slips_of(key.unit).iter().copied().find(|&(_, factor)| plausible(key, value * factor))
+}
+
+/// For an error that names a value of `pairs`, the hint that the value would be fine in
+/// another unit (`(did you give mm? 4 mm = 0.004 m; the design file is in SI units)`):
+/// the unit of [`likely_slip`], when the design with the value converted is valid.
+pub fn slip_hint(pairs: &[(String, Value)], error: &VbfError) -> Option<String> {
+    let VbfError::InvalidValue { key, value, .. } = error else { return None };
+    let entry = schema::entry(key)?;
+    let given = pairs.iter().position(|(k, v)| k == key && matches!(v, Value::Number(x) if x == value))?;
+    let (typed, factor) = likely_slip(entry, *value)?;
+    let mut converted = pairs.to_vec();
+    converted[given].1 = Value::Number(value * factor);
+    FullDesign::from_pairs(converted.iter().map(|(k, v)| (k.as_str(), v.clone()))).ok()?;
+    let unit = entry.unit;
+    Some(format!(
+        " (did you give {typed}? {} {typed} = {} {unit}; the design file is in SI units)",
+        format_g(*value, 6),
+        format_g(value * factor, 6)
+    ))
+}
+
+/// A bowl feeder's damping ratio is a few per cent; above this, at the working mode, the
+/// value given as ν is almost surely the damping ratio ζ (0.02 makes ζ ≈ 7 at 110 Hz).
+pub const MAX_DAMPING_RATIO: f64 = 0.3;
+
+/// The warnings for a design: each unit slip ([`likely_slip`]) of its values; when there
+/// is none, a damping ratio past [`MAX_DAMPING_RATIO`] (after a unit slip the modes are
+/// wrong too, and the damping ratio with them: the slip is the one warned of).
+pub fn warnings(full: &FullDesign) -> Vec<String> {
+    let mut out = Vec::new();
+    for (key, value) in full.to_pairs() {
+        let (Some(entry), Value::Number(x)) = (schema::entry(&key), value) else { continue };
+        if let Some((typed, factor)) = likely_slip(entry, x) {
+            let unit = entry.unit;
+            out.push(format!(
+                "{key} = {} {unit} is implausible for a bowl feeder; did you give {typed}? ({} {typed} = {} {unit})",
+                format_g(x, 6),
+                format_g(x, 6),
+                format_g(x * factor, 6)
+            ));
+        }
+    }
+    if out.is_empty() {
+        out.extend(damping_warnings(full));
+    }
+    out
+}
+
+/// drive.damping is ν (s, C = νK), whose damping ratio at a mode of angular frequency ω
+/// is ζ = νω/2, at the working mode (on a base not the lowest axial mode); the feet's
+/// ν_f (C = ν_f K_f) likewise, at the lowest of the twelve modes, where ν_f ω/2 is
+/// smallest. A design the model cannot analyse says so when analysed: no warning here.
+fn damping_warnings(full: &FullDesign) -> Vec<String> {
+    let mut out = Vec::new();
+    let Ok(state) = working_state(full) else { return out };
+    let working_hz = state.nearest_mode_hz;
+    let nu = full.design.damping;
+    let omega = 2.0 * PI * working_hz;
+    let zeta = 0.5 * nu * omega;
+    if zeta.is_finite() && zeta > MAX_DAMPING_RATIO {
+        out.push(format!(
+            "drive.damping = {} s is implausible for a bowl feeder: it is ν (C = νK), a damping ratio νω/2 = {} \
+             at the working mode ({working_hz:.2} Hz); did you give the damping ratio ζ? ν = 2ζ/ω = {} s for ζ = {}",
+            format_g(nu, 6),
+            format_g(zeta, 3),
+            format_g(2.0 * nu / omega, 4),
+            format_g(nu, 6)
+        ));
+    }
+    // Rubber's loss factor is about 0.05 to 0.2 (docs/off-axis.md), a damping ratio η/2 of
+    // 0.025 to 0.1 at resonance: past the same 0.3 no rubber foot is that damped.
+    let Some(base) = &full.base else { return out };
+    let nu_feet = base.feet.damping;
+    if nu_feet > 0.0 {
+        let lowest_hz = Model::from_full(full).and_then(|m| m.modes()).map(|m| m.frequencies_hz.iter().copied().fold(f64::INFINITY, f64::min));
+        if let Ok(lowest_hz) = lowest_hz {
+            let omega = 2.0 * PI * lowest_hz;
+            let zeta = 0.5 * nu_feet * omega;
+            if zeta.is_finite() && zeta > MAX_DAMPING_RATIO {
+                out.push(format!(
+                    "base.feet.damping = {} s is implausible for rubber feet: it is ν_f (C = ν_f K_f), a damping ratio \
+                     ν_f ω/2 = {} at the lowest mode ({lowest_hz:.2} Hz); did you mean loss_factor = {} (η, rubber about 0.05 to 0.2), \
+                     or the damping ratio ζ (ν_f = 2ζ/ω = {} s at that mode)?",
+                    format_g(nu_feet, 6),
+                    format_g(zeta, 3),
+                    format_g(nu_feet, 6),
+                    format_g(2.0 * nu_feet / omega, 4)
+                ));
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::design::DEFAULT_VALUES;
+    use crate::error::Result;
+
+    use crate::document::Node;
+
+    /// The default design with one value changed, read as from a file.
+    fn from_pairs_with_hint(tables: &[(String, Node)]) -> Result<FullDesign> {
+        FullDesign::from_document(tables)
+    }
+
+    fn pairs_with(key: &str, value: f64) -> Vec<(String, Node)> {
+        DEFAULT_VALUES
+            .to_pairs()
+            .into_iter()
+            .map(|(k, v)| match v {
+                _ if k == key => (k.to_string(), Node::Number(value)),
+                Value::Number(x) => (k.to_string(), Node::Number(x)),
+                Value::Text(s) => (k.to_string(), Node::Text(s)),
+            })
+            .collect()
+    }
+
+    #[test]
+    fn slips_are_named() {
+        let e = from_pairs_with_hint(&pairs_with("springs.leaf.thickness", 4.0)).unwrap_err().to_string();
+        assert_eq!(e, "springs.leaf.thickness = 4: must be ≤ springs.leaf.width = 0.05 (did you give mm? 4 mm = 0.004 m; the design file is in SI units)");
+        let e = from_pairs_with_hint(&pairs_with("springs.leaf.thickness", 0.06)).unwrap_err().to_string();
+        assert!(!e.contains("did you give"), "{e}");
+        let full = from_pairs_with_hint(&pairs_with("springs.leaf.width", 50.0)).unwrap();
+        assert_eq!(warnings(&full), ["springs.leaf.width = 50 m is implausible for a bowl feeder; did you give mm? (50 mm = 0.05 m)"]);
+        // MPa typed as Pa is MPa, not GPa.
+        let full = from_pairs_with_hint(&pairs_with("springs.leaf.youngs_modulus", 206000.0)).unwrap();
+        assert!(warnings(&full)[0].contains("did you give MPa? (206000 MPa = 2.06e+11 Pa)"), "{:?}", warnings(&full));
+        let full = from_pairs_with_hint(&pairs_with("bowl.mass", 12000.0)).unwrap();
+        assert!(warnings(&full)[0].contains("did you give g? (12000 g = 12 kg)"), "{:?}", warnings(&full));
+        assert!(warnings(&FullDesign::from_pairs(DEFAULT_VALUES.to_pairs()).unwrap()).is_empty());
+    }
+
+    #[test]
+    fn a_damping_ratio_given_for_nu_is_named() {
+        let full = from_pairs_with_hint(&pairs_with("drive.damping", 0.02)).unwrap();
+        assert_eq!(
+            warnings(&full),
+            ["drive.damping = 0.02 s is implausible for a bowl feeder: it is ν (C = νK), a damping ratio νω/2 = 6.96 at the working mode \
+              (110.71 Hz); did you give the damping ratio ζ? ν = 2ζ/ω = 5.75e-05 s for ζ = 0.02"]
+        );
+        assert!(warnings(&from_pairs_with_hint(&pairs_with("drive.damping", 6e-4)).unwrap()).is_empty());
+    }
+}
