@@ -1,5 +1,5 @@
 """Parts simulated per second: vbf.convey (Rust, event-driven closed forms) against the
-scipy reference (vbf.reference_convey: solve_ivp with event functions) on the same cases.
+scipy reference (vbf.testing.reference_convey: solve_ivp with event functions) on the same cases.
 
     .venv/bin/python benches/bench_convey.py [--cases 4000] [--reference-cases 24]
 
@@ -72,7 +72,7 @@ def main() -> None:
         print(json.dumps({"all": t, "same": t_same}))
         return
 
-    from vbf.reference_convey import reference_convey
+    from vbf.testing.reference_convey import reference_convey
 
     t_all, r = time_vbf(c)
     m = args.reference_cases

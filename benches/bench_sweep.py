@@ -4,7 +4,7 @@ Runs, on the same inputs in one process:
 
 (a) ``numpy``: the closed forms of the reduced axial model, vectorised over arrays
     (ξ, γ, u from the pack diagonal, the 2×2 steady state by Cramer's rule, the
-    ellipse and throw number as in ``vbf.reference``);
+    ellipse and throw number as in ``vbf.testing.reference``);
 (b) ``numba``: the same formulas, one point at a time in an ``@njit(parallel=True)``
     loop (``numba`` is in the ``bench`` extra, not a dependency of vbf);
 (c) ``vbf``: ``vbf.sweep`` (per-point designs) and the grid kernel.

@@ -5,7 +5,7 @@ On the same designs in one process:
 
 (a) ``vbf.analyze`` in a Python loop, one design at a time (what a user of these tables
     had before sweeps took them: the analysis also searches the resonance peak);
-(b) ``vbf.reference.sweep_point`` in a Python loop: the independent numpy reference
+(b) ``vbf.testing.reference.sweep_point`` in a Python loop: the independent numpy reference
     (the 12×12 matrices, ``scipy.linalg.eigh``, a complex solve per design);
 (c) ``vbf.sweep`` per point, and ``vbf.grid`` with the drive frequency as the last
     axis (the model and its modes once per run of it) and as the first, and with the
@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 import vbf
-import vbf.reference as ref
+import vbf.testing.reference as ref
 from bench_sweep import agree, best_time  # the sweep benchmark's timing and agreement, beside this file
 from vbf.sweep import OUTPUTS
 
@@ -54,7 +54,7 @@ def main() -> None:
     t, analyses = best_time(lambda: [vbf.analyze(d) for d in designs(loop)], repeat=1)
     rows.append(("vbf.analyze, a Python loop", loop, loop / t))
     t, reference = best_time(lambda: [ref.sweep_point(d.to_dict()) for d in designs(loop)], repeat=1)
-    rows.append(("vbf.reference.sweep_point, a Python loop", loop, loop / t))
+    rows.append(("vbf.testing.reference.sweep_point, a Python loop", loop, loop / t))
     t, per_point = best_time(lambda: vbf.sweep(design, points))
     rows.append(("vbf.sweep, per point", n, n / t))
     t, last = best_time(lambda: vbf.grid(design, axes))

@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
 import vbf
-from vbf import reference as ref
+from vbf.testing import reference as ref
 
 # The default profile is derandomized: CI runs the same examples every time, so a run is
 # reproducible; `HYPOTHESIS_PROFILE=thorough` explores new ones (run it before a release).

@@ -1,5 +1,5 @@
 """Part motion on the track (issue 6): vbf.convey against the classical thresholds of
-vibratory conveying, an independent scipy integration (vbf.reference_convey), the
+vibratory conveying, an independent scipy integration (vbf.testing.reference_convey), the
 momentum and energy balances, and bad input; vbf.convey_design, `vbf analyze` and
 `vbf feed` on the design of docs/part-motion.md."""
 
@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 import vbf
 from vbf.cli import main
 from vbf.convey import convey_trace, track_motion
-from vbf.reference_convey import reference_convey
+from vbf.testing.reference_convey import reference_convey
 
 G = 9.80665
 F = 50.0

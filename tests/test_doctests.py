@@ -11,8 +11,11 @@ import pytest
 
 import vbf
 
+# Every module, those of the subpackages too (their docstrings' examples are theirs).
 MODULES = sorted(
-    m.name for m in pkgutil.iter_modules(vbf.__path__, "vbf.") if not m.name.endswith(("_core", "__main__", "reference", "reference_convey"))
+    m.name
+    for m in pkgutil.walk_packages(vbf.__path__, "vbf.")
+    if not m.name.endswith(("_core", "__main__", "reference", "reference_convey"))
 )
 
 

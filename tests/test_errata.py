@@ -1,6 +1,6 @@
 """The paper's numbered equations (1)–(53) checked against the vbf matrix model.
 
-Each test compares a closed form of ``vbf.paper`` with what the Rust core computes
+Each test compares a closed form of ``vbf.testing.paper`` with what the Rust core computes
 through vbf's public API (stiffness / inertia / drive matrices, the 6-DOF steady-state
 response, the track ellipse and the hop analysis).  Where the printed equation is
 wrong the test shows ``eqNN_printed`` disagreeing with the core and the corrected
@@ -18,7 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import vbf
-from vbf import paper as P
+from vbf.testing import paper as P
 
 RTOL = 1e-10
 

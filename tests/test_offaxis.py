@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 import vbf
 from vbf import offaxis
-from vbf import reference as ref
+from vbf.testing import reference as ref
 
 DEFAULT = vbf.Design.default()
 BASE = {

@@ -1,4 +1,4 @@
-"""The Rust core against the independent numpy reference (python/vbf/reference.py)."""
+"""The Rust core against the independent numpy reference (python/vbf/testing/reference.py)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from conftest import assert_matrix_close, assert_peak_not_lower, close, designs,
 from hypothesis import example, given
 
 import vbf
-from vbf import reference as ref
+from vbf.testing import reference as ref
 
 
 @given(designs())

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-_spec = importlib.util.spec_from_file_location("vbf_reference", ROOT / "python" / "vbf" / "reference.py")
+_spec = importlib.util.spec_from_file_location("vbf_reference", ROOT / "python" / "vbf" / "testing" / "reference.py")
 ref = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(ref)
 

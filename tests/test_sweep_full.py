@@ -1,6 +1,6 @@
 """Sweeps of designs with ``[[springs.stack]]`` or ``[base]`` tables, and of those tables'
 keys: evaluated point by point through the general model (crates/vbf-core/src/sweep_full.rs).
-Held to the independent reference (``vbf.reference.sweep_point``) and to ``vbf.analyze``;
+Held to the independent reference (``vbf.testing.reference.sweep_point``) and to ``vbf.analyze``;
 invalid points, refusals before any work, grids, the command line."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import vbf
-import vbf.reference as ref
+import vbf.testing.reference as ref
 from vbf.cli import main
 from vbf.sweep import OUTPUTS
 
