@@ -11,11 +11,14 @@ import pytest
 
 import vbf
 
+#: The deprecated aliases of vbf.testing's modules (importing one warns; vbf.testing's own are here).
+ALIASES = {"vbf.reference", "vbf.reference_convey", "vbf.paper"}
+
 # Every module, those of the subpackages too (their docstrings' examples are theirs).
 MODULES = sorted(
     m.name
     for m in pkgutil.walk_packages(vbf.__path__, "vbf.")
-    if not m.name.endswith(("_core", "__main__", "reference", "reference_convey"))
+    if m.name not in ALIASES and not m.name.endswith(("_core", "__main__", "reference", "reference_convey"))
 )
 
 

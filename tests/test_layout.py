@@ -7,7 +7,11 @@ not from what happens to be imported at run time.
 from __future__ import annotations
 
 import ast
+import importlib
+import sys
 from pathlib import Path
+
+import pytest
 
 import vbf
 
@@ -16,8 +20,13 @@ PACKAGE = Path(vbf.__file__).resolve().parent
 #: The test oracles (independent numpy references), not the product.
 TESTING = "vbf.testing"
 
-#: The product modules that may import vbf.testing, each only its own given module.
-ALIASES: dict[str, str] = {}
+#: The deprecated aliases of the oracles' old paths, each the only product module that
+#: may import vbf.testing, and only its own new home.
+ALIASES = {
+    "vbf.reference": "vbf.testing.reference",
+    "vbf.reference_convey": "vbf.testing.reference_convey",
+    "vbf.paper": "vbf.testing.paper",
+}
 
 
 def _module_name(path: Path) -> str:
@@ -64,6 +73,11 @@ def imports(module: str) -> list[tuple[str, int]]:
     return [(name, line) for name, line in found if name == "vbf" or name.startswith("vbf.")]
 
 
+def test_the_aliases_are_modules_of_the_package() -> None:
+    for old, new in ALIASES.items():
+        assert old in MODULES and new in MODULES, (old, new)
+
+
 def test_no_product_module_imports_the_test_oracles() -> None:
     offending = []
     for module in MODULES:
@@ -72,10 +86,34 @@ def test_no_product_module_imports_the_test_oracles() -> None:
         for name, line in imports(module):
             if not _is_product(name) and ALIASES.get(module) != name:
                 offending.append(f"{MODULES[module].relative_to(PACKAGE.parent)}:{line} imports {name}")
-    assert not offending, "product modules import vbf.testing:\n" + "\n".join(offending)
+    assert not offending, "product modules import vbf.testing (only the listed aliases may):\n" + "\n".join(offending)
 
 
 def test_the_test_oracles_import_nothing_of_the_product() -> None:
     # Independent references: they share no code with what they check.
     offending = [f"{m}:{line} imports {name}" for m in MODULES if not _is_product(m) for name, line in imports(m) if _is_product(name)]
     assert not offending, offending
+
+
+@pytest.mark.parametrize("old", sorted(ALIASES))
+def test_an_old_path_warns_and_gives_the_moved_module(old: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    moved = importlib.import_module(ALIASES[old])
+    monkeypatch.delitem(sys.modules, old, raising=False)  # imported afresh, so that it warns again
+    monkeypatch.delattr(vbf, old.rpartition(".")[2], raising=False)
+    with pytest.warns(DeprecationWarning, match=rf"^{old} is deprecated: import {ALIASES[old]} instead"):
+        module = importlib.import_module(old)
+    assert module is moved and sys.modules[old] is moved
+    functions = [n for n, v in vars(moved).items() if callable(v) and getattr(v, "__module__", None) == moved.__name__]
+    assert functions and all(getattr(module, n) is getattr(moved, n) for n in functions)
+
+
+def test_the_old_path_is_named_where_it_is_imported(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delitem(sys.modules, "vbf.reference", raising=False)
+    monkeypatch.delattr(vbf, "reference", raising=False)
+    with pytest.warns(DeprecationWarning) as record:
+        import vbf.reference as old
+        from vbf import reference as old_too
+        from vbf.reference import sweep_point
+    from vbf.testing import reference
+    assert old is old_too is reference and sweep_point is reference.sweep_point
+    assert [w.filename for w in record] == [__file__], [(w.filename, str(w.message)) for w in record]
