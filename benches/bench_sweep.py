@@ -435,9 +435,8 @@ def measure(sizes_points, grid_sizes, numpy_max, threads, check):
         del p, r_vbf, out_vbf, out_nb, valid_nb
     # The grid: vbf's grid kernel against numba evaluating every point, both chunk by
     # chunk (vbf.grid's default chunks) into the same reused buffers.
-    import vbf.sweep  # noqa: F401  (the module: vbf.sweep is also the function)
+    from vbf.sweep import _grid, _plans  # the package's modules (vbf.sweep is also the function)
 
-    S = sys.modules["vbf.sweep"]
     g6 = build_numba_grid(point)
     base = BASE_DESIGN().replace(**{"springs.leaf.spacing": 0.006})
     bvec = base_vector(base)
@@ -446,15 +445,15 @@ def measure(sizes_points, grid_sizes, numpy_max, threads, check):
     for gn in grid_sizes:
         axes = grid_axes(gn)
         n = math.prod(len(a) for a in axes.values())
-        plan = S._Plan(flat, dict(axes), list(OUTPUTS), S._chunk_shape(tuple(len(a) for a in axes.values()), list(axes), None))
+        plan = _plans._Plan(flat, dict(axes), list(OUTPUTS), _plans._chunk_shape(tuple(len(a) for a in axes.values()), list(axes), None))
         chunks = [(slices, plan.sub_axes(slices)) for _, slices in plan.chunk_list()]
-        buffers = S._buffers(plan)
+        buffers = _grid._buffers(plan)
         size = math.prod(plan.chunks)
         nb_out, nb_valid = np.empty((14, size)), np.empty(size, dtype=np.bool_)
 
         def run_vbf():
             for _, sub in chunks:
-                S._evaluate(flat, plan.keys, sub, plan.outputs, buffers)
+                _grid._evaluate(flat, plan.keys, sub, plan.outputs, buffers)
 
         def run_numba():
             for _, sub in chunks:
@@ -466,7 +465,7 @@ def measure(sizes_points, grid_sizes, numpy_max, threads, check):
         err = math.nan
         if check and n <= 1e6:
             full = {name: np.empty(n) for name in OUTPUTS} | {"valid": np.empty(n, dtype=bool)}
-            a = S._evaluate(flat, plan.keys, list(axes.values()), plan.outputs, full)
+            a = _grid._evaluate(flat, plan.keys, list(axes.values()), plan.outputs, full)
             out, valid = np.empty((14, n)), np.empty(n, dtype=np.bool_)
             g6(bvec, *axes.values(), out, valid)
             b = {name: out[o] for o, name in enumerate(OUTPUTS)} | {"valid": valid}

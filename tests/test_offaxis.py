@@ -13,7 +13,7 @@ from hypothesis import assume, example, given
 from hypothesis import strategies as st
 
 import vbf
-from vbf import offaxis
+from vbf import _memory, offaxis
 from vbf.testing import reference as ref
 
 DEFAULT = vbf.Design.default()
@@ -516,9 +516,7 @@ def test_tolerance_samples_are_independent_for_small_seeds(seed: int) -> None:
 
 
 def test_a_tolerance_study_too_large_for_memory_is_refused_before_any_work(monkeypatch) -> None:
-    import sys
-
-    monkeypatch.setattr(sys.modules["vbf.sweep"], "_available_memory", lambda: 2**30)
+    monkeypatch.setattr(_memory, "_available_memory", lambda: 2**30)
     with pytest.raises(MemoryError, match="10000000 samples need 0.6 GiB|10000000 samples need"):
         offaxis.tolerance(DEFAULT.replace(**{"tolerances.radius.normal": 1e-4}), samples=10_000_000)
 

@@ -19,11 +19,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import vbf
+from vbf import _memory
 from vbf.cli import main
 from vbf.sweep import OUTPUTS, PARAMETERS
+from vbf.sweep import _grid, _plans, _points, _spec, _stores  # the package's modules, for their private names
 
 xr = pytest.importorskip("xarray")
-S = sys.modules["vbf.sweep"]  # the module (vbf.sweep is the function)
+S = sys.modules["vbf.sweep"]  # the package (vbf.sweep is the function)
 
 SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 BASE = vbf.Design.default().replace(**{"springs.leaf.spacing": 0.006})
@@ -159,10 +161,10 @@ def test_fresh_outputs_reuse_only_memory_nothing_references(monkeypatch):
     # The blocks of the last two calls' outputs are kept for later calls of the same size,
     # and one is used again only once every array of it is gone: a result still held is
     # never written.
-    monkeypatch.setattr(S, "_kept", [])
+    monkeypatch.setattr(_points, "_kept", [])
     a, b = {"bowl.mass": np.linspace(8.0, 16.0, 50)}, {"bowl.mass": np.linspace(20.0, 30.0, 50)}
     expected_a, expected_b = vbf.sweep(BASE, a), vbf.sweep(BASE, b)
-    S._kept.clear()
+    _points._kept.clear()
     first = vbf.sweep(BASE, a)
     second = vbf.sweep(BASE, b)  # `first` held: new memory
     held = first["tilt_deg"]  # one row of `first` kept: its block is not used again
@@ -183,10 +185,10 @@ def test_fresh_outputs_reuse_only_memory_nothing_references(monkeypatch):
     del r
     # A call of another size gets new memory, and a block past the limit is not kept.
     assert vbf.sweep(BASE, {"bowl.mass": np.linspace(8.0, 16.0, 51)})["xi"].ctypes.data not in addresses
-    assert len(S._kept) == 2
-    monkeypatch.setattr(S, "_KEEP_BYTES", 100)
+    assert len(_points._kept) == 2
+    monkeypatch.setattr(_points, "_KEEP_BYTES", 100)
     vbf.sweep(BASE, a)
-    assert S._kept == []
+    assert _points._kept == []
 
 
 def test_threads_sweeping_at_once_never_share_output_memory():
@@ -297,8 +299,8 @@ def test_the_one_pass_call_equals_the_general_path(monkeypatch):
     slow = vbf.sweep(BASE, MappingProxyType(params))  # not a dict: the general path
     assert 0 < slow["valid"].sum() < n
     calls = []
-    general = S._core.sweep_points_into
-    monkeypatch.setattr(S._core, "sweep_points_into", lambda *a: calls.append(a) or general(*a))
+    general = vbf._core.sweep_points_into
+    monkeypatch.setattr(vbf._core, "sweep_points_into", lambda *a: calls.append(a) or general(*a))
     fast = vbf.sweep(BASE, params)
     out = {k: np.full_like(v, 7) for k, v in fast.items()}
     into = vbf.sweep(BASE, params, out=out)
@@ -433,7 +435,7 @@ def test_grid_labels_and_units():
 @pytest.mark.parametrize("shape, dtype", [(1, np.float64), (13, np.float64), ((3, 4, 5), np.float64), (7, bool), ((2, 3), bool), (0, np.float64), (np.int64(9), np.float64)])
 def test_grid_buffers_start_on_a_cache_line(shape, dtype):
     # numpy's own memory starts 16 bytes into a line; the grid kernel's stores want lines.
-    a = S._line_aligned_empty(shape, dtype)
+    a = _plans._line_aligned_empty(shape, dtype)
     want = (int(shape),) if np.ndim(shape) == 0 else tuple(shape)
     assert a.shape == want and a.dtype == dtype and a.flags.c_contiguous and a.flags.writeable
     assert a.size == 0 or a.ctypes.data % 64 == 0
@@ -443,9 +445,9 @@ def test_grid_buffers_start_on_a_cache_line(shape, dtype):
 
 def test_a_grid_in_memory_and_its_chunk_buffers_are_line_aligned():
     axes = {"springs.leaf.thickness": [0.003, 0.004], "drive.frequency_hz": np.linspace(90, 110, 16)}
-    plan = S._Plan(BASE.to_flat(), axes, list(OUTPUTS), S._chunk_shape((2, 16), list(axes), 16))
-    assert all(b.ctypes.data % 64 == 0 for b in S._buffers(plan).values())
-    writer = S._MemoryWriter(plan)
+    plan = _plans._Plan(BASE.to_flat(), axes, list(OUTPUTS), _plans._chunk_shape((2, 16), list(axes), 16))
+    assert all(b.ctypes.data % 64 == 0 for b in _grid._buffers(plan).values())
+    writer = _stores._MemoryWriter(plan)
     assert all(a.ctypes.data % 64 == 0 for a in writer.data.values())
     assert not writer.data["valid"].any()  # nothing evaluated yet: nothing valid
 
@@ -520,21 +522,21 @@ def test_stores_equal_memory(tmp_path, in_memory, suffix):
 
 def test_a_grid_too_large_for_memory_is_refused_before_any_work(tmp_path, monkeypatch):
     # 162 points × (14 outputs × 8 B + 1 B) = 18306 B.
-    available = S._available_memory()
+    available = _memory._available_memory()
     assert available is None or available > 2**20  # None where it cannot be read (then no check)
     calls = []
-    monkeypatch.setattr(S, "_evaluate", lambda *a: calls.append(a))
-    monkeypatch.setattr(S, "_available_memory", lambda: 18305)
+    monkeypatch.setattr(_grid, "_evaluate", lambda *a: calls.append(a))
+    monkeypatch.setattr(_memory, "_available_memory", lambda: 18305)
     with pytest.raises(MemoryError, match=r"the grid's 162 points \(14 outputs and valid\) need 0.0 GiB in memory, "
                                           r"more than the 0.0 GiB available: stream it to a store \(store='grid.zarr'"):
         vbf.grid(BASE, AXES)
     assert calls == []
     # Fewer outputs fit; so does a store, which holds one chunk at a time.
     monkeypatch.undo()
-    monkeypatch.setattr(S, "_available_memory", lambda: 18305)
+    monkeypatch.setattr(_memory, "_available_memory", lambda: 18305)
     assert vbf.grid(BASE, AXES, outputs=["semi_major"])["semi_major"].shape == (6, 3, 9)
     assert vbf.grid(BASE, AXES, store=tmp_path / "g.zarr")["valid"].shape == (6, 3, 9)
-    monkeypatch.setattr(S, "_available_memory", lambda: None)  # where it cannot be read: no check
+    monkeypatch.setattr(_memory, "_available_memory", lambda: None)  # where it cannot be read: no check
     assert vbf.grid(BASE, AXES)["valid"].shape == (6, 3, 9)
 
 
@@ -545,21 +547,21 @@ def test_a_containers_memory_limit_counts(tmp_path):
     (v2 / "box" / "memory.max").write_text("4294967296\n")
     (v2 / "box" / "memory.current").write_text("1073741824\n")
     (tmp_path / "cgroup2").write_text("0::/box\n")
-    assert S._cgroup_headroom(str(tmp_path / "cgroup2"), str(v2)) == 3 * 2**30
+    assert _memory._cgroup_headroom(str(tmp_path / "cgroup2"), str(v2)) == 3 * 2**30
     (v2 / "box" / "memory.max").write_text("max\n")
-    assert S._cgroup_headroom(str(tmp_path / "cgroup2"), str(v2)) is None
+    assert _memory._cgroup_headroom(str(tmp_path / "cgroup2"), str(v2)) is None
     v1 = tmp_path / "v1"
     (v1 / "memory" / "job").mkdir(parents=True)
     (v1 / "memory" / "job" / "memory.limit_in_bytes").write_text("2147483648\n")
     (v1 / "memory" / "job" / "memory.usage_in_bytes").write_text("3221225472\n")  # over: none left
     (tmp_path / "cgroup1").write_text("9:name=systemd:/\n4:memory:/job\n1:cpu:/\n")
-    assert S._cgroup_headroom(str(tmp_path / "cgroup1"), str(v1)) == 0
-    assert S._cgroup_headroom(str(tmp_path / "missing"), str(v1)) is None
+    assert _memory._cgroup_headroom(str(tmp_path / "cgroup1"), str(v1)) == 0
+    assert _memory._cgroup_headroom(str(tmp_path / "missing"), str(v1)) is None
 
 
 def test_a_sweep_too_large_for_memory_is_refused_before_any_work(monkeypatch):
     # (10⁵, 1) × (1, 10⁵): 10¹⁰ points, 1.2 TiB of outputs and broadcast columns.
-    monkeypatch.setattr(S, "_available_memory", lambda: 2**34)
+    monkeypatch.setattr(_memory, "_available_memory", lambda: 2**34)
     a, b = np.full((100_000, 1), 0.004), np.full((1, 100_000), 12.0)
     with pytest.raises(MemoryError, match=r"the sweep's 10000000000 points \(2 parameters copied to full columns, 14 fresh outputs\) need 1201.4 GiB in memory, "
                                           r"more than the 16.0 GiB available: sweep fewer points"):
@@ -591,8 +593,8 @@ def test_zarr_resume_skips_finished_chunks(tmp_path, in_memory, monkeypatch):
         vbf.grid(BASE, AXES, chunk=27, store=out, progress=interrupt_after(3))
     assert not out.exists() and (tmp_path / "g.zarr.partial").is_dir()
     evaluated = []
-    real = S._evaluate
-    monkeypatch.setattr(S, "_evaluate", lambda *a: evaluated.append(1) or real(*a))
+    real = _grid._evaluate
+    monkeypatch.setattr(_grid, "_evaluate", lambda *a: evaluated.append(1) or real(*a))
     ds = vbf.grid(BASE, AXES, chunk=27, store=out, resume=True)
     assert len(evaluated) == 6 - 3  # 162 points in chunks of 27
     assert_same(ds, in_memory)
@@ -671,12 +673,12 @@ def test_why_invalid_gives_the_design_checks_reason_or_says_the_outputs_are_not_
 
 def test_summary_keeps_the_grids_first_invalid_point_in_any_chunk_order():
     axes = {"springs.leaf.thickness": [0.003, 0.007, 0.004], "drive.frequency_hz": [-1.0, 50.0, 60.0, 0.0]}
-    plan = S._plan(BASE, axes, None, 2)
+    plan = _plans._plan(BASE, axes, None, 2)
     objective = S.parse_objective()
     parts = []
     for _, slices in plan.chunk_list():
         sub = plan.sub_axes(slices)
-        parts.append(objective.partial(S._evaluate(plan.base, plan.keys, sub, plan.outputs), dict(zip(plan.keys, sub)), plan.base, slices))
+        parts.append(objective.partial(_grid._evaluate(plan.base, plan.keys, sub, plan.outputs), dict(zip(plan.keys, sub)), plan.base, slices))
     assert len(parts) == 6 and sum(p.invalid for p in parts) == 2 + 4 + 2  # 2 points a chunk
     for order in (parts, parts[::-1], parts[1:] + parts[:1]):
         summary = objective.summary()
@@ -684,8 +686,8 @@ def test_summary_keeps_the_grids_first_invalid_point_in_any_chunk_order():
             summary.merge(part)
         assert summary.first_invalid == ((0, 0), {"springs.leaf.thickness": 0.003, "drive.frequency_hz": -1.0})
     # Without invalid points there is none to show.
-    valid_only = S._plan(BASE, {"drive.frequency_hz": [50.0]}, None, None)
-    block = S._evaluate(valid_only.base, valid_only.keys, valid_only.sub_axes((slice(0, 1),)), valid_only.outputs)
+    valid_only = _plans._plan(BASE, {"drive.frequency_hz": [50.0]}, None, None)
+    block = _grid._evaluate(valid_only.base, valid_only.keys, valid_only.sub_axes((slice(0, 1),)), valid_only.outputs)
     assert objective.partial(block, {"drive.frequency_hz": np.array([50.0])}, valid_only.base, (slice(0, 1),)).first_invalid is None
 
 
@@ -770,7 +772,7 @@ def test_cli_round_trip(spec, tmp_path, capsys):
 
 def test_cli_interrupt_and_resume(spec, tmp_path, capsys, monkeypatch):
     out = tmp_path / "out.zarr"
-    real = S._evaluate
+    real = _grid._evaluate
     calls, fail_at = [], [3]
 
     def flaky(*args):
@@ -779,7 +781,7 @@ def test_cli_interrupt_and_resume(spec, tmp_path, capsys, monkeypatch):
             raise KeyboardInterrupt
         return real(*args)
 
-    monkeypatch.setattr(S, "_evaluate", flaky)
+    monkeypatch.setattr(_grid, "_evaluate", flaky)
     assert main(["sweep", str(spec), "-o", str(out)]) == 130
     assert "--resume" in capsys.readouterr().err
     assert not out.exists() and (tmp_path / "out.zarr.partial").exists()
@@ -805,7 +807,7 @@ def test_a_resumed_run_merges_the_logged_summaries_of_finished_chunks(spec, tmp_
     fresh = capsys.readouterr().out
     assert main(["sweep", str(spec), "-o", str(tmp_path / "max.zarr"), "--objective", "max:semi_major"]) == 0
     fresh_max = capsys.readouterr().out
-    real, calls = S._evaluate, []
+    real, calls = _grid._evaluate, []
 
     def stop_at_the_third(*args):
         calls.append(1)
@@ -814,15 +816,15 @@ def test_a_resumed_run_merges_the_logged_summaries_of_finished_chunks(spec, tmp_
         return real(*args)
 
     reads = []
-    real_read = S._ZarrWriter.read
-    monkeypatch.setattr(S._ZarrWriter, "read", lambda self, slices: reads.append(slices) or real_read(self, slices))
+    real_read = _stores._ZarrWriter.read
+    monkeypatch.setattr(_stores._ZarrWriter, "read", lambda self, slices: reads.append(slices) or real_read(self, slices))
     for objective, want, read_back in ([], fresh, 0), (["--objective", "max:semi_major"], fresh_max, 2):
         out = tmp_path / f"out{len(objective)}.zarr"
         calls.clear()
-        monkeypatch.setattr(S, "_evaluate", stop_at_the_third)
+        monkeypatch.setattr(_grid, "_evaluate", stop_at_the_third)
         assert main(["sweep", str(spec), "-o", str(out)]) == 130
         capsys.readouterr()
-        monkeypatch.setattr(S, "_evaluate", real)
+        monkeypatch.setattr(_grid, "_evaluate", real)
         reads.clear()
         assert main(["sweep", str(spec), "-o", str(out), "--resume", *objective]) == 0
         assert len(reads) == read_back  # two chunks were done before the stop
@@ -836,7 +838,7 @@ def test_cli_an_error_after_finished_chunks_says_how_to_resume(spec, tmp_path, c
     # A failure mid-run (a full disk) keeps a Zarr store's finished chunks: the one-line
     # error says where they are; an error before any chunk of this run does not.
     out = tmp_path / "out.zarr"
-    real, calls = S._evaluate, []
+    real, calls = _grid._evaluate, []
 
     def failing(*args):
         calls.append(1)
@@ -844,17 +846,17 @@ def test_cli_an_error_after_finished_chunks_says_how_to_resume(spec, tmp_path, c
             raise OSError(28, "No space left on device")
         return real(*args)
 
-    monkeypatch.setattr(S, "_evaluate", failing)
+    monkeypatch.setattr(_grid, "_evaluate", failing)
     assert main(["sweep", str(spec), "-o", str(out)]) == 2
     err = capsys.readouterr().err
     assert "No space left on device" in err and f"the finished chunks are in {out}.partial: run again with --resume" in err
     calls.clear()
-    monkeypatch.setattr(S, "_evaluate", lambda *a: (_ for _ in ()).throw(OSError(28, "No space left on device")))
+    monkeypatch.setattr(_grid, "_evaluate", lambda *a: (_ for _ in ()).throw(OSError(28, "No space left on device")))
     assert main(["sweep", str(spec), "-o", str(out), "--resume"]) == 2
     assert "--resume" not in capsys.readouterr().err  # this run finished nothing more
     # A fresh run starts the log anew: as many chunks as the last run's (two) still count.
     calls.clear()
-    monkeypatch.setattr(S, "_evaluate", failing)
+    monkeypatch.setattr(_grid, "_evaluate", failing)
     assert main(["sweep", str(spec), "-o", str(out)]) == 2
     assert "run again with --resume" in capsys.readouterr().err
 
@@ -933,7 +935,7 @@ def test_cli_interrupt_before_any_chunk_says_nothing_was_written(spec, tmp_path,
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(S, "_ZarrWriter", interrupted)  # Ctrl-C while the store is being made
+    monkeypatch.setattr(_stores, "_ZarrWriter", interrupted)  # Ctrl-C while the store is being made
     assert main(["sweep", str(spec), "-o", str(tmp_path / "out.zarr")]) == 130
     assert capsys.readouterr().err == "vbf: interrupted; nothing written\n"
     monkeypatch.setattr(vbf.cli, "_cmd_sweep", interrupted)  # anywhere else: no traceback
@@ -960,7 +962,7 @@ def test_csv_axis_values_read_back_as_themselves(tmp_path):
 
 # ---------------------------------------------------------------------------- never half-written output
 
-EVALUATE = S._evaluate
+EVALUATE = _grid._evaluate
 
 
 def fail_at(monkeypatch, chunk, error):
@@ -974,7 +976,7 @@ def fail_at(monkeypatch, chunk, error):
             raise error
         return EVALUATE(*args)
 
-    monkeypatch.setattr(S, "_evaluate", evaluate)
+    monkeypatch.setattr(_grid, "_evaluate", evaluate)
     return calls
 
 
@@ -985,7 +987,7 @@ def test_a_bad_progress_is_refused_before_the_store_is_made(spec, tmp_path):
             vbf.grid(BASE, AXES, store=tmp_path / f"g{suffix}", progress="yes")
     for suffix in (".zarr", ".nc", ".csv"):  # the command's path
         with pytest.raises(TypeError, match=message):
-            S._run_spec(S.load_spec(spec), tmp_path / f"o{suffix}", False, S.parse_objective(), progress="yes")
+            S.run_spec(S.load_spec(spec), tmp_path / f"o{suffix}", False, S.parse_objective(), progress="yes")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["feeder.toml", "spec.toml"]
 
 
@@ -993,14 +995,14 @@ def test_a_bad_progress_is_refused_before_the_store_is_made(spec, tmp_path):
 def test_any_error_during_a_run_closes_and_removes_a_netcdf_or_csv_output(spec, tmp_path, capsys, monkeypatch, suffix):
     # They cannot be resumed: any error, not only Ctrl-C, leaves nothing, its file closed.
     writers = []
-    base_class = S._NetcdfWriter if suffix == ".nc" else S._CsvWriter
+    base_class = _stores._NetcdfWriter if suffix == ".nc" else _stores._CsvWriter
 
     class Recorded(base_class):
         def __init__(self, *args):
             super().__init__(*args)
             writers.append(self)
 
-    monkeypatch.setattr(S, base_class.__name__, Recorded)
+    monkeypatch.setattr(_stores, base_class.__name__, Recorded)
     fail_at(monkeypatch, 2, OSError(28, "No space left on device"))
     assert main(["sweep", str(spec), "-o", str(tmp_path / f"out{suffix}")]) == 2
     assert capsys.readouterr().err == "vbf: error: [Errno 28] No space left on device\n"
@@ -1178,15 +1180,15 @@ def test_why_invalid_of_no_keys_is_the_design_as_it_is():
 
 
 def test_a_range_with_more_values_than_memory_is_refused_by_name(monkeypatch):
-    monkeypatch.setattr(S, "_available_memory", lambda: 10_000)
-    assert S._axis_from_spec("bowl.mass", {"start": 1, "stop": 2, "num": 1000}).size == 1000  # 8000 bytes
+    monkeypatch.setattr(_memory, "_available_memory", lambda: 10_000)
+    assert _spec._axis_from_spec("bowl.mass", {"start": 1, "stop": 2, "num": 1000}).size == 1000  # 8000 bytes
     with pytest.raises(ValueError, match=r"^axes\.springs\.leaf\.thickness\.num = 2000: the axis's values need .* GiB in memory, more than"):
-        S._axis_from_spec("springs.leaf.thickness", {"start": 0.001, "stop": 0.004, "num": 2000})
+        _spec._axis_from_spec("springs.leaf.thickness", {"start": 0.001, "stop": 0.004, "num": 2000})
     with pytest.raises(ValueError, match=r"^axes\.bowl\.mass\.num = 1\.000000e\+30: more values than an axis can hold"):
-        S._axis_from_spec("bowl.mass", {"start": 1, "stop": 2, "num": 10**30})
+        _spec._axis_from_spec("bowl.mass", {"start": 1, "stop": 2, "num": 10**30})
     monkeypatch.undo()
     with pytest.raises(ValueError, match=r"^axes\.bowl\.mass\.num = 1000000000000: the axis's values need"):
-        S._axis_from_spec("bowl.mass", {"start": 0.001, "stop": 0.004, "num": 10**12})  # 7 TiB
+        _spec._axis_from_spec("bowl.mass", {"start": 0.001, "stop": 0.004, "num": 10**12})  # 7 TiB
 
 
 def test_available_memory_sees_the_address_space_limit(monkeypatch, tmp_path):
@@ -1194,16 +1196,16 @@ def test_available_memory_sees_the_address_space_limit(monkeypatch, tmp_path):
     status = tmp_path / "status"
     status.write_text("Name:\tpython\nVmPeak:\t 9000000 kB\nVmSize:\t 1000 kB\nVmRSS:\t 500 kB\n")
     monkeypatch.setattr(resource, "getrlimit", lambda which: (5 * 2**20, resource.RLIM_INFINITY) if which == resource.RLIMIT_AS else (-1, -1))
-    assert S._address_space_headroom(str(status)) == 5 * 2**20 - 1000 * 1024
+    assert _memory._address_space_headroom(str(status)) == 5 * 2**20 - 1000 * 1024
     status.write_text("VmSize:\t 9000 kB\n")
-    assert S._address_space_headroom(str(status)) == 0  # already past the limit
-    assert S._address_space_headroom(str(tmp_path / "missing")) is None
-    monkeypatch.setattr(S, "_cgroup_headroom", lambda: None)
-    assert S._available_memory() <= 5 * 2**20  # the smallest headroom wins
+    assert _memory._address_space_headroom(str(status)) == 0  # already past the limit
+    assert _memory._address_space_headroom(str(tmp_path / "missing")) is None
+    monkeypatch.setattr(_memory, "_cgroup_headroom", lambda: None)
+    assert _memory._available_memory() <= 5 * 2**20  # the smallest headroom wins
     with pytest.raises(MemoryError, match="more than the 0.0 GiB available"):
-        S._require_memory(2**30, "these", "fewer")
+        _memory.require_memory(2**30, "these", "fewer")
     monkeypatch.setattr(resource, "getrlimit", lambda which: (resource.RLIM_INFINITY, resource.RLIM_INFINITY))
-    assert S._address_space_headroom(str(status)) is None
+    assert _memory._address_space_headroom(str(status)) is None
 
 
 def test_cli_names_a_bad_chunk_as_the_option(spec, tmp_path, capsys):
@@ -1216,9 +1218,9 @@ def test_cli_names_a_bad_chunk_as_the_option(spec, tmp_path, capsys):
 def test_a_range_across_float64s_span_has_no_overflow_warning():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        axis = S._axis_from_spec("bowl.mass", {"start": -1.7e308, "stop": 1.7e308, "num": 5})
+        axis = _spec._axis_from_spec("bowl.mass", {"start": -1.7e308, "stop": 1.7e308, "num": 5})
         assert axis.tolist() == [-1.7e308, -8.5e307, 0.0, 8.5e307, 1.7e308]
-        assert np.isfinite(S._axis_from_spec("bowl.mass", {"start": -1.79e308, "stop": 1.79e308, "num": 4})).all()
+        assert np.isfinite(_spec._axis_from_spec("bowl.mass", {"start": -1.79e308, "stop": 1.79e308, "num": 4})).all()
         r = vbf.sweep(BASE, {"bowl.mass": axis})
     assert not r["valid"][0]  # a negative mass: an invalid point, not a warning
 

@@ -17,6 +17,7 @@ import vbf
 import vbf.testing.reference as ref
 from vbf.cli import main
 from vbf.sweep import OUTPUTS
+from vbf.sweep import _plans  # the package's modules, for their private names
 
 S = sys.modules["vbf.sweep"]
 ON_FEET = vbf.Design.from_toml(Path(__file__).resolve().parents[1] / "examples" / "designs" / "on-feet.toml")
@@ -154,7 +155,7 @@ def test_grid_is_its_points_labelled_with_units(tmp_path):
     for name in [*OUTPUTS, "valid"]:
         assert np.array_equal(ds[name].values.ravel(), points[name]), name
     # The default chunk of the general model is smaller (its points cost ~30 µs each).
-    assert S._plan(ON_FEET, {"base.mass": np.linspace(20, 40, 10**5)}, None, None).chunks == (S.FULL_MODEL_CHUNK_POINTS,)
+    assert _plans._plan(ON_FEET, {"base.mass": np.linspace(20, 40, 10**5)}, None, None).chunks == (S.FULL_MODEL_CHUNK_POINTS,)
 
 
 def test_cli_sweeps_a_design_on_feet(tmp_path, capsys):

@@ -129,26 +129,26 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             importlib.import_module(module)
         except ImportError:
             raise UsageError(f"{module} is needed for vbf sweep{why}: pip install 'vbf[sweep]'") from None
-    from .sweep import _chunk_log, _partial, _run_spec, load_spec, parse_objective, why_invalid
+    from .sweep import chunk_log, load_spec, parse_objective, partial_path, run_spec, why_invalid
 
     spec = load_spec(args.spec)
     objective = parse_objective(args.objective, args.where, args.top, spec["objective"])
     if args.resume and out.suffix.lower() != ".zarr":
         raise UsageError(f"--resume needs a Zarr output (.zarr), not {out}")
     start = time.perf_counter()
-    log = _chunk_log(out)
+    log = chunk_log(out)
     logged = log.stat().st_size if args.resume and log.exists() else 0  # a fresh run starts the log anew
     try:
-        # With --scheduler, _run_spec connects only after checking the spec and the
+        # With --scheduler, run_spec connects only after checking the spec and the
         # output: connecting can take its 30 s timeout. A bad --chunk is named as typed
         # (the spec's own chunk is checked by load_spec).
         with _options(**({"chunk": "--chunk"} if args.chunk is not None else {})):
-            plan, summary, objective = _run_spec(spec, out, args.resume, objective, chunk=args.chunk, engine=args.engine,
-                                                 progress=sys.stderr.isatty(), scheduler=args.scheduler)
+            plan, summary, objective = run_spec(spec, out, args.resume, objective, chunk=args.chunk, engine=args.engine,
+                                                progress=sys.stderr.isatty(), scheduler=args.scheduler)
     except KeyboardInterrupt:
         # The writer has removed what cannot be resumed: a Zarr store is kept only when
         # it holds finished chunks.
-        partial = _partial(out)
+        partial = partial_path(out)
         if out.suffix.lower() == ".zarr" and partial.exists():
             print(f"vbf: interrupted; the finished chunks are in {partial}: run again with --resume to continue", file=sys.stderr)
         else:
@@ -160,8 +160,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     except (ValueError, TypeError, OSError) as e:
         # A failure after this run finished chunks (a full disk) keeps them in the Zarr
         # store: say where, as an interrupt does, or they would wait there unnoticed.
-        if out.suffix.lower() == ".zarr" and _partial(out).exists() and log.exists() and log.stat().st_size > logged:
-            raise UsageError(f"{e}; the finished chunks are in {_partial(out)}: run again with --resume to continue") from None
+        if out.suffix.lower() == ".zarr" and partial_path(out).exists() and log.exists() and log.stat().st_size > logged:
+            raise UsageError(f"{e}; the finished chunks are in {partial_path(out)}: run again with --resume to continue") from None
         raise
     elapsed = time.perf_counter() - start
     print(f"vbf sweep: {summary.total} points ({summary.invalid} invalid) over {' × '.join(f'{k} ({n})' for k, n in zip(plan.keys, plan.shape))}")

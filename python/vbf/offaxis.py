@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
+from ._memory import require_memory
 from .design import Design, _has_base
 from .model import _design, _frequencies, _points, _real
 
@@ -133,10 +134,8 @@ def tolerance(design: Design, samples: int = 1000, seed: int = 0, points: int = 
         raise ValueError(f"samples = {samples}: must be an integer in [1, 100000000]")
     # Every sample's results are kept, about 660 bytes each at their peak (measured at
     # 10⁶ samples of the six-mode model: 660 MB), more with the base's twelve modes.
-    from .sweep import _require_memory
-
     modes = 12 if _has_base(design) else 6
-    _require_memory(samples * (300 + 60 * modes), f"{samples} samples", "fewer samples (the spread of a mean shrinks as 1/√samples)")
+    require_memory(samples * (300 + 60 * modes), f"{samples} samples", "fewer samples (the spread of a mean shrinks as 1/√samples)")
     r = _core.tolerance(_design(design), int(samples), int(seed), _points(points))
     return ToleranceStudy(design=design, samples=int(samples), seed=int(seed), **r)
 
