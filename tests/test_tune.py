@@ -616,7 +616,7 @@ def test_tune_subnormal_bounds_named_error_not_math_domain(bounds):
 
 
 def test_past_handles_zero_and_tiny():
-    from vbf.tune import _past
+    from vbf.tune._search import _past
 
     assert _past(0.0, 1.0, 3) == 0.0
     assert _past(-0.0, 1.0, 3) == 0.0

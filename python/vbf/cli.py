@@ -390,7 +390,7 @@ def _margin(margin: float | None) -> float | None:
 def _cmd_tune(args: argparse.Namespace) -> int:
     import re
 
-    from .tune import _MAX_COUNTS, leaf_table, sensitivities, tune
+    from .tune import MAX_COUNTS, leaf_table, sensitivities, tune
 
     if args.param is None and args.leaves is None and not args.sensitivities:
         raise UsageError("give --param KEY to tune (or --leaves, --sensitivities)")
@@ -408,8 +408,8 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         if args.leaves:
             lo, hi = _span(args.leaves, "--leaves", integer=True)
             # A row is an analysis (2 ms): as for --range, a count range is kept to seconds.
-            if hi - lo + 1 > _MAX_COUNTS:
-                raise UsageError(f"--leaves {args.leaves!r}: more than {_MAX_COUNTS} whole numbers: narrow them")
+            if hi - lo + 1 > MAX_COUNTS:
+                raise UsageError(f"--leaves {args.leaves!r}: more than {MAX_COUNTS} whole numbers: narrow them")
             counts = range(int(lo), int(hi) + 1)
         sections.append(leaf_table(design, counts, margin=target).report())
     if args.sensitivities:

@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .design import Design, _read_text
 from .model import _finite_number, _frequencies, _real, frequency_response
-from .tune import _ZERO_SCALE, _check_key, _info
+from .tune import ZERO_SCALE, check_key, checked_key_info
 
 __all__ = ["DATA_COLUMNS", "FitResult", "Sweep", "fit", "load_sweep", "save_sweep", "synthesize_sweep"]
 
@@ -296,7 +296,7 @@ class _Parameter:
     def scale(self) -> float:
         if self.start != 0:
             return abs(self.start)
-        return _ZERO_SCALE.get(_info(self.key)["unit"], 1.0)
+        return ZERO_SCALE.get(checked_key_info(self.key)["unit"], 1.0)
 
 
 def _valid(design: Design, key: str, value: float) -> bool:
@@ -309,7 +309,7 @@ def _valid(design: Design, key: str, value: float) -> bool:
 
 
 def _parameter(design: Design, key: str) -> _Parameter:
-    info = _check_key(design, key, "fitted")
+    info = check_key(design, key, "fitted")
     if info["kind"] == "count":
         raise ValueError(f"{key} is a whole number: it cannot be fitted by least squares (fit with each value in turn, or use vbf.tune)")
     raw = design[key]
@@ -322,7 +322,7 @@ def _parameter(design: Design, key: str) -> _Parameter:
     if log:
         lo_x, hi_x = x * 1e-3, x * 1e3
     else:
-        s = abs(x) if x != 0 else _ZERO_SCALE.get(info["unit"], 1.0)
+        s = abs(x) if x != 0 else ZERO_SCALE.get(info["unit"], 1.0)
         lo_x, hi_x = x - 1e3 * s, x + 1e3 * s
 
     def edge(good: float, bad: float) -> float:
@@ -434,7 +434,7 @@ class FitResult:
             f"  {'parameter':<{w}} {'start':>12} {'estimate':>14} {'std. error':>12} {'relative':>9}  unit",
         ]
         for k in self.parameters:
-            unit = _info(k)["unit"]
+            unit = checked_key_info(k)["unit"]
             if k in self.undetermined:
                 lines.append(f"  {k:<{w}} {self.start[k]:12.6g} {'UNDETERMINED':>14} {'':>12} {'':>9}  {unit}")
             else:

@@ -1,0 +1,103 @@
+"""The keys tuning, sensitivities and fits accept (:func:`numeric_keys`, checked by
+:func:`check_key`), their units and scales, values as a person reads them, and
+:func:`with_mains`."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Optional
+
+from ..design import _TABLE_PREFIXES, KEYS, Design, _did_you_mean, _has_base, _key_info, _stack_past_count
+
+
+#: Scale of a key whose current value is 0 (or an infinite pitch), by unit.
+ZERO_SCALE = {"m": 0.1, "deg": 10.0}
+
+
+def _is_numeric(info: dict[str, Any], design: Optional[Design]) -> bool:
+    if info["kind"] not in ("real", "count", "pitch"):
+        return False
+    if not info.get("optional", False):
+        return True
+    # An optional table's key counts when the design has it, except the part on the
+    # track, which does not enter the bowl's dynamics.
+    return design is not None and info["name"] in design and not info["name"].startswith("part.")
+
+
+def numeric_keys(design: Optional[Design] = None) -> tuple[str, ...]:
+    """The keys :func:`tune`, :func:`sensitivities` and :func:`vbf.fit` accept: every
+    real, count and pitch key of the design file (not the torsion choice, not the
+    optional ``part.*`` keys), and the numeric keys of the design's ``[base]`` and
+    ``[[springs.stack]]`` tables."""
+    keys = [k["name"] for k in KEYS if _is_numeric(k, design)]
+    if design is not None:
+        for key in design.to_flat():
+            info = _key_info(key) if key.startswith(_TABLE_PREFIXES) else None
+            if info is not None and _is_numeric(info, design):
+                keys.append(key)
+    return tuple(keys)
+
+
+def check_key(design: Design, key: Any, purpose: str = "tuned") -> dict[str, Any]:
+    """The key's description, or a ValueError naming the key and the valid ones."""
+    valid = ", ".join(numeric_keys(design))
+    if isinstance(key, str) and key in design and key.startswith("tolerances."):
+        raise ValueError(f"{key}: the keys of a design's [tolerances] table cannot be {purpose} (they describe the spread "
+                         f"of a batch, not the design); numeric keys: {valid}")
+    info = _key_info(key) if isinstance(key, str) else None
+    if info is None:
+        raise ValueError(f"unknown key {key!r}{_did_you_mean(key, numeric_keys(design))}; numeric keys: {valid}")
+    if info["kind"] == "choice":
+        choices = ", ".join(f'"{c}"' for c in info["choices"])
+        raise ValueError(f"{key} is not numeric (one of {choices}): it cannot be {purpose}; numeric keys: {valid}")
+    if key.startswith(_TABLE_PREFIXES) and key not in design:
+        flat = design.to_flat()
+        if key.startswith("base."):
+            why = "the design's [base] table does not give it" if _has_base(flat) else "the design has no [base] table"
+        else:
+            past = _stack_past_count(flat, key)
+            if past is not None:
+                raise ValueError(f"{past}; numeric keys: {valid}")
+            why = "the design's [[springs.stack]] entry does not give it (the stack takes the [springs] value)"
+        raise ValueError(f"{key}: {why}; give it in the design file to have it {purpose}; numeric keys: {valid}")
+    if not _is_numeric(info, design):
+        raise ValueError(f"{key} does not enter the bowl's dynamics (an optional table's key): it cannot be {purpose}; numeric keys: {valid}")
+    return info
+
+
+def _unit(key: str) -> str:
+    return str(checked_key_info(key)["unit"])
+
+
+def checked_key_info(key: str) -> dict[str, Any]:
+    """:func:`_key_info` of a key already checked."""
+    info = _key_info(key)
+    assert info is not None, key
+    return info
+
+
+def _fmt(value: float, key: Optional[str] = None, digits: int = 6) -> str:
+    """A value as the user reads it: whole numbers of count keys as integers."""
+    if key is not None and checked_key_info(key)["kind"] == "count":
+        return str(int(value))
+    if isinstance(value, float) and math.isinf(value):
+        return "inf"
+    text = f"{value:.{digits}g}"
+    unit = _unit(key) if key else ""
+    return f"{text} {unit}".rstrip()
+
+
+def with_mains(design: Design, mains_hz: float, rectified: bool = False) -> Design:
+    """The design driven from the mains: ``drive.frequency_hz`` = ``mains_hz`` (50 or
+    60 Hz), doubled when ``rectified`` (the paper's convention, §VI; check which your
+    drive does: an electromagnet on plain AC pulls twice per cycle, and a half-wave
+    rectifier brings that back to the mains frequency)."""
+    if isinstance(mains_hz, bool) or not isinstance(mains_hz, (int, float)) or not (math.isfinite(mains_hz) and mains_hz > 0):
+        raise ValueError(f"mains = {mains_hz!r}: must be a frequency > 0 Hz (50 or 60)")
+    return design.replace(**{"drive.frequency_hz": float(mains_hz) * (2.0 if rectified else 1.0)})
+
+
+def _scale(key: str, value: float) -> float:
+    if math.isfinite(value) and value != 0.0:
+        return abs(value)
+    return ZERO_SCALE.get(_unit(key), 1.0)

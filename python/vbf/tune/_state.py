@@ -1,0 +1,78 @@
+"""What tuning needs from one design: its working mode, margin, track area and stroke,
+from the Rust core (:func:`_state`), and the analyses of a design with one key changed,
+counted (:class:`_Evaluator`)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from .. import _core
+from ..design import Design
+from ._keys import checked_key_info
+
+
+@dataclass(frozen=True)
+class _State:
+    """What tuning needs from one analysis."""
+
+    value: float
+    design: Design
+    drive_hz: float
+    axial_hz: tuple[float, ...]
+    mode_hz: float
+    margin: float
+    area: float
+    stroke: float
+
+    @property
+    def mode_index(self) -> int:
+        return min(range(len(self.axial_hz)), key=lambda i: abs(self.axial_hz[i] - self.mode_hz))
+
+    def mode_margin(self, i: int) -> float:
+        return self.axial_hz[i] / self.drive_hz - 1.0
+
+
+class _Evaluator:
+    """Analyses of ``design`` with one key changed, counted; invalid values (the
+    design's checks, or a model that overflows) raise ValueError."""
+
+    def __init__(self, design: Design, key: str, keep_gap: bool = False) -> None:
+        self.design = design
+        self.key = key
+        self.count = checked_key_info(key)["kind"] == "count"
+        self.keep_gap = keep_gap and key == "springs.leaf.thickness"
+        self.gap = float(design["springs.leaf.spacing"]) - float(design["springs.leaf.thickness"])
+        self.evaluations = 0
+
+    def changes(self, value: float) -> dict[str, Any]:
+        changes: dict[str, Any] = {self.key: int(value) if self.count else float(value)}
+        if self.keep_gap:
+            changes["springs.leaf.spacing"] = float(value) + self.gap
+        return changes
+
+    def __call__(self, value: float) -> _State:
+        self.evaluations += 1
+        design = self.design.replace(**self.changes(value))
+        return _state(design, value)
+
+
+def _state(design: Design, value: float = math.nan) -> _State:
+    # The analysis's numbers, without its search of the resonance peak over frequency,
+    # which tuning does not use: 0.01 ms a design instead of 4 (0.03 instead of 9.5 on
+    # feet), for the hundreds a tune or a table of sensitivities evaluates.
+    a = _core.working_state(design.to_flat())
+    state = _State(
+        value=value,
+        design=design,
+        drive_hz=float(design["drive.frequency_hz"]),
+        axial_hz=tuple(float(f) for f in a["axial_hz"]),
+        mode_hz=float(a["nearest_mode_hz"]),
+        margin=float(a["margin"]),
+        area=float(a["area"]),
+        stroke=2.0 * float(a["semi_major"]),
+    )
+    if not all(math.isfinite(x) for x in (state.margin, state.area, state.stroke, *state.axial_hz)):
+        raise ValueError(f"{design!r}: the model's results are not finite")
+    return state
