@@ -339,7 +339,7 @@ _PUZZLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "examp
 
 
 def test_residual_overflow_inside_the_fit_is_named():
-    from vbf.fit import _overflow, _parameter, _residual_function
+    from vbf.fit._fit import _overflow, _parameter, _residual_function
 
     sweep = load_sweep({"frequency_hz": [100.0, 110.0], "z_amplitude": [1e-5, 2e-5], "z_amplitude_std": [1e-80, 1e-80]})
     sweep.values["z_amplitude"][:] = 1e250  # past the up-front check: the residuals overflow
