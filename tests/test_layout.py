@@ -1,7 +1,11 @@
-"""The package's layout: the test oracles stay out of the product.
+"""The package's layout, read from the source with ``ast`` (every import, at module
+level and inside functions), not from what happens to be imported at run time:
 
-Read from the source with ``ast`` (every import, at module level and inside functions),
-not from what happens to be imported at run time.
+* the test oracles (vbf.testing) stay out of the product, and the old paths of the
+  oracles are deprecated aliases of the new ones;
+* the modules of vbf import each other without cycles (but for the listed ones, which
+  go through model.py);
+* a private name stays in its package.
 """
 
 from __future__ import annotations
@@ -36,6 +40,8 @@ def _module_name(path: Path) -> str:
 
 #: Every module of the package, by name.
 MODULES = {_module_name(p): p for p in sorted(PACKAGE.rglob("*.py"))}
+#: The compiled ones (vbf._core), known by their stubs: they import nothing of vbf.
+COMPILED = {_module_name(p) for p in PACKAGE.rglob("*.pyi")} - set(MODULES)
 
 
 def _is_product(name: str) -> bool:
@@ -65,7 +71,7 @@ def imports(module: str) -> list[tuple[str, int]]:
             source = _resolve(module, node)
             for a in node.names:
                 sub = f"{source}.{a.name}"
-                found.append((sub if sub in MODULES else source, node.lineno))
+                found.append((sub if sub in MODULES or sub in COMPILED else source, node.lineno))
         elif (isinstance(node, ast.Call) and node.args and isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str)
               and ((isinstance(node.func, ast.Attribute) and node.func.attr == "import_module")
                    or (isinstance(node.func, ast.Name) and node.func.id in ("import_module", "__import__")))):
@@ -117,3 +123,123 @@ def test_the_old_path_is_named_where_it_is_imported(monkeypatch: pytest.MonkeyPa
     from vbf.testing import reference
     assert old is old_too is reference and sweep_point is reference.sweep_point
     assert [w.filename for w in record] == [__file__], [(w.filename, str(w.message)) for w in record]
+
+
+# ---------------------------------------------------------------------------- import cycles
+
+#: The cycles of imports in vbf allowed for now, each through model.py's imports of
+#: vbf.convey inside Analysis.feed and Analysis.report (vbf.convey imports vbf.model
+#: back, and vbf.convey.feed_around imports vbf.offaxis, which imports vbf.model). They
+#: go with those imports, which the rewrite of the analysis layer removes: then delete
+#: them here. Any other cycle fails the test. Each is written from its least module.
+KNOWN_CYCLES = {
+    ("vbf.convey", "vbf.model"),
+    ("vbf.convey", "vbf.offaxis", "vbf.model"),
+}
+#: The import every known cycle goes through.
+KNOWN_EDGE = ("vbf.model", "vbf.convey")
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module → the vbf modules it imports (anywhere in it), for every module of vbf."""
+    graph: dict[str, set[str]] = {module: set() for module in MODULES}
+    for module in MODULES:
+        for name, _ in imports(module):
+            if name in MODULES and name != module:  # not vbf._core: it imports nothing back
+                graph[module].add(name)
+    return graph
+
+
+def cycles(graph: dict[str, set[str]]) -> set[tuple[str, ...]]:
+    """Every elementary cycle of ``graph``, each from its least node."""
+    found: set[tuple[str, ...]] = set()
+    for start in sorted(graph):
+        stack = [(start, [start])]
+        while stack:
+            node, path = stack.pop()
+            for nxt in graph[node]:
+                if nxt == start:
+                    found.add(tuple(path))
+                elif nxt > start and nxt not in path:
+                    stack.append((nxt, [*path, nxt]))
+    return found
+
+
+def _edges(cycle: tuple[str, ...]) -> set[tuple[str, str]]:
+    return set(zip(cycle, cycle[1:] + cycle[:1]))
+
+
+def test_the_cycle_finder_finds_cycles() -> None:
+    graph = {"a": {"b"}, "b": {"c", "a"}, "c": {"a"}, "d": {"a"}}
+    assert cycles(graph) == {("a", "b"), ("a", "b", "c")}
+    assert cycles({"a": {"b"}, "b": set()}) == set()
+
+
+def test_the_import_graph_sees_imports_inside_functions() -> None:
+    graph = import_graph()
+    assert COMPILED == {"vbf._core"}
+    assert "vbf.convey" in graph["vbf.model"]  # lazily, in Analysis.feed
+    assert "vbf.sweep" in graph["vbf"] and "vbf.sweep._grid" in graph["vbf.sweep"]
+    assert graph["vbf.screw"] == set()  # `from . import _core`: the compiled module, not the package
+
+
+def test_no_new_import_cycle() -> None:
+    found = cycles(import_graph())
+    new = found - KNOWN_CYCLES
+    assert not new, "import cycles in vbf:\n" + "\n".join(" -> ".join([*c, c[0]]) for c in sorted(new))
+    for cycle in KNOWN_CYCLES:
+        assert KNOWN_EDGE in _edges(cycle), cycle
+
+
+# ---------------------------------------------------------------------------- the packages' private names
+
+#: Private modules of vbf that any module of it may import.
+SHARED = {"vbf._core", "vbf._memory", "vbf._deprecated"}
+#: Modules whose private helpers other packages still import, for now: the design and
+#: analysis layer, being rewritten (which replaces those helpers).
+LEGACY = {"vbf.design", "vbf.model"}
+
+
+def _package(module: str) -> str:
+    return module if MODULES[module].name == "__init__.py" else module.rpartition(".")[0]
+
+
+def imported_names(module: str) -> list[tuple[str, str, int]]:
+    """(module, name, line) for each name ``module`` takes with ``from ... import``."""
+    tree = ast.parse(MODULES[module].read_text(encoding="utf-8"))
+    return [(_resolve(module, node), a.name, node.lineno) for node in ast.walk(tree) if isinstance(node, ast.ImportFrom) for a in node.names]
+
+
+def test_no_private_name_crosses_a_package() -> None:
+    """A leading underscore keeps a name to its package (vbf.sweep's to vbf.sweep/):
+    other packages import public names, which the package re-exports."""
+    offending = []
+    for module in MODULES:
+        if not _is_product(module):
+            continue
+        here = _package(module)
+        for source, name, line in imported_names(module):
+            if not source.startswith("vbf"):
+                continue
+            target = f"{source}.{name}" if f"{source}.{name}" in MODULES or f"{source}.{name}" in COMPILED else source
+            owner = _package(target) if target in MODULES else target.rpartition(".")[0]
+            if owner == here or target in SHARED or target in LEGACY:
+                continue
+            common = 0
+            while common < min(len(target.split(".")), len(here.split("."))) and target.split(".")[common] == here.split(".")[common]:
+                common += 1
+            private = [part for part in target.split(".")[common:] if part.startswith("_") and not part.startswith("__")]
+            if target == source and name.startswith("_") and not name.startswith("__"):
+                private.append(name)
+            if private:
+                offending.append(f"{module}:{line} from {source} import {name}")
+    assert not offending, "private names imported across packages:\n" + "\n".join(offending)
+
+
+def test_the_functions_and_their_packages() -> None:
+    # vbf.sweep, vbf.tune and vbf.fit are the functions, as they were; the packages are
+    # there by their import names.
+    for name in ("sweep", "tune", "fit"):
+        package = sys.modules[f"vbf.{name}"]
+        assert hasattr(package, "__path__"), name
+        assert getattr(vbf, name) is getattr(package, name) and callable(getattr(vbf, name)), name
