@@ -1,6 +1,6 @@
 """Sweeps of designs with ``[[springs.stack]]`` or ``[base]`` tables, and of those tables'
 keys: evaluated point by point through the general model (crates/vbf-core/src/sweep_full.rs).
-Held to the independent reference (``vbf.reference.sweep_point``) and to ``vbf.analyze``;
+Held to the independent reference (``vbf.testing.reference.sweep_point``) and to ``vbf.analyze``;
 invalid points, refusals before any work, grids, the command line."""
 
 from __future__ import annotations
@@ -14,9 +14,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import vbf
-import vbf.reference as ref
+import vbf.testing.reference as ref
 from vbf.cli import main
 from vbf.sweep import OUTPUTS
+from vbf.sweep import _plans  # the package's modules, for their private names
 
 S = sys.modules["vbf.sweep"]
 ON_FEET = vbf.Design.from_toml(Path(__file__).resolve().parents[1] / "examples" / "designs" / "on-feet.toml")
@@ -154,7 +155,7 @@ def test_grid_is_its_points_labelled_with_units(tmp_path):
     for name in [*OUTPUTS, "valid"]:
         assert np.array_equal(ds[name].values.ravel(), points[name]), name
     # The default chunk of the general model is smaller (its points cost ~30 µs each).
-    assert S._plan(ON_FEET, {"base.mass": np.linspace(20, 40, 10**5)}, None, None).chunks == (S.FULL_MODEL_CHUNK_POINTS,)
+    assert _plans._plan(ON_FEET, {"base.mass": np.linspace(20, 40, 10**5)}, None, None).chunks == (S.FULL_MODEL_CHUNK_POINTS,)
 
 
 def test_cli_sweeps_a_design_on_feet(tmp_path, capsys):
