@@ -3,8 +3,7 @@ level and inside functions), not from what happens to be imported at run time:
 
 * the test oracles (vbf.testing) stay out of the product, and the old paths of the
   oracles are deprecated aliases of the new ones;
-* the modules of vbf import each other without cycles (but for the listed ones, which
-  go through model.py);
+* the modules of vbf import each other without cycles;
 * a private name stays in its package.
 """
 
@@ -127,19 +126,6 @@ def test_the_old_path_is_named_where_it_is_imported(monkeypatch: pytest.MonkeyPa
 
 # ---------------------------------------------------------------------------- import cycles
 
-#: The cycles of imports in vbf allowed for now, each through model.py's imports of
-#: vbf.convey inside Analysis.feed and Analysis.report (vbf.convey imports vbf.model
-#: back, and vbf.convey.feed_around imports vbf.offaxis, which imports vbf.model). They
-#: go with those imports, which the rewrite of the analysis layer removes: then delete
-#: them here. Any other cycle fails the test. Each is written from its least module.
-KNOWN_CYCLES = {
-    ("vbf.convey", "vbf.model"),
-    ("vbf.convey", "vbf.offaxis", "vbf.model"),
-}
-#: The import every known cycle goes through.
-KNOWN_EDGE = ("vbf.model", "vbf.convey")
-
-
 def import_graph() -> dict[str, set[str]]:
     """Module → the vbf modules it imports (anywhere in it), for every module of vbf."""
     graph: dict[str, set[str]] = {module: set() for module in MODULES}
@@ -165,10 +151,6 @@ def cycles(graph: dict[str, set[str]]) -> set[tuple[str, ...]]:
     return found
 
 
-def _edges(cycle: tuple[str, ...]) -> set[tuple[str, str]]:
-    return set(zip(cycle, cycle[1:] + cycle[:1]))
-
-
 def test_the_cycle_finder_finds_cycles() -> None:
     graph = {"a": {"b"}, "b": {"c", "a"}, "c": {"a"}, "d": {"a"}}
     assert cycles(graph) == {("a", "b"), ("a", "b", "c")}
@@ -178,26 +160,20 @@ def test_the_cycle_finder_finds_cycles() -> None:
 def test_the_import_graph_sees_imports_inside_functions() -> None:
     graph = import_graph()
     assert COMPILED == {"vbf._core"}
-    assert "vbf.convey" in graph["vbf.model"]  # lazily, in Analysis.feed
+    assert "vbf.model" in graph["vbf.convey"]  # lazily, in track_motion
     assert "vbf.sweep" in graph["vbf"] and "vbf.sweep._grid" in graph["vbf.sweep"]
     assert graph["vbf.screw"] == set()  # `from . import _core`: the compiled module, not the package
 
 
-def test_no_new_import_cycle() -> None:
+def test_no_import_cycle() -> None:
     found = cycles(import_graph())
-    new = found - KNOWN_CYCLES
-    assert not new, "import cycles in vbf:\n" + "\n".join(" -> ".join([*c, c[0]]) for c in sorted(new))
-    for cycle in KNOWN_CYCLES:
-        assert KNOWN_EDGE in _edges(cycle), cycle
+    assert not found, "import cycles in vbf:\n" + "\n".join(" -> ".join([*c, c[0]]) for c in sorted(found))
 
 
 # ---------------------------------------------------------------------------- the packages' private names
 
 #: Private modules of vbf that any module of it may import.
-SHARED = {"vbf._core", "vbf._memory", "vbf._deprecated"}
-#: Modules whose private helpers other packages still import, for now: the design and
-#: analysis layer, being rewritten (which replaces those helpers).
-LEGACY = {"vbf.design", "vbf.model"}
+SHARED = {"vbf._core", "vbf._memory", "vbf._deprecated", "vbf._args"}
 
 
 def _package(module: str) -> str:
@@ -223,7 +199,7 @@ def test_no_private_name_crosses_a_package() -> None:
                 continue
             target = f"{source}.{name}" if f"{source}.{name}" in MODULES or f"{source}.{name}" in COMPILED else source
             owner = _package(target) if target in MODULES else target.rpartition(".")[0]
-            if owner == here or target in SHARED or target in LEGACY:
+            if owner == here or target in SHARED:
                 continue
             common = 0
             while common < min(len(target.split(".")), len(here.split("."))) and target.split(".")[common] == here.split(".")[common]:

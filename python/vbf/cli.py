@@ -23,6 +23,20 @@ class UsageError(Exception):
     """An input error: reported as one line and exit status 2."""
 
 
+def _design_tables() -> list[str]:
+    """The design file's tables, in file order, as the schema has them (read when vbf was
+    imported: the parser asks the core nothing)."""
+    from .design import _SCHEMA
+
+    tables: list[str] = []
+    for e in _SCHEMA.values():
+        table = e["table"]
+        name = "[[springs.stack]]" if table.startswith("springs.stack") else "[tolerances]" if table.startswith("tolerances") else f"[{table}]"
+        if name not in tables:
+            tables.append(name)
+    return tables
+
+
 def _load(path: str | None) -> Design:
     return Design.default() if path is None else Design.from_toml(path)
 
@@ -103,6 +117,14 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
+    if args.keys:
+        from .design import schema
+        from .report import schema_table
+
+        print(schema_table(schema(), markdown=args.markdown), end="" if args.markdown else "\n")
+        return 0
+    if args.markdown:
+        raise UsageError("--markdown goes with --keys")
     print(_load(args.design).to_toml(), end="")
     return 0
 
@@ -188,7 +210,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _json(data: object) -> str:
-    from .model import _json_text
+    from .report import json_text as _json_text
 
     return _json_text(data)
 
@@ -257,7 +279,8 @@ def _cmd_transmission(args: argparse.Namespace) -> int:
 
 
 def _cmd_feed(args: argparse.Namespace) -> int:
-    from .convey import azimuth_note, convey_design
+    from .convey import convey_design
+    from .report import azimuth_note
     from .model import analyze
 
     figure = _figure_path(args.map, "--map")
@@ -321,7 +344,7 @@ def _cmd_feed(args: argparse.Namespace) -> int:
 
 def _around_lines(a: dict) -> list[str]:
     """The ``vbf feed --around`` section: the circumference's summary, then every 30°."""
-    from .convey import stalls_note
+    from .report import stalls_note
 
     n = len(a["azimuth_deg"])
     v = a["velocity_mm_s"]
@@ -476,8 +499,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="FILE.png", help="draw the frequency response and the track ellipse")
     p.set_defaults(run=_cmd_analyze)
 
-    p = sub.add_parser("design", help="print a design as TOML (the default design: a starting point for your own)")
+    p = sub.add_parser(
+        "design",
+        help="print a design as TOML (the default design: a starting point for your own); --keys: every key of a design file",
+        epilog="The design file's tables: " + ", ".join(_design_tables()) + ". vbf design --keys lists every key with its unit, default, domain and plausible range.",
+    )
     p.add_argument("design", nargs="?", metavar="DESIGN.toml")
+    p.add_argument("--keys", action="store_true", help="list every key a design file may hold (from the core's schema)")
+    p.add_argument("--markdown", action="store_true", help="with --keys: as the Markdown table of docs/design-keys.md")
     p.set_defaults(run=_cmd_design)
 
     p = sub.add_parser("tolerance", help="Monte Carlo over the design's [tolerances]: modes, pair splits, margin, dead spots")

@@ -24,8 +24,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from .design import Design, _python_value, _show
-from .model import _real
+from ._args import python_value, show
+from .design import Design
+from ._args import real
 
 __all__ = ["convey", "convey_design", "convey_trace", "feed_around", "track_motion", "REGIMES", "STANDARD_GRAVITY"]
 
@@ -61,11 +62,11 @@ def _floats(name: str, value: ArrayLike) -> NDArray[np.float64]:
 def _scalar(name: str, value: Any) -> float:
     """One real number (a Python or numpy number, or a 0-d array of one), named in the
     error (bools, strings and None refused); the core checks its range."""
-    value = _python_value(value)  # numpy scalars and 0-d arrays as the number they hold
+    value = python_value(value)  # numpy scalars and 0-d arrays as the number they hold
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         shape = f" of shape {np.shape(value)}" if isinstance(value, (list, tuple, np.ndarray)) else ""
         raise TypeError(f"{name} = {value!r:.60}: must be a single number{', not an array' + shape if shape else ''}")
-    return _real(name, value)
+    return real(name, value)
 
 
 def regime_names(code: ArrayLike, period: ArrayLike) -> NDArray[np.str_]:
@@ -147,10 +148,10 @@ def convey(
         length, gp = arrays[8], arrays[9]
         bad = ~(np.isfinite(length) & (length > 0))
         if np.any(bad):
-            raise ValueError(f"part_length = {_show(length[bad].flat[0])}: must be finite and > 0")
+            raise ValueError(f"part_length = {show(length[bad].flat[0])}: must be finite and > 0")
         bad = ~(np.isfinite(gp) & (gp >= 0))
         if np.any(bad):
-            raise ValueError(f"gap = {_show(gp[bad].flat[0])}: must be finite and ≥ 0")
+            raise ValueError(f"gap = {show(gp[bad].flat[0])}: must be finite and ≥ 0")
     flat = [np.ascontiguousarray(a.ravel(), dtype=np.float64) for a in arrays]
     raw = _core.convey_batch(*flat[:8], cycles, _scalar("initial_phase_deg", initial_phase_deg), max_period, _scalar("tolerance", tolerance))
     out: dict[str, NDArray[Any]] = {k: v.reshape(shape) for k, v in raw.items() if k != "regime_code"}
@@ -163,8 +164,8 @@ def convey(
             # A part a few hundred metres' worth of round-off long (5e-324 m): the count overflows.
             i = np.flatnonzero(bad.ravel())[0]
             raise _PartLengthError(
-                f"part_length = {_show(arrays[8].ravel()[i])}: so short that the parts per minute, 60·v/(part_length + gap) "
-                f"with v = {_show(out['mean_velocity'].ravel()[i])} m/s, overflow; give the part's length in m"
+                f"part_length = {show(arrays[8].ravel()[i])}: so short that the parts per minute, 60·v/(part_length + gap) "
+                f"with v = {show(out['mean_velocity'].ravel()[i])} m/s, overflow; give the part's length in m"
             )
         out["parts_per_minute"] = ppm
     order = ["mean_velocity", "parts_per_minute", "regime", "period", "slide_fraction", "backward_fraction", "flight_fraction"]
@@ -234,7 +235,7 @@ def part_of(design: Design) -> dict[str, float]:
 def _cycles(cycles: Any) -> Any:
     """A simulation's cycle budget, checked under its own name (the core's refusal would
     be reported as one of the track motion: it had blamed the drive for ``cycles = 0``)."""
-    cycles = _python_value(cycles)
+    cycles = python_value(cycles)
     if isinstance(cycles, bool) or not isinstance(cycles, (int, np.integer)) or not 1 <= cycles <= 1_000_000:
         raise ValueError(f"cycles = {cycles!r}: must be an integer in [1, 1000000]")
     return cycles
@@ -263,7 +264,7 @@ def convey_design(design: Any, *, cycles: int = 1000, initial_phase_deg: float =
     part_of(d)
     # The options are checked here, under their own names: the core's refusal below is
     # reported as one of the track motion (it had blamed the drive for `cycles = 0`).
-    initial_phase_deg, cycles = _python_value(initial_phase_deg), _cycles(cycles)
+    initial_phase_deg, cycles = python_value(initial_phase_deg), _cycles(cycles)
     if isinstance(initial_phase_deg, bool) or not isinstance(initial_phase_deg, (int, float, np.integer, np.floating)) or not math.isfinite(initial_phase_deg):
         raise ValueError(f"initial_phase_deg = {initial_phase_deg!r}: must be a finite number (degrees)")
     return dict(_core.feed(d, cycles, float(initial_phase_deg)))
@@ -300,78 +301,8 @@ def feed_around(design: Design, points: int = 72, *, cycles: int = 1000) -> dict
     if not isinstance(design, Design):
         raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
     part_of(design)
-    from .model import _points
+    from ._args import azimuth_count
 
-    r = dict(_core.feed_around(design, _points(points), _cycles(cycles)))
+    r = dict(_core.feed_around(design, azimuth_count(points), _cycles(cycles)))
     r["regime"] = np.asarray(r["regime"], dtype="<U16")
     return r
-
-
-def stalls_note(stalls: list[float], points: int) -> str:
-    """Where the parts do not move up the track (``feed_around``'s ``stalls_deg`` of
-    ``points`` azimuths), as the reports say it."""
-    if not stalls:
-        return "the parts move up the track everywhere"
-    if len(stalls) == points:
-        return "the parts move up the track nowhere"
-    return f"the parts do not move up the track at {_azimuth_ranges(stalls, 360 / points)}"
-
-
-def _azimuth_ranges(azimuths: list[float], step: float) -> str:
-    """Equally spaced azimuths (deg, ascending) as ranges, a range through 0° joined:
-    [0, 5, 10, 350, 355] → "350°–10°"."""
-    runs: list[list[float]] = []
-    for x in azimuths:
-        if runs and abs(x - runs[-1][-1] - step) < 1e-6:
-            runs[-1].append(x)
-        else:
-            runs.append([x])
-    if len(runs) > 1 and runs[0][0] == 0.0 and abs(runs[-1][-1] + step - 360.0) < 1e-6:
-        runs[0] = runs.pop() + runs[0]
-    return ", ".join(f"{r[0]:g}°–{r[-1]:g}°" if len(r) > 1 else f"{r[0]:g}°" for r in runs)
-
-
-def azimuth_note(circumference: dict[str, Any] | None) -> str:
-    """For a design whose track moves differently around the bowl (``circumference`` of
-    its analysis: unequal stacks or a base), how far Γ ranges around the track, after
-    "at azimuth 0°, ": the feed is simulated with the track motion there, and differs
-    elsewhere (a slide at 0° beside a Parts section saying parts hop had read as a
-    contradiction). "" for a symmetric design."""
-    if circumference is None:
-        return ""
-    return f"{circumference['throw_min']:.3f} to {circumference['throw_max']:.3f} around the track: the feed differs elsewhere"
-
-
-def feed_report(feed: dict[str, Any], design: Design, circumference: dict[str, Any] | None = None) -> list[str]:
-    """Lines of the ``vbf analyze`` report for the feed section; ``circumference`` is
-    the analysis's (None for a symmetric design), for :func:`azimuth_note`."""
-    p = part_of(design)
-    where = " at azimuth 0°" if circumference is not None else ""
-    if "error" in feed:
-        return ["", f"Feed{where} (part μs {p['mu_static']:g}, μk {p['mu_kinetic']:g}): not simulated: {feed['error']}"]
-    note = azimuth_note(circumference)
-    return [
-        "",
-        f"Feed{where} (part μs {p['mu_static']:g}, μk {p['mu_kinetic']:g}, e {p['restitution']:g}, "
-        f"length {p['length'] * 1e3:g} mm, gap {p['gap'] * 1e3:g} mm)",
-        *(["  feed velocity                 none: the part slides down the slope ever faster (μk < |tan θt|)"] if feed["regime"] == "runaway" else [
-            f"  feed velocity           {feed['velocity_mm_s']:10.3f} mm/s ({'up' if feed['velocity_mm_s'] >= 0 else 'DOWN'} the track)",
-            f"  parts per minute        {feed['parts_per_minute']:10.1f}",
-        ]),
-        f"  regime                  {feed['regime']:>10}",
-        f"  sliding / in flight     {100 * feed['slide_fraction']:9.1f} % / {100 * feed['flight_fraction']:.1f} % of the time"
-        f" (backward {100 * feed['backward_fraction']:.1f} %)",
-        *([f"  throw number Γ          {circumference['throw_number'][0]:10.3f}  at azimuth 0°, {note}"] if note and circumference is not None else []),
-        *(_around_summary(feed["around"]) if "around" in feed else []),
-    ]
-
-
-def _around_summary(a: dict[str, Any]) -> list[str]:
-    """The Feed section's lines for the feed around the track (``vbf feed --around``)."""
-    n, stalls = a["points"], a["stalls_deg"]
-    if stalls:
-        return [f"  around the track        {stalls_note(stalls, n)} ({n} azimuths; vbf feed --around)"]
-    return [
-        f"  around the track        {a['min_velocity_mm_s']:10.3f} mm/s at its slowest ({a['min_azimuth_deg']:g}°), {a['max_velocity_mm_s']:.3f} at its fastest;"
-        f" {a['parts_per_minute']:.1f} parts per minute through the slowest section"
-    ]

@@ -18,18 +18,10 @@ documentation live in the core's schema (:func:`schema`).
 
 from __future__ import annotations
 
-import math
-import sys
 from collections.abc import Iterable, Mapping
-from pathlib import Path
 from typing import Any, Union
 
 from . import _core
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib
 
 __all__ = ["Design", "PlausibilityWarning", "schema"]
 
@@ -68,55 +60,17 @@ KEY_NAMES: tuple[str, ...] = tuple(k["name"] for k in KEYS)
 
 _SCHEMA: dict[str, dict[str, Any]] = {e["key"]: e for e in _core.schema()}
 
-#: The optional tables whose keys a design may carry beyond the design proper's.
-_TABLE_PREFIXES = ("base.", "springs.stack[")
+#: The optional tables whose keys a design may carry beyond the design proper's (the
+#: key helpers below are for the modules of vbf: the sweeps, tune and fit).
+TABLE_PREFIXES = ("base.", "springs.stack[")
 
 
-def _python_value(value: Any) -> Any:
-    """A numpy scalar (``np.int64(3)``, an element of a swept array) or 0-d array (as
-    xarray's ``.values`` gives) as the Python value it holds; anything else as it is."""
-    if getattr(value, "shape", None) == () and hasattr(value, "item"):
-        return value.item()
-    return value
-
-
-def _read_text(path: Path, encoding: str = "utf-8-sig", hint: str = "") -> str:
-    """The text of ``path`` (UTF-8, a byte-order mark dropped), a ValueError naming the
-    file when it cannot be read or is not UTF-8 (``hint`` added to that message)."""
-    return _core.read_text(path, hint)
-
-
-def _show_int(value: int) -> str:
-    """An integer as a person reads it: 10**400 as "1.000000e+400", not its 401 digits."""
-    try:
-        digits = str(abs(value))
-    except ValueError:  # beyond Python's limit on converting integers to text (4300 digits)
-        return f"{'-' if value < 0 else ''}an integer of about 10**{int(value.bit_length() * math.log10(2))}"
-    if len(digits) <= 20:
-        return str(value)
-    return f"{'-' if value < 0 else ''}{digits[0]}.{digits[1:7]}e+{len(digits) - 1}"
-
-
-def _show(x: float) -> str:
-    """A value as the core shows it (``vbf_core::error::show``): whole numbers without
-    ".0", others in their shortest round-trip form."""
-    x = float(x)
-    return str(int(x)) if math.isfinite(x) and x.is_integer() and abs(x) < 1e15 else repr(x)
-
-
-def _did_you_mean(name: Any, valid: Iterable[str]) -> str:
-    """`` (did you mean 'x'?)`` for the valid name a user most likely meant, else "":
-    the core's rule for unknown keys (``vbf_core::error::did_you_mean``)."""
-    meant = _core.did_you_mean(name, list(valid)) if isinstance(name, str) else None
-    return f" (did you mean {meant!r}?)" if meant is not None else ""
-
-
-def _has_base(keys: Iterable[str]) -> bool:
+def has_base(keys: Iterable[str]) -> bool:
     """Whether a design's (flat) keys hold a ``[base]`` table."""
     return any(k.startswith("base.") for k in keys)
 
 
-def _stack_past_count(flat: Mapping[str, Any], key: str) -> Union[str, None]:
+def stack_past_count(flat: Mapping[str, Any], key: str) -> Union[str, None]:
     """For a ``springs.stack[i]`` key with i past the design's ``springs.count``, the
     message that says so (prefixed by the key); None for a stack the design has."""
     stacks = int(flat["springs.count"])
@@ -125,7 +79,7 @@ def _stack_past_count(flat: Mapping[str, Any], key: str) -> Union[str, None]:
     return None
 
 
-def _schema_entry(key: str) -> Union[dict[str, Any], None]:
+def schema_entry(key: str) -> Union[dict[str, Any], None]:
     """The schema's entry of a key as a design writes it (``springs.stack[2].radius`` is
     the entry ``springs.stack[i].radius``)."""
     if key.startswith("springs.stack["):
@@ -136,10 +90,10 @@ def _schema_entry(key: str) -> Union[dict[str, Any], None]:
     return _SCHEMA.get(key)
 
 
-def _key_info(key: str) -> Union[dict[str, Any], None]:
+def key_info(key: str) -> Union[dict[str, Any], None]:
     """A key's schema entry under the key's own name (``name``), or None for a key no
     design has."""
-    entry = _schema_entry(key)
+    entry = schema_entry(key)
     if entry is None or key.startswith("tolerances."):
         return None
-    return {**entry, "name": key, "description": entry["doc"], "optional": entry["optional"] or key.startswith(_TABLE_PREFIXES)}
+    return {**entry, "name": key, "description": entry["doc"], "optional": entry["optional"] or key.startswith(TABLE_PREFIXES)}

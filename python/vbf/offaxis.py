@@ -18,8 +18,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._memory import require_memory
-from .design import Design, _has_base
-from .model import _design, _frequencies, _points, _real
+from .design import Design, has_base
+from ._args import azimuth_count, design_arg, frequencies, real
 
 __all__ = ["ToleranceStudy", "base_response", "circumference", "matrices", "tolerance"]
 
@@ -38,7 +38,7 @@ def circumference(design: Design, points: int = 72, fraction: float = 0.5) -> di
     >>> round(c["worst_ratio"], 12), c["dead_spots_deg"]
     (1.0, [])
     """
-    return _core.circumference(_design(design), _points(points), _real("fraction", fraction))
+    return _core.circumference(design_arg(design), azimuth_count(points), real("fraction", fraction))
 
 
 def base_response(design: Design, frequency_hz: ArrayLike) -> dict[str, NDArray[Any]]:
@@ -47,13 +47,13 @@ def base_response(design: Design, frequency_hz: ArrayLike) -> dict[str, NDArray[
     force over drive force; floor moment over drive torque for a pure torque, pitch
     "inf"), the base's complex twist (``base_twist``, (..., 6)) and the
     floor wrench (``floor_wrench``, (..., 6))."""
-    return _core.base_response(_design(design), _frequencies(frequency_hz))
+    return _core.base_response(design_arg(design), frequencies(frequency_hz))
 
 
 def matrices(design: Design) -> dict[str, NDArray[np.float64]]:
     """The full model's ``inertia`` N, ``stiffness`` K, ``viscous`` C and ``structural`` H
     damping and drive ``wrench`` W: 6 DOF, or 12 (bowl then base) with a ``[base]``."""
-    return _core.design_matrices(_design(design))
+    return _core.design_matrices(design_arg(design))
 
 
 @dataclass(frozen=True)
@@ -134,9 +134,9 @@ def tolerance(design: Design, samples: int = 1000, seed: int = 0, points: int = 
         raise ValueError(f"samples = {samples}: must be an integer in [1, 100000000]")
     # Every sample's results are kept, about 660 bytes each at their peak (measured at
     # 10⁶ samples of the six-mode model: 660 MB), more with the base's twelve modes.
-    modes = 12 if _has_base(design) else 6
+    modes = 12 if has_base(design) else 6
     require_memory(samples * (300 + 60 * modes), f"{samples} samples", "fewer samples (the spread of a mean shrinks as 1/√samples)")
-    r = _core.tolerance(_design(design), int(samples), int(seed), _points(points))
+    r = _core.tolerance(design_arg(design), int(samples), int(seed), azimuth_count(points))
     return ToleranceStudy(design=design, samples=int(samples), seed=int(seed), **r)
 
 

@@ -13,8 +13,10 @@ from typing import Any, Iterable, Mapping, Optional, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..design import Design, _read_text
-from ..model import _finite_number, _frequencies, frequency_response
+from .. import _core
+from ..design import Design
+from .._args import finite_number, frequencies
+from ..model import frequency_response
 
 
 #: The measured columns a sweep may hold (besides ``frequency_hz``), and their units.
@@ -78,7 +80,7 @@ def _valid_columns() -> str:
 
 
 def _read_csv(path: Path) -> tuple[dict[str, list[float]], dict[str, list[int]]]:
-    text = _read_text(path, "utf-8-sig", hint="; save the CSV as UTF-8")
+    text = _core.read_text(path, "; save the CSV as UTF-8")
     header: Optional[list[str]] = None
     columns: dict[str, list[float]] = {}
     lines: dict[str, list[int]] = {}
@@ -216,12 +218,12 @@ def synthesize_sweep(
     """
     if not isinstance(design, Design):
         raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
-    f = _frequencies(frequency_hz).reshape(-1)
+    f = frequencies(frequency_hz).reshape(-1)
     bad = ~(np.isfinite(f) & (f > 0))
     if np.any(bad):
         raise ValueError(f"frequency_hz = {float(f[np.argmax(bad)])!r}: frequencies must be finite and > 0 (Hz)")
-    noise = _finite_number("noise", noise, "≥ 0 (relative)", lambda x: x >= 0)
-    phase_noise = noise if phase_noise is None else _finite_number("phase_noise", phase_noise, "≥ 0 rad", lambda x: x >= 0)
+    noise = finite_number("noise", noise, "≥ 0 (relative)", lambda x: x >= 0)
+    phase_noise = noise if phase_noise is None else finite_number("phase_noise", phase_noise, "≥ 0 rad", lambda x: x >= 0)
     if seed is not None and (isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer))):
         raise TypeError(f"seed = {seed!r}: must be a non-negative integer or None")
     if seed is not None and seed < 0:

@@ -13,7 +13,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..design import Design
-from ..model import _finite_number, _real, frequency_response
+from .._args import finite_number, real
+from ..model import frequency_response
 from ..tune import ZERO_SCALE, check_key, checked_key_info
 from ._data import DATA_COLUMNS, Sweep, _wrap, load_sweep, model_columns
 from ._data import synthesize_sweep  # noqa: F401  (fit's example uses it)
@@ -314,8 +315,8 @@ def fit(
         raise ImportError("scipy is needed for vbf.fit: pip install 'vbf[fit]'", name="scipy") from e
     if not isinstance(design, Design):
         raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
-    relative_error_limit = _finite_number("relative_error_limit", relative_error_limit, "> 0", lambda x: x > 0)
-    max_correlation = _finite_number("max_correlation", max_correlation, "in (0, 1]", lambda x: 0 < x <= 1)
+    relative_error_limit = finite_number("relative_error_limit", relative_error_limit, "> 0", lambda x: x > 0)
+    max_correlation = finite_number("max_correlation", max_correlation, "in (0, 1]", lambda x: 0 < x <= 1)
     if isinstance(parameters, str):
         parameters = [parameters]
     parameters = tuple(parameters)

@@ -15,7 +15,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _core
-from ..design import _TABLE_PREFIXES, KEYS, Design, _did_you_mean, _has_base, _key_info, _stack_past_count
+from .._args import did_you_mean
+from ..design import Design, has_base, key_info, KEYS, stack_past_count, TABLE_PREFIXES
 
 
 _OUTPUT_INFO: dict[str, dict[str, str]] = {o["name"]: o for o in _core.sweep_outputs()}
@@ -31,7 +32,7 @@ _KEY_INFO = {k["name"]: k for k in KEYS}
 _FLOAT64, _BOOL = np.dtype(np.float64), np.dtype(bool)
 
 
-def _design(design: Design) -> dict[str, Any]:
+def _flat_design(design: Design) -> dict[str, Any]:
     if not isinstance(design, Design):
         raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
     return design.to_flat()
@@ -41,14 +42,14 @@ def _is_full(flat: Mapping[str, Any], keys: Iterable[str]) -> bool:
     """Whether a sweep of ``keys`` over the design needs the general model: the design
     has a ``[[springs.stack]]`` or ``[base]`` table, or a key is one of theirs
     (``vbf_core::sweep_full::needs_full_model``, which decides it in the binding)."""
-    return any(map(str.startswith, itertools.chain(flat, keys), itertools.repeat(_TABLE_PREFIXES)))
+    return any(map(str.startswith, itertools.chain(flat, keys), itertools.repeat(TABLE_PREFIXES)))
 
 
 def _check_parameter(name: Any) -> str:
     if not isinstance(name, str):
         raise TypeError(f"parameter names must be dotted design keys (strings), got {name!r}")
     if name not in _PARAMETER_SET:
-        info = _key_info(name) if name.startswith(_TABLE_PREFIXES) else None
+        info = key_info(name) if name.startswith(TABLE_PREFIXES) else None
         if info is not None and info["kind"] != "choice":
             return name  # a [base] or [[springs.stack]] key: the general model's
         if name == "springs.leaf.torsion" or info is not None:
@@ -56,7 +57,7 @@ def _check_parameter(name: Any) -> str:
         elif name.startswith("tolerances."):
             why = " (a [tolerances] key describes the spread of a batch, not a design: vbf tolerance samples it)"
         else:
-            why = _did_you_mean(name, PARAMETERS)
+            why = did_you_mean(name, PARAMETERS)
         raise ValueError(f"unknown parameter {name!r}{why}; valid parameters: {', '.join(PARAMETERS)}, "
                          "and the numeric keys of the design's [base] and [[springs.stack]] tables "
                          "(base.mass, base.feet.stiffness_along, springs.stack[i].leaf.thickness, ...)")
@@ -71,10 +72,10 @@ def _check_tables(flat: Mapping[str, Any], keys: Sequence[str]) -> None:
     for key in keys:
         if key.startswith("base.") and key not in flat:
             why = ("the design's [base] table does not give it (a table gives base.feet.loss_factor or base.feet.damping, not both)"
-                   if _has_base(flat) else "the design has no [base] table: give one, with all its keys, in the design")
+                   if has_base(flat) else "the design has no [base] table: give one, with all its keys, in the design")
             raise ValueError(f"{key}: {why}")
         if key.startswith("springs.stack[") and "springs.count" not in keys:
-            past = _stack_past_count(flat, key)
+            past = stack_past_count(flat, key)
             if past is not None:
                 raise ValueError(past)
 
@@ -87,7 +88,7 @@ def _check_outputs(outputs: Sequence[str] | str | None) -> list[str]:
     names = [o for o in outputs if o != "valid"]  # always there
     for o in names:
         if not isinstance(o, str) or o not in _OUTPUT_INFO:
-            raise ValueError(f"unknown output {o!r}{_did_you_mean(o, OUTPUTS)}; valid outputs: {', '.join(OUTPUTS)}")
+            raise ValueError(f"unknown output {o!r}{did_you_mean(o, OUTPUTS)}; valid outputs: {', '.join(OUTPUTS)}")
     return list(dict.fromkeys(names))  # in the order asked for, once each
 
 

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..design import _did_you_mean, _show_int
+from .._args import did_you_mean, show_int
 from ._checks import OUTPUTS
 
 
@@ -164,7 +164,7 @@ def parse_objective(text: str | None = None, where: Sequence[str] = (), top: int
         else:
             raise ValueError(f"--objective {text!r}: use margin=TARGET, max:OUTPUT or min:OUTPUT")
     if output is not None and output not in OUTPUTS:
-        raise ValueError(f"objective: unknown output {output!r}{_did_you_mean(output, OUTPUTS)}; valid outputs: {', '.join(OUTPUTS)}")
+        raise ValueError(f"objective: unknown output {output!r}{did_you_mean(output, OUTPUTS)}; valid outputs: {', '.join(OUTPUTS)}")
     ranges: dict[str, tuple[float, float]] = {}
     spec_where = spec.get("where", {})
     if not isinstance(spec_where, Mapping):
@@ -181,7 +181,7 @@ def parse_objective(text: str | None = None, where: Sequence[str] = (), top: int
         ranges[name.strip()] = (_number(f"--where {name}", lo, True), _number(f"--where {name}", hi, True))
     for name, (lo, hi) in ranges.items():
         if name not in OUTPUTS:
-            raise ValueError(f"objective: unknown output {name!r} in where{_did_you_mean(name, OUTPUTS)}; valid outputs: {', '.join(OUTPUTS)}")
+            raise ValueError(f"objective: unknown output {name!r} in where{did_you_mean(name, OUTPUTS)}; valid outputs: {', '.join(OUTPUTS)}")
         if not lo <= hi:
             raise ValueError(f"objective: where {name} in [{lo:g}, {hi:g}] is empty (low above high)")
     top = spec.get("top", 5) if top is None else top
@@ -199,7 +199,7 @@ def _number(name: str, x: Any, open_end: bool = False) -> float:
     try:
         value = float(x)
     except OverflowError:  # an integer beyond float64's range (10**400)
-        raise ValueError(f"{name} = {_show_int(x) if isinstance(x, int) else repr(x)}: beyond float64's range, must be a finite number") from None
+        raise ValueError(f"{name} = {show_int(x) if isinstance(x, int) else repr(x)}: beyond float64's range, must be a finite number") from None
     except (TypeError, ValueError):
         raise TypeError(f"{name} = {x!r}: must be a number") from None
     if math.isnan(value) or (math.isinf(value) and not open_end):

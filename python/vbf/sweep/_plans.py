@@ -13,8 +13,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..design import Design, _key_info
-from ._checks import _OUTPUT_INFO, _check_outputs, _check_parameter, _check_tables, _design, _is_full, _numeric
+from ..design import Design, key_info
+from ._checks import _OUTPUT_INFO, _check_outputs, _check_parameter, _check_tables, _flat_design, _is_full, _numeric
 
 
 #: Points per chunk of a grid when none is given: about 30 MB of outputs (2 MB Zarr
@@ -164,7 +164,7 @@ def _variable_attrs(name: str) -> dict[str, str]:
 
 
 def _coord_attrs(key: str) -> dict[str, str]:
-    info = _key_info(key)
+    info = key_info(key)
     assert info is not None  # checked by _check_parameter
     return {"units": info["unit"], "long_name": info.get("description", f"{key}, as in the design file")}
 
@@ -186,7 +186,7 @@ def _coords(plan: _Plan) -> dict[str, Any]:
 
 
 def _plan(design: Design, axes: Mapping[str, ArrayLike], outputs: Sequence[str] | None, chunk: Any) -> _Plan:
-    base = _design(design)
+    base = _flat_design(design)
     names = _check_outputs(outputs)
     arrays = _check_axes(axes)
     keys = list(arrays)

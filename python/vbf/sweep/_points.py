@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 from .. import _core
 from .._memory import require_memory
 from ..design import Design
-from ._checks import _PASSIVE, _broadcast_shape, _check_out, _check_outputs, _check_parameter, _check_tables, _design, _numeric
+from ._checks import _PASSIVE, _broadcast_shape, _check_out, _check_outputs, _check_parameter, _check_tables, _flat_design, _numeric
 
 
 #: The memory of fresh outputs kept between calls of :func:`sweep`: at most two blocks.
@@ -118,7 +118,7 @@ def sweep(
         result = _common_call(design, params, outputs, out)
         if result is not None:
             return result
-    base = _design(design)
+    base = _flat_design(design)
     if not isinstance(params, Mapping):
         raise TypeError(f"params: expected a mapping of design keys to arrays, got {type(params).__name__}")
     if out is not None and not isinstance(out, Mapping):
@@ -187,7 +187,7 @@ def _common_call(design: Design, params: dict[str, Any], outputs: Sequence[str] 
     if type(first) is not np.ndarray or first.ndim != 1 or first.shape[0] == 0:
         return None
     n = first.shape[0]
-    _design(design)  # its TypeError first, as in the general path
+    _flat_design(design)  # its TypeError first, as in the general path
     if out is None:
         names = _check_outputs(outputs)
         if n * 8 * (len(params) + len(names) + 1) >= 2**30:  # the general path checks the memory
@@ -227,7 +227,7 @@ def why_invalid(design: Design, point: Mapping[str, float]) -> str | None:
     >>> why_invalid(Design.default(), {"springs.leaf.thickness": 0.004}) is None
     True
     """
-    base = _design(design)
+    base = _flat_design(design)
     if not isinstance(point, Mapping):
         raise TypeError(f"point: expected a mapping of design keys to numbers, got {type(point).__name__}")
     values = {_check_parameter(k): _numeric(k, v) for k, v in point.items()}

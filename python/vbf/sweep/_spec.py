@@ -5,6 +5,7 @@ and objective, checked and streamed to a store."""
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any, Union
@@ -12,8 +13,10 @@ from typing import Any, Union
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import _core
+from .._args import show_int
 from .._memory import require_memory
-from ..design import Design, _show_int
+from ..design import Design
 from ._checks import _KEY_INFO, _check_parameter, _float_objects
 from ._grid import Progress, _check_engine, _progress, _run
 from ._objective import Objective, Summary, _number
@@ -56,7 +59,7 @@ def _axis_from_spec(key: str, value: Any) -> NDArray[np.float64]:
         start, stop = _number(f"axes.{key}.start", start), _number(f"axes.{key}.stop", stop)
         # 8 bytes a value, before numpy is asked for them (10**12 values would be 7 TiB).
         if num > _MAX_AXIS:
-            raise ValueError(f"axes.{key}.num = {_show_int(num)}: more values than an axis can hold (at most {_MAX_AXIS})")
+            raise ValueError(f"axes.{key}.num = {show_int(num)}: more values than an axis can hold (at most {_MAX_AXIS})")
         try:
             require_memory(8 * num, f"axes.{key}.num = {num}: the axis's values", "give fewer values (a smaller num)")
         except MemoryError as e:
@@ -88,10 +91,13 @@ def load_spec(path: Union[str, os.PathLike[str]]) -> dict[str, Any]:
     or inline ``[design.*]`` tables), ``[axes]``, and optionally ``outputs``, ``chunk`` and
     ``[objective]``. Returns ``design``, ``axes``, ``outputs``, ``chunk``, ``objective``
     (the ``[objective]`` table). Every error is a ValueError or TypeError naming the entry."""
-    from ..design import _read_text, tomllib
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover - exercised on Python 3.10 only
+        import tomli as tomllib
 
     path = Path(path)
-    text = _read_text(path)  # as a design file: errors named, a byte-order mark dropped
+    text = _core.read_text(path)  # as a design file: errors named, a byte-order mark dropped
     try:
         spec = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:

@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._memory import require_memory
-from ..design import _show
+from .._args import show
 from ._objective import Objective, Summary
 from ._plans import _Plan, _coord_attrs, _coords, _dataset_attrs, _output_arrays, _variable_attrs
 
@@ -283,7 +283,7 @@ class _CsvWriter:
         self.done: set[tuple[int, ...]] = set()
         # Each axis value formatted once (a leaf count of 3 as 3, −0.0 as -0 so that it
         # reads back as itself); a row takes its axes' texts by index.
-        self.labels = [np.array(["-0" if x == 0 and math.copysign(1.0, x) < 0 else _show(x) for x in a.tolist()], dtype=object)
+        self.labels = [np.array(["-0" if x == 0 and math.copysign(1.0, x) < 0 else show(x) for x in a.tolist()], dtype=object)
                        for a in plan.axes.values()]
         self.file = open(self.tmp, "w", encoding="utf-8", newline="")
         try:

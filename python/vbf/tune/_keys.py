@@ -7,7 +7,8 @@ from __future__ import annotations
 import math
 from typing import Any, Optional
 
-from ..design import _TABLE_PREFIXES, KEYS, Design, _did_you_mean, _has_base, _key_info, _stack_past_count
+from .._args import did_you_mean
+from ..design import Design, has_base, key_info, KEYS, stack_past_count, TABLE_PREFIXES
 
 
 #: Scale of a key whose current value is 0 (or an infinite pitch), by unit.
@@ -32,7 +33,7 @@ def numeric_keys(design: Optional[Design] = None) -> tuple[str, ...]:
     keys = [k["name"] for k in KEYS if _is_numeric(k, design)]
     if design is not None:
         for key in design.to_flat():
-            info = _key_info(key) if key.startswith(_TABLE_PREFIXES) else None
+            info = key_info(key) if key.startswith(TABLE_PREFIXES) else None
             if info is not None and _is_numeric(info, design):
                 keys.append(key)
     return tuple(keys)
@@ -44,18 +45,18 @@ def check_key(design: Design, key: Any, purpose: str = "tuned") -> dict[str, Any
     if isinstance(key, str) and key in design and key.startswith("tolerances."):
         raise ValueError(f"{key}: the keys of a design's [tolerances] table cannot be {purpose} (they describe the spread "
                          f"of a batch, not the design); numeric keys: {valid}")
-    info = _key_info(key) if isinstance(key, str) else None
+    info = key_info(key) if isinstance(key, str) else None
     if info is None:
-        raise ValueError(f"unknown key {key!r}{_did_you_mean(key, numeric_keys(design))}; numeric keys: {valid}")
+        raise ValueError(f"unknown key {key!r}{did_you_mean(key, numeric_keys(design))}; numeric keys: {valid}")
     if info["kind"] == "choice":
         choices = ", ".join(f'"{c}"' for c in info["choices"])
         raise ValueError(f"{key} is not numeric (one of {choices}): it cannot be {purpose}; numeric keys: {valid}")
-    if key.startswith(_TABLE_PREFIXES) and key not in design:
+    if key.startswith(TABLE_PREFIXES) and key not in design:
         flat = design.to_flat()
         if key.startswith("base."):
-            why = "the design's [base] table does not give it" if _has_base(flat) else "the design has no [base] table"
+            why = "the design's [base] table does not give it" if has_base(flat) else "the design has no [base] table"
         else:
-            past = _stack_past_count(flat, key)
+            past = stack_past_count(flat, key)
             if past is not None:
                 raise ValueError(f"{past}; numeric keys: {valid}")
             why = "the design's [[springs.stack]] entry does not give it (the stack takes the [springs] value)"
@@ -70,8 +71,8 @@ def _unit(key: str) -> str:
 
 
 def checked_key_info(key: str) -> dict[str, Any]:
-    """:func:`_key_info` of a key already checked."""
-    info = _key_info(key)
+    """:func:`key_info` of a key already checked."""
+    info = key_info(key)
     assert info is not None, key
     return info
 

@@ -10,7 +10,7 @@ from typing import Iterable, Optional
 import numpy as np
 
 from ..design import Design
-from ..model import _finite_number
+from .._args import finite_number
 from ._keys import check_key
 from ._state import _state
 
@@ -80,7 +80,7 @@ def leaf_table(design: Design, counts: Optional[Iterable[int]] = None, *, margin
     if info["kind"] != "count":
         raise ValueError(f"{key} is not a count key (springs.leaf.count, springs.count, or on a base base.feet.count)")
     if margin is not None:
-        margin = _finite_number("margin", margin, "> -1 (f_mode / f_drive - 1) or None", lambda m: m > -1.0)
+        margin = finite_number("margin", margin, "> -1 (f_mode / f_drive - 1) or None", lambda m: m > -1.0)
     current = int(design[key])
     if counts is None:
         lo = int(info.get("minimum", 1))

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from typing import Any, Optional
 
 from ..design import Design
-from ..model import _finite_number
+from .._args import finite_number
 from ._keys import _fmt, check_key, with_mains
 from ._search import _brent_max, _brent_root, _check_bounds, _distance, _polish_max, _range_text, _scan, _Scan
 from ._state import _Evaluator, _state, _State
@@ -185,7 +185,7 @@ def tune(
     if objective == "max-area" and margin is not None:
         raise ValueError('give either a margin or objective="max-area", not both')
     if objective == "margin":
-        margin = _finite_number("margin", 0.08 if margin is None else margin, "> -1 (f_mode / f_drive - 1)", lambda m: m > -1.0)
+        margin = finite_number("margin", 0.08 if margin is None else margin, "> -1 (f_mode / f_drive - 1)", lambda m: m > -1.0)
         if abs(margin) >= 1.0:  # most often a percentage typed for the fraction
             warnings.warn(f"margin = {margin:g} puts the working mode {100 * abs(margin):g} % {'above' if margin > 0 else 'below'} the drive "
                           f"(the margin is a fraction: 0.08 is 8 %); did you mean {margin / 100:g}?", stacklevel=2)
