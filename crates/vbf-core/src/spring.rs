@@ -158,14 +158,21 @@ pub fn leaf_offset(i: usize, count: usize, spacing: f64) -> f64 {
 /// the translation `(0, offset_i, 0)` (eqs. 19–24 generalised; those equations as printed
 /// have errors, see docs/errata.md).
 pub fn pack_stiffness(leaf: &Leaf, count: usize, spacing: f64) -> Result<Matrix6<f64>> {
+    pack_stiffness_named(leaf, count as f64, spacing, "springs.leaf.")
+}
+
+/// [`pack_stiffness`] with the count still a number, every value checked and named with
+/// `prefix` (`springs.leaf.` for a design's, "" for a function's own arguments).
+pub fn pack_stiffness_named(leaf: &Leaf, count: f64, spacing: f64, prefix: &str) -> Result<Matrix6<f64>> {
+    leaf.validate(prefix)?;
     let single = leaf.stiffness()?;
-    require_count("springs.leaf.count", count as f64, 1)?;
-    require_positive("springs.leaf.spacing", spacing)?;
+    let count = require_count(&format!("{prefix}count"), count, 1)?;
+    require_positive(&format!("{prefix}spacing"), spacing)?;
     if spacing < leaf.thickness {
         return Err(VbfError::invalid(
-            "springs.leaf.spacing",
+            &format!("{prefix}spacing"),
             spacing,
-            format!("must be ≥ springs.leaf.thickness = {:?} (leaves cannot overlap)", leaf.thickness),
+            format!("must be ≥ {prefix}thickness = {:?} (leaves cannot overlap)", leaf.thickness),
         ));
     }
     let mut pack = Matrix6::zeros();

@@ -166,13 +166,9 @@ fn pack_stiffness<'py>(
     shear_modulus: f64,
     torsion: &str,
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    let leaf = leaf_arg(length, thickness, width, youngs_modulus, shear_modulus, torsion)?;
-    let count = vbf_core::error::require_count("count", convert::number("count", count)?, 1).map_err(py_error)?;
-    vbf_core::error::require_positive("spacing", spacing).map_err(py_error)?;
-    if spacing < thickness {
-        return Err(PyValueError::new_err(format!("spacing = {spacing:?}: must be ≥ thickness = {thickness:?} (leaves cannot overlap)")));
-    }
-    convert::matrix(py, &finite_result(vbf_core::spring::pack_stiffness(&leaf, count, spacing).map_err(py_error)?)?)
+    let leaf = vbf_core::spring::Leaf { length, thickness, width, youngs_modulus, shear_modulus, torsion: torsion_arg("torsion", torsion)? };
+    let count = convert::number("count", count)?;
+    convert::matrix(py, &finite_result(vbf_core::spring::pack_stiffness_named(&leaf, count, spacing, "").map_err(py_error)?)?)
 }
 
 // ---------------------------------------------------------------- designs
