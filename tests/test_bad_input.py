@@ -464,3 +464,21 @@ def test_tolerance_seed_and_samples_given_to_the_compiled_module_are_named():
     with pytest.raises(ValueError, match=r"^samples = -3: must be an integer ≥ 0$"):
         vbf._core.tolerance(DEFAULT, -3)
     assert vbf._core.tolerance(DEFAULT, 2, 2**64 - 1)["valid"].shape == (2,)
+
+
+def test_what_only_the_tables_show_is_refused_by_name() -> None:
+    """The design's tables are read once, by the core: a key given twice (a dotted key
+    beside its table had been accepted, the last one winning), tables nested past any
+    key (500 levels had been a RecursionError), and a 50 MB value (had been echoed whole)."""
+    text = DEFAULT.to_toml()
+    with pytest.raises(ValueError, match=r"^bowl\.mass is given twice \(once as a dotted key, once in its table\)$"):
+        vbf.Design.from_toml_string('"bowl.mass" = 99.0\n' + text)
+    deep = "[" + ".".join(["a"] * 500) + "]\nx = 1\n"
+    with pytest.raises(ValueError, match=r"tables nested deeper than any design key \(8 levels\)$"):
+        vbf.Design.from_toml_string(text + deep)
+    huge = text.replace("mass = 12.0", 'mass = "' + "x" * 5_000_000 + '"', 1)
+    with pytest.raises(ValueError) as info:
+        vbf.Design.from_toml_string(huge)
+    assert len(str(info.value)) < 200 and str(info.value).endswith("(5000002 characters): must be a number")
+    with pytest.raises(TypeError, match=r"^bowl\.mass = \[1\]: must be a number$"):
+        vbf.Design.from_dict({**DEFAULT.to_dict(), "bowl": {**DEFAULT.to_dict()["bowl"], "mass": [1]}})

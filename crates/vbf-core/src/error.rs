@@ -49,12 +49,12 @@ impl fmt::Display for VbfError {
             }
             VbfError::InvalidChoice { key, value, allowed } => {
                 let allowed: Vec<String> = allowed.iter().map(|a| format!("{a:?}")).collect();
-                write!(f, "{key} = {value:?}: must be one of {}", allowed.join(", "))
+                write!(f, "{} = {}: must be one of {}", shorten(key), shorten(&format!("{value:?}")), allowed.join(", "))
             }
-            VbfError::NotANumber { key, value } => write!(f, "{key} = {value:?}: must be a number"),
+            VbfError::NotANumber { key, value } => write!(f, "{} = {}: must be a number", shorten(key), shorten(&format!("{value:?}"))),
             VbfError::MissingKey { key } => write!(f, "{key} is required but missing"),
             VbfError::UnknownKey { key, valid } => {
-                write!(f, "unknown key {key:?}")?;
+                write!(f, "unknown key {}", shorten(&format!("{key:?}")))?;
                 if let Some(meant) = did_you_mean(key, valid) {
                     write!(f, " (did you mean {meant:?}?)")?;
                 }
@@ -62,12 +62,27 @@ impl fmt::Display for VbfError {
             }
             VbfError::Shape { name, message } => write!(f, "{name}: {message}"),
             VbfError::Model { message } => write!(f, "{message}"),
-            VbfError::WrongType { key, value, expected } => write!(f, "{key} = {value}: must be {expected}"),
+            VbfError::WrongType { key, value, expected } => write!(f, "{} = {}: must be {expected}", shorten(key), shorten(value)),
         }
     }
 }
 
 impl std::error::Error for VbfError {}
+
+/// The longest text a message echoes whole; a longer one (a 50 MB value pasted into a
+/// file) is shown by its start and its length.
+pub const MAX_ECHO: usize = 80;
+
+/// `text` as a message echoes it: whole up to [`MAX_ECHO`] characters, else its first
+/// ones and how long it is.
+pub fn shorten(text: &str) -> String {
+    let n = text.chars().count();
+    if n <= MAX_ECHO {
+        return text.to_string();
+    }
+    let start: String = text.chars().take(MAX_ECHO - 20).collect();
+    format!("{start}… ({n} characters)")
+}
 
 /// The valid name a user most likely meant by `name`: the one that is `name` with a
 /// unit suffix (`drive.frequency` → `drive.frequency_hz`), else the one nearest within
@@ -79,6 +94,10 @@ impl std::error::Error for VbfError {}
 /// matches `springs.stack[2].radiu`, and `tolerances.radius.normal|uniform` stands for
 /// both names. Python calls it (through `vbf._core`) for the names it checks itself.
 pub fn did_you_mean(name: &str, valid: &[String]) -> Option<String> {
+    // No key is this long: a guess would cost an edit distance over all of it.
+    if name.len() > 4 * MAX_ECHO {
+        return None;
+    }
     // A stack index as the list writes it, to put back in the suggestion.
     let (pattern, index) = match (name.find("springs.stack["), name.find(']')) {
         (Some(0), Some(close)) if close > 14 && name[14..close].bytes().all(|b| b.is_ascii_digit()) => {
@@ -310,6 +329,16 @@ mod tests {
         for (x, p, text) in g {
             assert_eq!(format_g(x, p), text, "{x} .{p}g");
         }
+    }
+
+    #[test]
+    fn long_values_are_not_echoed_whole() {
+        let long = "x".repeat(50_000_000);
+        let e = VbfError::NotANumber { key: "bowl.mass".into(), value: long.clone() }.to_string();
+        assert!(e.starts_with("bowl.mass = \"xxx") && e.ends_with("… (50000002 characters): must be a number") && e.len() < 200, "{e}");
+        let start = std::time::Instant::now();
+        let e = VbfError::UnknownKey { key: long, valid: names(&["bowl.mass"]) }.to_string();
+        assert!(e.len() < 300 && start.elapsed().as_secs() < 5, "{e}");
     }
 
     #[test]
