@@ -1,5 +1,8 @@
 //! Small numerical tools: a bracketed root finder, the nearest of some values, scaling
-//! by a power of two.
+//! by a power of two, and ([`fastmath`]) the branch-free elementary functions of the
+//! sweep kernels.
+
+pub mod fastmath;
 
 /// (2⁻ᵏ, 2ᵏ) with 2ᵏ ≤ m < 2ᵏ⁺¹ (k clamped to ±1022, where both are normal numbers).
 /// Values up to m scaled by 2⁻ᵏ lie below 4 (below 2 but for m ≥ 2¹⁰²³), so their squares and fourth powers neither
