@@ -11,7 +11,7 @@
 //! - [`resonance`]: the frequency of maximal track motion (§VI)
 //! - [`design`], [`model`], [`analysis`]: a design file's keys, its linear model, and
 //!   the report of `vbf analyze`.
-//! - [`sweep`], [`sweep_full`]: design sweeps, the symmetric model's closed forms over
+//! - [`sweep`], [`sweep::full`]: design sweeps, the symmetric model's closed forms over
 //!   large grids, and designs with unequal stacks or a base through the general model.
 
 pub mod analysis;
@@ -28,7 +28,6 @@ pub mod response;
 pub mod screw;
 pub mod spring;
 pub mod sweep;
-pub mod sweep_full;
 pub mod tolerance;
 pub mod track;
 

@@ -6,13 +6,12 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 use vbf_core::design::{key_index, DesignValues, Value};
 use vbf_core::sweep::{self, Outputs, OUTPUTS};
-use vbf_core::sweep_full;
 
 use crate::{number, value_error};
 
 /// A sweep's fixed values: the symmetric model's, or a design with `[[springs.stack]]`
 /// or `[base]` tables (or a sweep of their keys), which the general model evaluates
-/// point by point (`vbf_core::sweep_full`).
+/// point by point (`vbf_core::sweep::full`).
 enum SweepBase {
     Symmetric(DesignValues),
     Full(Vec<(String, Value)>),
@@ -32,7 +31,7 @@ fn sweep_base(design: &Bound<'_, PyDict>, keys: &[String]) -> PyResult<SweepBase
         pairs.push((key, value));
     }
     let swept: Vec<&str> = keys.iter().map(String::as_str).collect();
-    if sweep_full::needs_full_model(pairs.iter().map(|p| p.0), &swept) {
+    if sweep::full::needs_full_model(pairs.iter().map(|p| p.0), &swept) {
         return Ok(SweepBase::Full(pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect()));
     }
     pairs.retain(|(k, _)| !k.starts_with("tolerances."));
@@ -114,7 +113,7 @@ pub fn sweep_points_into<'py>(
         }
         SweepBase::Full(base) => {
             let cols = named(&keys, &columns, "columns")?;
-            py.detach(|| sweep_full::evaluate_full_points(&base, &cols, slots)).map_err(value_error)
+            py.detach(|| sweep::full::evaluate_full_points(&base, &cols, slots)).map_err(value_error)
         }
     }
 }
@@ -206,7 +205,7 @@ pub fn sweep_grid_into<'py>(
         }
         SweepBase::Full(base) => {
             let ax = named(&keys, &axes, "axes")?;
-            py.detach(|| sweep_full::evaluate_full_grid(&base, &ax, slots)).map_err(value_error)
+            py.detach(|| sweep::full::evaluate_full_grid(&base, &ax, slots)).map_err(value_error)
         }
     }
 }

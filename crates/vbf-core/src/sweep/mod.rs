@@ -51,6 +51,8 @@ use rayon::prelude::*;
 use std::f64::consts::PI;
 use std::ops::{Add, BitAnd, Div, Mul, Neg, Sub};
 
+pub mod full;
+
 /// One output of a sweep.
 #[derive(Debug, Clone, Copy)]
 pub struct Output {
