@@ -1,0 +1,379 @@
+//! The model per block of [`LANES`] points: the spring pack (ξ, γ, u), the axial system
+//! (inertia, natural frequencies), the track angle's trigonometry, and at the drive the
+//! steady state, the track ellipse and the throw number.
+
+use super::checks::{angle_ok, flaw, Bounds};
+use super::grid::TrigRow;
+use super::lanes::{Lane, LaneGroup, LANES};
+use super::outputs::N_OUTPUTS;
+use crate::design::{index, DesignValues, N_KEYS};
+use crate::numeric::{fastmath, power_of_two_scale};
+use crate::track::STANDARD_GRAVITY;
+use std::f64::consts::PI;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum Torsion {
+    SaintVenant,
+    Polar,
+    /// Not a valid choice: every point is invalid (the fixed-key check says so).
+    Invalid,
+}
+
+impl Torsion {
+    pub(super) fn of(base: &DesignValues) -> Torsion {
+        match base.0[index::TORSION] {
+            0.0 => Torsion::SaintVenant,
+            1.0 => Torsion::Polar,
+            _ => Torsion::Invalid,
+        }
+    }
+}
+
+#[derive(Default)]
+pub(super) struct SpringBlock {
+    pub(super) xi: Lane,
+    pub(super) gamma: Lane,
+    pub(super) u: Lane,
+    pub(super) flaw: Lane,
+}
+
+/// ξ, γ, u of each lane from the spring keys (file units), and the keys' flaw.
+#[inline(always)]
+pub(super) fn spring_block<T: LaneGroup>(keys: &[Lane; N_KEYS], torsion: Torsion, fixed_ok: bool) -> SpringBlock {
+    use index::*;
+    let mut s = SpringBlock::default();
+    let flaw_of_fixed = flaw(fixed_ok);
+    for j in 0..LANES / T::WIDTH {
+        let at = |k: usize| T::gather(&keys[k], j);
+        let n = at(SPRING_COUNT);
+        let r = at(SPRING_RADIUS);
+        let incline = at(INCLINE_DEG);
+        let (l, v, w) = (at(LEAF_LENGTH), at(LEAF_THICKNESS), at(LEAF_WIDTH));
+        let (leaves, h) = (at(LEAF_COUNT), at(LEAF_SPACING));
+        let (e, g) = (at(YOUNGS_MODULUS), at(SHEAR_MODULUS));
+        // The checks of `Design::from_values`. a − b > 0 is a > b exactly (the difference
+        // of two finite numbers is 0 only when they are equal); 90° − |β| > 0 is false
+        // for NaN and ±∞.
+        let flaw = Bounds::of_positive(r)
+            .count(n, 2.0)
+            .positive(T::splat(90.0) - incline.map(f64::abs))
+            .positive(l)
+            .positive(v)
+            .positive(w)
+            .positive(e)
+            .positive(g)
+            .count(leaves, 1.0)
+            .positive(h)
+            .flaw();
+        // v ≤ w and v ≤ h (both finite: checked above), and the keys that do not vary.
+        let order = (w - v).lesser(h - v);
+        let flaw = flaw + T::select(order.test(|x| x >= 0.0), T::splat(flaw_of_fixed), T::splat(f64::NAN));
+        // Divisions are the slow part of a vector unit: by constants and by l once.
+        let twelfth = T::splat(1.0 / 12.0);
+        let area = v * w;
+        let jx = v * v * v * w * twelfth;
+        let jy = v * w * w * w * twelfth;
+        let jt = match torsion {
+            Torsion::Polar => v * w * v.mul_add(v, w * w) * twelfth,
+            _ => T::saint_venant_torsion_constant(v, w),
+        };
+        let inv_l = T::splat(1.0) / l;
+        let inv_l3 = inv_l * inv_l * inv_l;
+        let sum_y2 = h * h * leaves * (leaves * leaves - T::splat(1.0)) * twelfth;
+        let d2 = leaves * e * jy * inv_l;
+        let d3 = (leaves * g * jt).mul_add(inv_l, sum_y2 * T::splat(12.0) * e * jy * inv_l3);
+        let d5 = leaves * T::splat(12.0) * e * jx * inv_l3;
+        let d6 = leaves * e * area * inv_l;
+        let (sb, cb) = (incline * T::splat(PI / 180.0)).sin_cos_small();
+        let (s2, c2) = (sb * sb, cb * cb);
+        let xi = n * d2.mul_add(s2, d3.mul_add(c2, r * r * d5.mul_add(c2, d6 * s2)));
+        let gamma = n * r * (d5 - d6) * sb * cb;
+        let u = n * d5.mul_add(s2, d6 * c2);
+        xi.scatter(&mut s.xi, j);
+        gamma.scatter(&mut s.gamma, j);
+        u.scatter(&mut s.u, j);
+        flaw.scatter(&mut s.flaw, j);
+    }
+    s
+}
+
+/// The axial system of each lane: stiffness, inertia `diag(n11, m)` with `n11 = m k²`,
+/// natural frequencies, and whether the spring and bowl keys are valid.
+#[derive(Default)]
+pub(super) struct AxialBlock {
+    pub(super) xi: Lane,
+    pub(super) gamma: Lane,
+    pub(super) u: Lane,
+    pub(super) f_low: Lane,
+    pub(super) f_high: Lane,
+    pub(super) n11: Lane,
+    pub(super) m: Lane,
+    pub(super) flaw: Lane,
+}
+
+#[inline(always)]
+pub(super) fn axial_block<T: LaneGroup>(keys: &[Lane; N_KEYS], torsion: Torsion, fixed_ok: bool) -> AxialBlock {
+    axial_from_springs(&spring_block::<T>(keys, torsion, fixed_ok), keys)
+}
+
+/// [`axial_block`] from the spring packs, the bowl's inertia keys from `keys`.
+#[inline(always)]
+pub(super) fn axial_from_springs(s: &SpringBlock, keys: &[Lane; N_KEYS]) -> AxialBlock {
+    use index::*;
+    let mut a = AxialBlock::default();
+    for j in 0..LANES {
+        let (xi, gamma, u) = (s.xi[j], s.gamma[j], s.u[j]);
+        let (m, k, k1, cz) = (keys[MASS][j], keys[RADIUS_OF_GYRATION][j], keys[RADIUS_OF_GYRATION_TILT][j], keys[COM_HEIGHT][j]);
+        // Natural frequencies as in AxialSystem: det(K − λN) = aλ² − bλ + c, N = diag(m k², m).
+        let n11 = m * k * k;
+        let aq = n11 * m;
+        let bq = xi.mul_add(m, u * n11);
+        let c = xi.mul_add(u, -(gamma * gamma));
+        let disc = bq.mul_add(bq, -4.0 * aq * c).max(0.0).sqrt();
+        let high = (bq + disc) / (2.0 * aq);
+        let low = c / (aq * high);
+        let (f_low, f_high) = (low.sqrt() * (0.5 / PI), high.sqrt() * (0.5 / PI));
+        a.xi[j] = xi;
+        a.gamma[j] = gamma;
+        a.u[j] = u;
+        a.f_low[j] = f_low;
+        a.f_high[j] = f_high;
+        a.n11[j] = n11;
+        a.m[j] = m;
+        // The bowl's keys (k1 > |cz| as k1 − |cz| > 0, exact as in `spring_block`, which
+        // with k1 finite makes cz finite) and the five outputs above, checked here: once
+        // per table row in a grid.
+        let checks = Bounds::of_positive(m).positive(k).positive(k1).positive(k1 - cz.abs());
+        a.flaw[j] = s.flaw[j] + checks.finite(xi).finite(gamma).finite(u).finite(f_low).finite(f_high).flaw();
+    }
+    a
+}
+
+/// sin θt, cos θt and 1/(g cos θt) of each lane's track angle (degrees), and whether it is valid.
+#[derive(Default)]
+pub(super) struct TrigBlock {
+    pub(super) st: Lane,
+    pub(super) ct: Lane,
+    pub(super) inv_gct: Lane,
+    pub(super) flaw: Lane,
+}
+
+impl TrigBlock {
+    /// Every lane the same row.
+    #[inline(always)]
+    pub(super) fn splat(t: TrigRow) -> TrigBlock {
+        TrigBlock { st: [t.st; LANES], ct: [t.ct; LANES], inv_gct: [t.inv_gct; LANES], flaw: [t.flaw; LANES] }
+    }
+}
+
+#[inline(always)]
+pub(super) fn trig_block(angle_deg: &Lane) -> TrigBlock {
+    let mut t = TrigBlock::default();
+    for j in 0..LANES {
+        let (st, ct) = fastmath::sin_cos_small(angle_deg[j] * (PI / 180.0));
+        t.st[j] = st;
+        t.ct[j] = ct;
+        t.inv_gct[j] = 1.0 / (STANDARD_GRAVITY * ct);
+        t.flaw[j] = flaw(angle_ok(angle_deg[j]));
+    }
+    t
+}
+
+pub(super) struct ResultBlock {
+    pub(super) values: [Lane; N_OUTPUTS],
+    pub(super) ok: [bool; LANES],
+}
+
+/// The steady state, the track ellipse and the throw number of each lane (the drive
+/// and track-radius keys from `keys`): [`AxialSystem::steady_state`](crate::response::AxialSystem::steady_state),
+/// [`crate::track::Ellipse::from_displacement`] and [`crate::track::hop`] written
+/// out branch-free.
+#[inline(always)]
+pub(super) fn response_block<T: LaneGroup>(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> ResultBlock {
+    let mut out = ResultBlock { values: [[0.0; LANES]; N_OUTPUTS], ok: [false; LANES] };
+    response_block_into::<T>(a, t, keys, &mut out);
+    out
+}
+
+/// [`response_block`] written into `out` (a grid's tile: no copy of the block).
+#[inline(always)]
+pub(super) fn response_block_into<T: LaneGroup>(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS], out: &mut ResultBlock) {
+    steady_state_into::<T, false>(a, &drive_block(a, t, keys), t, &keys[index::FREQUENCY_HZ], out);
+}
+
+/// What a lane's steady state needs besides its drive frequency and its axial system,
+/// from that system and the drive and track keys, and whether all of it is valid: the half of
+/// [`response_block`] that does not depend on the frequency. Along a grid's frequency
+/// axis it is the same for every point of a run and computed once for the run (the
+/// benchmark's grid, one thread: +12–20 % with no outputs written, +6 % with all 14;
+/// the per-point kernel, which computes both halves per block, unchanged).
+#[derive(Default)]
+pub(super) struct DriveBlock {
+    /// γ², and det K = ξu − γ².
+    gamma_sq: Lane,
+    det_k: Lane,
+    /// The unit wrench (moment f1, force f2) and γ times each.
+    f1: Lane,
+    f2: Lane,
+    gamma_f1: Lane,
+    gamma_f2: Lane,
+    /// u f1 − γ f2 and ξ f2 − γ f1: the imaginary parts of adj(Z) W over ων.
+    p_im: Lane,
+    q_im: Lane,
+    damping: Lane,
+    /// The drive's amplitude in units of the unit wrench.
+    amplitude: Lane,
+    radius: Lane,
+    flaw: Lane,
+}
+
+#[inline(always)]
+pub(super) fn drive_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) -> DriveBlock {
+    use index::*;
+    let mut d = DriveBlock::default();
+    for j in 0..LANES {
+        let (xi, gamma, u) = (a.xi[j], a.gamma[j], a.u[j]);
+        let (radius, amplitude, pitch, nu) = (keys[TRACK_RADIUS][j], keys[AMPLITUDE][j], keys[PITCH][j], keys[DAMPING][j]);
+        // The response to a unit wrench (the model is linear: the force, or for a pitch
+        // past ±1 m the moment, of one unit; scaled by a power of two, exactly), scaled
+        // back at the end: displacements per newton (~1/K) keep the squares of the
+        // amplitudes and the ellipse's fourth powers far from overflow and underflow
+        // whatever the drive (drives of 1e-75 N and 1e85 N, squared as they were, had
+        // given wrong values and none, as a pitch of 1e84 m did per newton). Cheaper than
+        // scaling the motion itself, which lengthened the chain each point waits on (the
+        // grid kernel ran 9 % slower on one thread); this depends on the inputs alone.
+        let infinite = pitch == f64::INFINITY;
+        let (s, unscale) = power_of_two_scale(pitch.abs().max(1.0));
+        let (f1, f2) = if infinite { (1.0, 0.0) } else { (pitch * s, s) };
+        d.gamma_sq[j] = gamma * gamma;
+        d.det_k[j] = xi.mul_add(u, -(gamma * gamma));
+        d.f1[j] = f1;
+        d.f2[j] = f2;
+        d.gamma_f1[j] = gamma * f1;
+        d.gamma_f2[j] = gamma * f2;
+        d.p_im[j] = u.mul_add(f1, -(gamma * f2));
+        d.q_im[j] = xi.mul_add(f2, -(gamma * f1));
+        d.damping[j] = nu;
+        d.amplitude[j] = if infinite { amplitude } else { amplitude * unscale };
+        d.radius[j] = radius;
+        // A pitch may be +∞ (a pure moment), not −∞ or NaN.
+        let checks = Bounds::of_positive(radius).positive(amplitude).positive(nu);
+        d.flaw[j] = a.flaw[j] + t.flaw[j] + checks.flaw() + flaw(pitch > f64::NEG_INFINITY);
+    }
+    d
+}
+
+/// |re + i·im|², the first square fused into the sum (as `num_complex`'s `norm_sqr`, with
+/// one rounding fewer).
+#[inline(always)]
+fn norm_sqr<T: LaneGroup>(re: T, im: T) -> T {
+    re.mul_add(re, im * im)
+}
+
+/// The steady state, the track ellipse and the throw number of each lane at its drive
+/// frequency: the half of [`response_block`] that depends on it.
+#[inline(always)]
+pub(super) fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &AxialBlock, d: &DriveBlock, t: &TrigBlock, frequency_hz: &Lane, out: &mut ResultBlock) {
+    for j in 0..LANES / T::WIDTH {
+        let at = |l: &Lane| T::gather(l, j);
+        let (xi, u, n11, m) = (at(&a.xi), at(&a.u), at(&a.n11), at(&a.m));
+        let (f1, f2, radius, amplitude) = (at(&d.f1), at(&d.f2), at(&d.radius), at(&d.amplitude));
+        let f = at(frequency_hz);
+        // Steady state X = adj(Z) W / det Z, Z = K(1 + iων) − ω²N, N = diag(n11, m),
+        // W = (f1, f2): with z11 = ξ − ω²n11, z22 = u − ω²m (the real parts of Z's
+        // diagonal), det Z = z11 z22 − γ² − (ων)² det K + iων (ξ z22 + u z11 − 2γ²),
+        // adj(Z) W = (z22 f1 − γ f2 + iων (u f1 − γ f2), z11 f2 − γ f1 + iων (ξ f2 − γ f1)).
+        let omega = T::splat(2.0 * PI) * f;
+        let wn = omega * at(&d.damping);
+        let w2 = omega * omega;
+        let gamma_sq = at(&d.gamma_sq);
+        let z11 = (-w2).mul_add(n11, xi);
+        let z22 = (-w2).mul_add(m, u);
+        let det_r = (-(wn * wn)).mul_add(at(&d.det_k), z11.mul_add(z22, -gamma_sq));
+        let det_i = wn * xi.mul_add(z22, u.mul_add(z11, -(gamma_sq + gamma_sq)));
+        let (p_r, p_i) = (z22.mul_add(f1, -at(&d.gamma_f2)), wn * at(&d.p_im));
+        let (q_r, q_i) = (z11.mul_add(f2, -at(&d.gamma_f1)), wn * at(&d.q_im));
+        let inv_norm = T::splat(1.0) / norm_sqr(det_r, det_i);
+        let th_r = p_r.mul_add(det_r, p_i * det_i) * inv_norm;
+        let th_i = p_i.mul_add(det_r, -(p_r * det_i)) * inv_norm;
+        let z_r = q_r.mul_add(det_r, q_i * det_i) * inv_norm;
+        let z_i = q_i.mul_add(det_r, -(q_r * det_i)) * inv_norm;
+
+        // The track point moves by (dy, dz) = (R θz, z).
+        let (dy_r, dy_i) = (radius * th_r, radius * th_i);
+
+        // The phase of a zero amplitude (θz with p = 0 and β = 0) is reported as 0.
+        let zero = T::splat(0.0);
+        let theta_amplitude = norm_sqr(th_r, th_i).sqrt() * amplitude;
+        let theta_phase = T::select(theta_amplitude.test(|x| x == 0.0), zero, T::atan2(th_i, th_r));
+        let szz = norm_sqr(z_r, z_i);
+        let z_amplitude = szz.sqrt() * amplitude;
+        let z_phase = T::select(z_amplitude.test(|x| x == 0.0), zero, T::atan2(z_i, z_r));
+        let phase_difference = (z_phase - theta_phase).map(|d| {
+            let d = if d > PI { d - 2.0 * PI } else { d };
+            if d <= -PI { d + 2.0 * PI } else { d }
+        });
+
+        // The ellipse as the sum of two circular motions, (dy + i z)/2 turning one way and
+        // (conj dy + i conj z)/2 the other: a = (r₊ + r₋)/2, b = |r₊ − r₋|/2 with r± the
+        // lengths of 2·each. No division, where a and ab/a had one (the grid kernel +3 %
+        // on two threads, +3–6 % on one). b is accurate to about eps of a, as ab/a was
+        // (ab = |Im(conj dy z)| cancels as much in a thin ellipse): the 1e-10 of a the
+        // sweep promises against `vbf.analyze`.
+        let half = T::splat(0.5);
+        let r_plus = norm_sqr(dy_r - z_i, dy_i + z_r).sqrt();
+        let r_minus = norm_sqr(dy_r + z_i, z_r - dy_i).sqrt();
+        let half_amplitude = half * amplitude;
+        let semi_major = (r_plus + r_minus) * half_amplitude;
+        let semi_minor = (r_plus - r_minus).map(f64::abs) * half_amplitude;
+        let syy = norm_sqr(dy_r, dy_i);
+        let syz = dy_r.mul_add(z_r, dy_i * z_i);
+        let half_difference = half * (syy - szz);
+        // ½ atan2(2 syz, syy − szz), the factors of 2 dropped (exact: atan2 reads a ratio).
+        let tilt = (half * T::atan2(syz, half_difference)).map(|t| if t <= -std::f64::consts::FRAC_PI_2 { t + PI } else { t });
+        // A point at rest (b is 0 with a) has no tilt.
+        let moving = semi_major.test(|s| s > 0.0);
+        let tilt = T::select(moving, tilt, zero);
+
+        // Throw number: the normal n = (−sin θt, cos θt) of the track.
+        let (st, ct) = (at(&t.st), at(&t.ct));
+        let (n_r, n_i) = (z_r.mul_add(ct, -(dy_r * st)), z_i.mul_add(ct, -(dy_i * st)));
+        let normal_amplitude = norm_sqr(n_r, n_i).sqrt() * amplitude;
+        let throw_number = normal_amplitude * w2 * at(&t.inv_gct);
+
+        let values = [
+            at(&a.xi), at(&a.gamma), u, at(&a.f_low), at(&a.f_high), theta_amplitude, theta_phase, z_amplitude, z_phase,
+            phase_difference, semi_major, semi_minor, tilt * T::splat(180.0 / PI), throw_number,
+        ];
+        // The frequency positive and finite, and the other nine outputs finite (the first
+        // five: in `a.flaw`).
+        let checks = values[5..].iter().fold(Bounds::of_positive(f), |b, &v| b.finite(v));
+        let ok = (at(&d.flaw) + checks.flaw()).test(|z| z == 0.0);
+        for (o, v) in values.into_iter().enumerate() {
+            let v = if PATCH_INVALID { v } else { T::select(ok, v, T::splat(f64::NAN)) };
+            v.scatter(&mut out.values[o], j);
+        }
+        T::scatter_mask(ok, &mut out.ok, j);
+    }
+    // Along a grid's run of frequencies a block's points are valid or invalid together
+    // but for their frequencies (rarely invalid): their outputs are set to NaN
+    // afterwards, lane by lane, instead of by a select per output (the grid on two
+    // threads +0.4–11 %, +6 % in the longest of six alternated runs; one thread within
+    // the noise). Random designs, 1 % of them invalid, send a block in twelve to this
+    // branch: there the selects do better (the per-point kernel −3–6 % with the branch).
+    if PATCH_INVALID && !out.ok.iter().all(|&ok| ok) {
+        nan_where_invalid(out);
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn nan_where_invalid(out: &mut ResultBlock) {
+    for (lane, &ok) in out.ok.iter().enumerate() {
+        if !ok {
+            for values in out.values.iter_mut() {
+                values[lane] = f64::NAN;
+            }
+        }
+    }
+}

@@ -1,0 +1,39 @@
+//! One design's outputs through the general path, which the kernels are tested against.
+
+use super::outputs::N_OUTPUTS;
+use crate::design::{Design, DesignValues};
+use crate::error::Result;
+use crate::response::AxialSystem;
+
+/// The outputs of one design computed through the general path: [`Design::from_values`],
+/// the full stiffness, [`AxialSystem`] and the library's ellipse and hop. Slow; used to
+/// test the kernels.
+pub fn reference_point(values: &DesignValues) -> Result<[f64; N_OUTPUTS]> {
+    let d = Design::from_values(values)?;
+    let k = d.stiffness()?;
+    let n = d.inertia()?;
+    let w = d.drive_wrench()?;
+    let pick = |m: &nalgebra::Matrix6<f64>| nalgebra::Matrix2::new(m[(2, 2)], m[(2, 5)], m[(5, 2)], m[(5, 5)]);
+    let axial = AxialSystem { inertia: pick(&n), stiffness: pick(&k), wrench: nalgebra::Vector2::new(w[2], w[5]), damping: d.damping };
+    let hz = axial.natural_frequencies_hz();
+    let [theta, z] = axial.steady_state(d.drive_omega);
+    let dy = theta * d.track_radius;
+    let e = crate::track::Ellipse::from_displacement(dy, z);
+    let hop = crate::track::hop(dy, z, d.track_angle, d.drive_omega);
+    Ok([
+        k[(2, 2)],
+        k[(2, 5)],
+        k[(5, 5)],
+        hz[0],
+        hz[1],
+        theta.norm(),
+        theta.arg(),
+        z.norm(),
+        z.arg(),
+        crate::analysis::wrap_angle(z.arg() - theta.arg()),
+        e.semi_major,
+        e.semi_minor,
+        e.tilt.to_degrees(),
+        hop.throw_number,
+    ])
+}
