@@ -3,12 +3,11 @@
 //! no data-dependent branches). Tested against the standard library.
 //!
 //! The polynomials are evaluated with fused multiply-adds (`mul_add`): one rounding
-//! and one instruction per step instead of two. The grid kernel measured 22 % more
-//! points per second with them, the per-point kernel 8 %. A fused multiply-add is
-//! correctly rounded wherever it runs, so every instruction set still gives the same
-//! bits (`all_instruction_sets_agree_bitwise`); only an x86-64 processor without FMA
-//! (before 2013) pays for it, with a library call per step (its baseline path runs at
-//! about half the speed); aarch64 has the instruction in its base set.
+//! and one instruction per step instead of two. A fused multiply-add is correctly
+//! rounded wherever it runs, so every instruction set still gives the same bits
+//! (`all_instruction_sets_agree_bitwise`); only an x86-64 processor without FMA
+//! (before 2013) pays for it, with a library call per step; aarch64 has the
+//! instruction in its base set.
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
@@ -129,7 +128,7 @@ const ZETA_5: f64 = 1.036_927_755_143_37;
 /// Below q = 1e-6 (a/b > 4.4, most leaves) the terms past n = 1 add less than 1e-20
 /// to a sum near 1 and are dropped: computed, their powers of q would underflow into
 /// subnormal numbers, which the processor handles in microcode at a hundred times
-/// the cost of a normal multiply (this alone made the per-point kernel 1.6× slower).
+/// the cost of a normal multiply.
 #[inline(always)]
 pub fn saint_venant_torsion_constant(v: f64, w: f64) -> f64 {
     let (a, b) = if v >= w { (v, w) } else { (w, v) };

@@ -204,9 +204,8 @@ pub(super) fn response_block_into<T: LaneGroup>(a: &AxialBlock, t: &TrigBlock, k
 /// What a lane's steady state needs besides its drive frequency and its axial system,
 /// from that system and the drive and track keys, and whether all of it is valid: the half of
 /// [`response_block`] that does not depend on the frequency. Along a grid's frequency
-/// axis it is the same for every point of a run and computed once for the run (the
-/// benchmark's grid, one thread: +12–20 % with no outputs written, +6 % with all 14;
-/// the per-point kernel, which computes both halves per block, unchanged).
+/// axis it is the same for every point of a run and computed once for the run; the
+/// per-point kernel computes both halves per block.
 #[derive(Default)]
 pub(super) struct DriveBlock {
     /// γ², and det K = ξu − γ².
@@ -238,10 +237,10 @@ pub(super) fn drive_block(a: &AxialBlock, t: &TrigBlock, keys: &[Lane; N_KEYS]) 
         // past ±1 m the moment, of one unit; scaled by a power of two, exactly), scaled
         // back at the end: displacements per newton (~1/K) keep the squares of the
         // amplitudes and the ellipse's fourth powers far from overflow and underflow
-        // whatever the drive (drives of 1e-75 N and 1e85 N, squared as they were, had
-        // given wrong values and none, as a pitch of 1e84 m did per newton). Cheaper than
-        // scaling the motion itself, which lengthened the chain each point waits on (the
-        // grid kernel ran 9 % slower on one thread); this depends on the inputs alone.
+        // whatever the drive (unscaled, their squares and fourth powers give a drive of
+        // 1e-75 N wrong values and one of 1e85 N none, as they do a pitch of 1e84 m per
+        // newton). The scale depends on the inputs alone, so it adds nothing to the chain
+        // of operations each point waits on, as scaling the motion itself would.
         let infinite = pitch == f64::INFINITY;
         let (s, unscale) = power_of_two_scale(pitch.abs().max(1.0));
         let (f1, f2) = if infinite { (1.0, 0.0) } else { (pitch * s, s) };
@@ -316,10 +315,9 @@ pub(super) fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &Axi
 
         // The ellipse as the sum of two circular motions, (dy + i z)/2 turning one way and
         // (conj dy + i conj z)/2 the other: a = (r₊ + r₋)/2, b = |r₊ − r₋|/2 with r± the
-        // lengths of 2·each. No division, where a and ab/a had one (the grid kernel +3 %
-        // on two threads, +3–6 % on one). b is accurate to about eps of a, as ab/a was
-        // (ab = |Im(conj dy z)| cancels as much in a thin ellipse): the 1e-10 of a the
-        // sweep promises against `vbf.analyze`.
+        // lengths of 2·each: no division. b is accurate to about eps of a, as ab/a would
+        // be (ab = |Im(conj dy z)| cancels as much in a thin ellipse): within the 1e-10 of
+        // a the sweep promises against `vbf.analyze`.
         let half = T::splat(0.5);
         let r_plus = norm_sqr(dy_r - z_i, dy_i + z_r).sqrt();
         let r_minus = norm_sqr(dy_r + z_i, z_r - dy_i).sqrt();
@@ -357,10 +355,9 @@ pub(super) fn steady_state_into<T: LaneGroup, const PATCH_INVALID: bool>(a: &Axi
     }
     // Along a grid's run of frequencies a block's points are valid or invalid together
     // but for their frequencies (rarely invalid): their outputs are set to NaN
-    // afterwards, lane by lane, instead of by a select per output (the grid on two
-    // threads +0.4–11 %, +6 % in the longest of six alternated runs; one thread within
-    // the noise). Random designs, 1 % of them invalid, send a block in twelve to this
-    // branch: there the selects do better (the per-point kernel −3–6 % with the branch).
+    // afterwards, lane by lane, in a branch such runs almost never take, instead of by a
+    // select per output. Per point the selects stay, whose cost does not depend on the
+    // data: where 1 % of random designs are invalid, a block in twelve has one.
     if PATCH_INVALID && !out.ok.iter().all(|&ok| ok) {
         nan_where_invalid(out);
     }

@@ -8,28 +8,24 @@ use super::lanes::LaneGroup;
 /// may give a count's fractional part). The flaws of everything a point depends on
 /// (its spring, bowl, track and drive keys, its outputs) combine by addition, and as
 /// none is negative the point is valid exactly where their sum is zero: one test per
-/// point, at the end. A boolean mask per check, combined per block and packed into
-/// and out of the blocks' `[bool; LANES]`, had cost the per-point kernel more
-/// instructions than all its arithmetic but the response's (see [`Bounds`]).
+/// point, at the end. A boolean mask per check instead would be combined per block
+/// and packed into and out of the blocks' `[bool; LANES]`, which costs more
+/// instructions than the checks' own arithmetic (see [`Bounds`]).
 #[inline(always)]
 pub(super) fn flaw(ok: bool) -> f64 {
     if ok { 0.0 } else { f64::NAN }
 }
 
-/// The checks of [`Design::from_values`](crate::design::Design::from_values) on a block's keys, folded into one test and
-/// a [`flaw`]: `least` gathers quantities that are all positive exactly when the
-/// checks hold, by their least; `zeros` sums x·0 for every value that must be finite
-/// (±0 for a finite x, NaN for ±∞ and NaN) and the counts' fractional parts. Every
-/// value that enters `least` enters `zeros` too, so a NaN that the least skips is
-/// caught there. Tested against the library's checks on every pair and triple of
-/// awkward values (`bounds_equal_the_checks_they_fold`).
+/// The checks of [`Design::from_values`](crate::design::Design::from_values) on a
+/// block's keys, folded into one test and a [`flaw`]: `least` gathers quantities that
+/// are all positive exactly when the checks hold, by their least; `zeros` sums x·0 for
+/// every value that must be finite (±0 for a finite x, NaN for ±∞ and NaN) and the
+/// counts' fractional parts. Every value that enters `least` enters `zeros` too, so a
+/// NaN that the least skips is caught there. Tested against the library's checks on
+/// every pair and triple of awkward values (`bounds_equal_the_checks_they_fold`).
 ///
-/// Measured (the kernel example, AMD EPYC, alternated builds, best of 6): a test per
-/// check and a mask per block took 820 of the per-point kernel's 3050 instructions
-/// per block of 8 points (the code without any checks: 2230); with `Bounds` and flaws,
-/// 2540. The per-point kernel at 10⁶ points 2.85 → 3.30e7 points/s on two threads
-/// (+16 %), 1.49 → 1.63e7 on one; the benchmark's grid +3–4 % on two threads, +8 % on
-/// one (benches/README.md, eighth pass).
+/// Folded so, each check is a few arithmetic operations, and a block has one test at
+/// the end and no booleans to pack between its functions.
 #[derive(Clone, Copy)]
 pub(super) struct Bounds<T> {
     least: T,
@@ -84,7 +80,8 @@ impl<T: LaneGroup> Bounds<T> {
     }
 }
 
-/// Mirrors the angle check of [`Design::from_values`](crate::design::Design::from_values) (|x| < 90 is false for NaN and ±∞).
+/// Mirrors the angle check of [`Design::from_values`](crate::design::Design::from_values)
+/// (|x| < 90 is false for NaN and ±∞).
 #[inline(always)]
 pub(super) fn angle_ok(degrees: f64) -> bool {
     degrees.abs() < 90.0

@@ -9,13 +9,10 @@ pub const JOB: usize = 8192;
 
 /// Runs `run(j, job)` for every job: in the rayon pool, or on the calling thread when
 /// the pool has one thread or there is one job. Handing such work to a pool worker and
-/// waiting for it gains no parallelism but costs the hand-over both ways, and (likely)
-/// the worker's core has none of the inputs the caller has just written in its cache:
-/// on one thread a call of `vbf.sweep` took 112–140 → 62–78 µs at 10³ points and
-/// 434–536 → 354–389 µs at 10⁴ (the development VM, best of 3000 calls, three runs
-/// each, alternated). With more threads the caller stays out: taking part beside the
-/// pool's threads (rayon's `in_place_scope`, jobs handed out by a shared counter) was
-/// 5–25 % slower at 10⁵ points on two threads.
+/// waiting for it gains no parallelism but costs the hand-over both ways, and the
+/// worker's core does not have in its cache the inputs the caller has just written.
+/// With more threads the caller waits while the pool runs the jobs: the pool has a
+/// thread per core, so a caller taking part beside them would share a core with one.
 pub(super) fn run_jobs<T: Send>(jobs: Vec<T>, run: impl Fn(usize, T) + Sync) {
     if rayon::current_num_threads() <= 1 || jobs.len() <= 1 {
         for (j, job) in jobs.into_iter().enumerate() {

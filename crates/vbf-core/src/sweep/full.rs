@@ -11,10 +11,9 @@
 //! - the motion, the ellipse and the throw number: the bowl's (absolute) motion and the
 //!   track at azimuth 0, as `vbf analyze` reports them.
 //!
-//! 3·10⁴ (on feet) to 5·10⁴ (a fixed base) points a second a core: a design read, a
-//! model, its eigenproblem and a complex solve per point (27 µs on feet: 4, 6, 12 and
-//! 2), against 10⁷ for the symmetric model's closed forms; along a grid's axis of drive
-//! frequencies the solve alone (benches/README.md).
+//! A point is a design read, a model, its eigenproblem and a complex solve: some
+//! hundreds of times the work of the symmetric model's closed forms; along a grid's axis
+//! of drive frequencies it is the solve alone (benches/README.md has the rates).
 
 use crate::analysis::{working_state, ModalState, WorkingState};
 use crate::design::{key_index, Value};
@@ -24,7 +23,7 @@ use crate::sweep::{is_passive, is_sweepable, Outputs, N_OUTPUTS};
 use rayon::prelude::*;
 use std::f64::consts::PI;
 
-/// Points per rayon task: ~1–3 ms of work each.
+/// Points per rayon task: enough work that handing a task out costs little beside it.
 const JOB: usize = 64;
 
 /// Whether a sweep of `keys` over the design `pairs` needs the general model: the
@@ -158,18 +157,18 @@ pub fn evaluate_full_grid(base: &[(String, Value)], axes: &[(&str, &[f64])], out
     // The run axis: one of the drive keys, on none of which the modes depend (the
     // frequency first, the cheapest: the model itself stays the same along it). One
     // before the last is evaluated as the last (below), into buffers in that order, then
-    // copied into the grid's order (the copy ~10 ns a point; the buffers a second copy
-    // of the outputs, 4 MB for a default chunk of the general model).
+    // copied into the grid's order (the copy is cheap beside a point's solve; the
+    // buffers are a second copy of the outputs).
     let run_axis = DRIVE_KEYS.iter().find_map(|&(key, accepted)| axes.iter().position(|a| a.0 == key).map(|p| (p, accepted)));
     if let Some((r, _)) = run_axis.filter(|&(r, _)| r + 1 < axes.len()) {
         return run_axis_moved_last(base, axes, r, out, n);
     }
     // Along the run axis the modes stay the same: they are solved once per run of it
     // (with a value of its key the design accepts), and each point is a complex solve.
-    // Along frequencies the model stays the same too (2 µs a point instead of 27 on feet;
-    // a frequency checked as the design checks it: finite and > 0); along the drive's
+    // Along frequencies the model stays the same too, and a point is the solve alone (a
+    // frequency checked as the design checks it: finite and > 0); along the drive's
     // amplitude, pitch or damping each point has its own model (the wrench and the
-    // damping: 12 µs a point).
+    // damping) and the run's modes.
     let frequency_run = run_axis.is_some() && axes[axes.len() - 1].0 == DRIVE_KEYS[0].0;
     let run = run_axis.map_or(1, |(r, _)| axes[r].1.len());
     out.split(n, JOB).into_par_iter().enumerate().for_each(|(j, mut job)| {

@@ -13,9 +13,8 @@ use crate::error::{Result, VbfError};
 
 /// Points per task of the grid kernel: at most [`JOB`], and as many tasks of equal size
 /// (a multiple of [`LANES`], at least 512) for each thread, so that no thread is left
-/// with a last task when the others are done. A chunk of 2·10⁵ points had been 24 tasks
-/// of 8192 and one of 3392: on two threads one finished 3392 points after the other
-/// (the kernel example, two threads: +0.5 to +2.5 %, alternated builds).
+/// with a last task when the others are done (a chunk of 2·10⁵ points in tasks of 8192
+/// would be 24 of them and one of 3392, which one of two threads would run alone).
 fn grid_job_points(n: usize) -> usize {
     let threads = rayon::current_num_threads().max(1);
     let jobs = n.div_ceil(JOB).div_ceil(threads) * threads;

@@ -59,8 +59,9 @@ pub(super) fn fixed_keys_valid(base: &DesignValues, passive_vary: bool) -> bool 
 /// Whether the passive keys of a point are valid: those of `base` with the point's
 /// `values` (key, value) over them, read as a design file's would be (the `[part]`
 /// table's defaults filled in once it is given, [`DesignValues::from_pairs`]) and
-/// checked ([`Design::from_values`]); a non-finite value is invalid. About 1 µs: only
-/// sweeps of these keys pay it, which no output depends on.
+/// checked ([`Design::from_values`]); a non-finite value is invalid. A design read and
+/// checked per point costs far more than the kernel's arithmetic: only sweeps of these
+/// keys pay it, which no output depends on.
 pub(super) fn passive_valid(base: &DesignValues, values: impl Iterator<Item = (usize, f64)>) -> bool {
     let mut given: [Option<f64>; N_KEYS] = std::array::from_fn(|i| Some(base.0[i]).filter(|v| is_passive(i) && !v.is_nan()));
     for (k, v) in values {

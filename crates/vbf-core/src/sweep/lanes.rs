@@ -25,17 +25,14 @@ pub(super) fn copy_lanes(dst: &mut Lane, src: &[f64]) {
 /// each lane, so both give the same bits (`all_instruction_sets_agree_bitwise`).
 ///
 /// Why two: with AVX2 the compiler vectorises a loop over a block's lanes four at a
-/// time, and `response_block`'s loop became two iterations of some 550 instructions
-/// whose chains (divisions, square roots, the polynomials of atan2) the processor
-/// could not overlap with the next iteration's (its reorder window is shorter than
-/// one); with two lanes per iteration each step of a chain has an independent twin
-/// beside it. Measured on the development VM (AMD EPYC, Zen 3, AVX2; one thread,
-/// alternated runs of `examples/sweep_kernel.rs`): the grid kernel 2.8–3.2e7 →
-/// 3.4–3.7e7 points/s, the per-point kernel 1.24–1.32e7 → 1.38–1.50e7 (pairing the
-/// axial system's frequencies too gained nothing). Written with `std::array::from_fn`
-/// over the whole block or four lanes at a time, the compiler's code was 1.5–2.6×
-/// slower. With AVX-512 one lane is right: the loop over eight lanes is one
-/// iteration of 512-bit instructions, which pairs would split into 256-bit ones.
+/// time, and `response_block`'s loop becomes two long iterations whose chains
+/// (divisions, square roots, the polynomials of atan2) the processor cannot overlap
+/// with the next iteration's (its reorder window is shorter than one); with two lanes
+/// per iteration each step of a chain has an independent twin beside it. The groups
+/// work lane by lane, in loops over a block's lanes: the form the compiler vectorises
+/// well (`std::array::from_fn` over the whole block or four lanes at a time it does
+/// not). With AVX-512 one lane is right: the loop over eight lanes is one iteration of
+/// 512-bit instructions, which pairs would split into 256-bit ones.
 pub(super) trait LaneGroup: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self> {
     type Mask: Copy + BitAnd<Output = Self::Mask>;
     /// Lanes per group.
@@ -53,12 +50,11 @@ pub(super) trait LaneGroup: Copy + Add<Output = Self> + Sub<Output = Self> + Mul
     /// instruction on x86, `minpd`).
     fn lesser(self, other: Self) -> Self;
 
-    // The elementary functions, each written out per lane in each implementation:
-    // passed as functions through `zip` and `map`, the compiler's AVX2 grid kernel
-    // ran at half the speed (1.7–2.0e7 points/s against 3.0–3.5e7, with masked stores
-    // of the block's results), and in the grid job's larger code the torsion constant
-    // stayed a call of its own compiled without FMA (a library call per multiply-add:
-    // 1.7e7 against 2.9e7 points/s).
+    // The elementary functions, each written out per lane in each implementation, so
+    // that each is inlined into the job and compiled with its instruction set: passed
+    // as functions through `zip` and `map` they vectorise worse, and in the grid job's
+    // larger code the compiler may keep one (the torsion constant) a call of its own,
+    // compiled without FMA (a library call per multiply-add).
     fn sqrt(self) -> Self;
     /// self·a + b, rounded once (see [`fastmath`] on fused multiply-adds).
     fn mul_add(self, a: Self, b: Self) -> Self;

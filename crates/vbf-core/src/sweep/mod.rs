@@ -25,19 +25,18 @@
 //! and `valid = false`; it never aborts the sweep.
 //!
 //! **Speed.** Points run in parallel (rayon; on the calling thread when the pool has
-//! one thread) over contiguous jobs of [`JOB`] points,
-//! and inside a job in blocks of [`LANES`] points whose arithmetic is branch-free and
-//! free of library calls (the elementary functions are the polynomial ones of
-//! [`fastmath`]), so the compiler vectorises it; the validity checks are arithmetic
-//! too, a flaw per lane that the blocks add up (`flaw`, `Bounds`). The block code is
-//! compiled for AVX2 and AVX-512 as well and chosen at run time. Nothing is allocated
-//! per point. A grid
-//! evaluates the spring pack — ξ, γ, u (the leaf's torsion series, the incline's sine
-//! and cosine, the checks of the spring keys) — once per combination of its spring
-//! axes, the inertia and the natural frequencies once per combination of those and the
-//! bowl-inertia axes, never per frequency or drive value (along a frequency axis, the
-//! part of the response that does not depend on the frequency once per run); the
-//! track angle's trigonometry once per value of its axis.
+//! one thread) over contiguous jobs of [`JOB`] points, and inside a job in blocks of
+//! [`LANES`] points whose arithmetic is branch-free and free of library calls (the
+//! elementary functions are the polynomial ones of [`fastmath`]), so the compiler
+//! vectorises it; the validity checks are arithmetic too, a flaw per lane that the
+//! blocks add up (`flaw`, `Bounds`). The block code is compiled for AVX2 and AVX-512 as
+//! well and chosen at run time. Nothing is allocated per point. A grid evaluates the
+//! spring pack — ξ, γ, u (the leaf's torsion series, the incline's sine and cosine, the
+//! checks of the spring keys) — once per combination of its spring axes, the inertia
+//! and the natural frequencies once per combination of those and the bowl-inertia
+//! axes, never per frequency or drive value (along a frequency axis, the part of the
+//! response that does not depend on the frequency once per run); the track angle's
+//! trigonometry once per value of its axis.
 //!
 //! [`DesignValues`]: crate::design::DesignValues
 //! [`Design::stiffness`]: crate::design::Design::stiffness
@@ -48,6 +47,13 @@
 // The kernels index several lane arrays with one lane index: the form the vectoriser wants.
 #![allow(clippy::needless_range_loop)]
 
+// One file per job: outputs (what a sweep computes, where it writes it), keys (which
+// keys vary; the checks of those the kernels do not evaluate), points and grid (the two
+// kernels), tables (what a grid computes once for many points), blocks (the model per
+// block of lanes), checks (validity as arithmetic), lanes (a block's lanes, one or two
+// at a time), write (results into the caller's slices), dispatch (jobs over threads and
+// instruction sets), reference (the general path the kernels are tested against), full
+// (sweeps through the general model).
 mod blocks;
 mod checks;
 mod dispatch;

@@ -75,9 +75,9 @@ pub(super) struct AxialTable {
     /// Per grid axis, its stride among the spring axes (0 for the others).
     pub(super) pack_strides: Vec<usize>,
     /// None when no spring pack is shared by two points (a grid of spring axes alone):
-    /// the jobs compute them per block, along the last axis in runs of whole blocks
-    /// (such a 10⁶-point grid, two threads: 2.9e7 → 3.6–3.8e7 points/s, the per-point
-    /// kernel on the same points 4.1e7), and there is no axial table either.
+    /// the jobs compute them per block, along the last axis in runs of whole blocks, and
+    /// there is no axial table either (a table would compute each pack once, as the
+    /// jobs do, and add its memory).
     pub(super) springs: Option<Vec<SpringRow>>,
     pub(super) torsion: Torsion,
     pub(super) fixed_ok: bool,
@@ -97,21 +97,15 @@ pub(super) enum Rows {
     /// inertia axes alone (a design swept at the mains frequency, say) would have a
     /// table as large as itself, new memory that its jobs would only read back row by
     /// row; they compute the axial system per block from the spring packs instead.
-    /// A 10⁶-point grid of thickness × length × leaf count × mass into reused buffers
-    /// (two threads, AMD EPYC): 1.2e7 → 3.7–4.0e7 points/s, where it had been 3× slower
-    /// than the per-point kernel on the same points (3.3–3.9e7).
     None,
     /// One table for the whole grid, built before the jobs: where some other axis comes
     /// before a spring or inertia axis, a job's points come back to rows it has left.
     Shared(Vec<AxialRow>),
     /// Built by each job for itself: where the spring and inertia axes come first (the
     /// drive axes after them, as in most grids), a job's points visit consecutive rows,
-    /// each once, and the job builds those. No table is built on the calling thread
-    /// while the pool's threads wait (2000 rows, 31–42 µs of a 2·10⁵-point chunk's
-    /// 1.5–2 ms), and the rows are in the cache when read. The kernel example (10⁷-point
-    /// grid, chunks of 2·10⁵ points, alternated builds): two threads +3.4–5.5 % at 100
-    /// frequencies a row (9.6–9.8 → 10.2e7 points/s), +4.3 % at 200, +4.6 % at 50,
-    /// +6.5 % at 25; one thread +1.5 %.
+    /// each once, and the job builds those: the table is built in parallel, with no
+    /// thread waiting while the calling thread builds it, and the rows are in the
+    /// cache when read.
     PerJob,
 }
 

@@ -18,20 +18,18 @@ pub(super) fn write_block(r: &ResultBlock, out: &mut Outputs<'_>, at: usize, m: 
     }
 }
 
-/// Points a grid job's results gather in before they are written out.
+/// Points a grid job's results gather in before they are written out: eight blocks,
+/// 7 KB of results, which stay in the L1 cache.
 const TILE: usize = 64;
 
 /// A grid job's results, gathered tile by tile in the cache and then written output by
 /// output: one store stream at a time instead of fifteen interleaved ones, which the
-/// memory system serves worse. Measured on the development VM (chunks of 2·10⁵ points,
-/// 14 outputs): 10–28 % more points per second than writing each block's results
-/// straight out; tiles of 32–64 points did best, 128 and 256 no better. The tile keeps
-/// the blocks as the kernel returns them and writes them out with fixed-size stores
-/// ([`store_lanes`]): 14 % faster again than regrouping them by output on the way in
-/// and copying each output's run with memcpy. The per-point kernel, whose 20 input
-/// streams weigh as much, is slower with tiles (−30 %) and writes block by block
-/// ([`write_block`]). The next tile's lines are prefetched as each block is computed
-/// ([`prefetch_outputs`]).
+/// memory system serves worse. The tile keeps the blocks as the kernel returns them
+/// and writes them out with fixed-size stores ([`store_lanes`]): no regrouping by
+/// output on the way in, no memcpy of each output's run on the way out. The per-point
+/// kernel, whose 20 input streams weigh as much, is slower with tiles and writes block
+/// by block ([`write_block`]). The next tile's lines are prefetched as each block is
+/// computed ([`prefetch_outputs`]).
 pub(super) struct TileWriter {
     /// The tile's blocks as the kernel computed them: all whole but the job's last.
     blocks: [ResultBlock; TILE / LANES],
@@ -91,11 +89,9 @@ impl TileWriter {
 /// Why: a tile's flush is 7 KB of stores to lines not in the cache; each one waits for
 /// its line from memory, the store buffer fills, and the arithmetic stalls behind it.
 /// With the next tile's lines requested block by block during this tile's arithmetic,
-/// the grid kernel (the example's 10⁷-point grid, all 14 outputs, alternated builds on
-/// the EPYC) went from 8.9e7 to 9.5e7 points/s on two threads and 4.7e7 to 5.0e7 on one
-/// (earlier rounds +2 to +14 % and +7 to +18 %); requesting them 2, 4 or 8 tiles ahead,
-/// or with write intent (`prefetchw`), did no better. The per-point kernel, whose
-/// blocks go straight out, lost 4–9 % with it, 16 to 256 points ahead.
+/// they are in the cache when it is written out; one tile ahead is enough, as a tile's
+/// arithmetic outlasts the fetch of its lines. The per-point kernel, whose blocks go
+/// straight out, is slower with prefetches and has none.
 #[inline(always)]
 fn prefetch_outputs(out: &Outputs<'_>, at: usize) {
     #[cfg(target_arch = "x86_64")]
@@ -110,9 +106,8 @@ fn prefetch_outputs(out: &Outputs<'_>, at: usize) {
 }
 
 /// The first `dst.len()` (≤ LANES) lanes of `src` into `dst`: a fixed-size store when
-/// the block is whole. Written as one copy of `dst.len()` values, the compiler made
-/// it a call to memcpy for whole blocks too: 15 calls of 64 bytes per block, 15 % of
-/// the per-point kernel's time (one thread: 1.95e7 → 2.3e7 points/s without them).
+/// the block is whole. Written as one copy of `dst.len()` values, it would compile to
+/// a call to memcpy for whole blocks too, one per output and block.
 #[inline(always)]
 fn store_lanes<T: Copy>(dst: &mut [T], src: &[T; LANES]) {
     match <&mut [T; LANES]>::try_from(&mut *dst) {
