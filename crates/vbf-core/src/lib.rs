@@ -11,8 +11,13 @@
 //! - [`resonance`]: the frequency of maximal track motion (§VI)
 //! - [`design`], [`model`], [`analysis`]: a design file's keys, its linear model, and
 //!   the report of `vbf analyze`.
-//! - [`sweep`], [`sweep::full`]: design sweeps, the symmetric model's closed forms over
-//!   large grids, and designs with unequal stacks or a base through the general model.
+//! - [`sweep`]: design sweeps, the symmetric model's closed forms over large grids (one
+//!   file per job: outputs, keys, the per-point and grid kernels, a grid's tables, the
+//!   model per block of lanes, its checks, the lanes, the writes, the dispatch over
+//!   threads and instruction sets), and ([`sweep::full`]) designs with unequal stacks or
+//!   a base through the general model.
+//! - [`numeric`]: small numerical tools, and ([`numeric::fastmath`]) the branch-free
+//!   elementary functions of the sweep kernels.
 
 pub mod analysis;
 pub mod bowl;
