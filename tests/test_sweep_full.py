@@ -1,5 +1,5 @@
 """Sweeps of designs with ``[[springs.stack]]`` or ``[base]`` tables, and of those tables'
-keys: evaluated point by point through the general model (crates/vbf-core/src/sweep_full.rs).
+keys: evaluated point by point through the general model (crates/vbf-core/src/sweep/full.rs).
 Held to the independent reference (``vbf.reference.sweep_point``) and to ``vbf.analyze``;
 invalid points, refusals before any work, grids, the command line."""
 

@@ -84,7 +84,7 @@ def _design(design: Design) -> dict[str, Any]:
 def _is_full(flat: Mapping[str, Any], keys: Iterable[str]) -> bool:
     """Whether a sweep of ``keys`` over the design needs the general model: the design
     has a ``[[springs.stack]]`` or ``[base]`` table, or a key is one of theirs
-    (``vbf_core::sweep_full::needs_full_model``, which decides it in the binding)."""
+    (``vbf_core::sweep::full::needs_full_model``, which decides it in the binding)."""
     return any(map(str.startswith, itertools.chain(flat, keys), itertools.repeat(_TABLE_PREFIXES)))
 
 
