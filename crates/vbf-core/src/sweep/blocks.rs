@@ -2,6 +2,9 @@
 //! (inertia, natural frequencies), the track angle's trigonometry, and at the drive the
 //! steady state, the track ellipse and the throw number.
 
+// The kernels index several lane arrays with one lane index: the form the vectoriser wants.
+#![allow(clippy::needless_range_loop)]
+
 use super::checks::{angle_ok, flaw, Bounds};
 use super::grid::TrigRow;
 use super::lanes::{Lane, LaneGroup, LANES};

@@ -1,6 +1,9 @@
 //! The grid kernel: [`evaluate_grid`] over the outer product of 1-D axes, the plan of
 //! where its points find their inputs, and its jobs.
 
+// The kernels index several lane arrays with one lane index: the form the vectoriser wants.
+#![allow(clippy::needless_range_loop)]
+
 use super::blocks::{axial_block, axial_from_springs, drive_block, response_block_into, steady_state_into, trig_block, AxialBlock, SpringBlock, Torsion, TrigBlock};
 use super::dispatch::{run_jobs, Features, Job, JOB};
 use super::keys::{check_keys, fixed_keys_valid, is_axial_key};

@@ -44,9 +44,6 @@
 //! [`AxialSystem`]: crate::response::AxialSystem
 //! [`fastmath`]: crate::numeric::fastmath
 
-// The kernels index several lane arrays with one lane index: the form the vectoriser wants.
-#![allow(clippy::needless_range_loop)]
-
 // One file per job: outputs (what a sweep computes, where it writes it), keys (which
 // keys vary; the checks of those the kernels do not evaluate), points and grid (the two
 // kernels), tables (what a grid computes once for many points), blocks (the model per

@@ -2,6 +2,9 @@
 //! the spring packs per combination of its spring axes, and the axial systems per
 //! combination of its spring and inertia axes.
 
+// The kernels index several lane arrays with one lane index: the form the vectoriser wants.
+#![allow(clippy::needless_range_loop)]
+
 use super::blocks::{axial_from_springs, spring_block, SpringBlock, Torsion};
 use super::dispatch::{run_jobs, Features, Job, JOB};
 use super::grid::{multi_index, odometer_step, MAX_AXES};
