@@ -520,7 +520,7 @@ def machine_peak(threads: int) -> dict[int, dict] | None:
     return {r["threads"]: r for r in rows}
 
 
-#: Per point, counted in the kernel (crates/vbf-core/src/sweep.rs): additions,
+#: Per point, counted in the kernel (crates/vbf-core/src/sweep/blocks.rs): additions,
 #: multiplications and comparisons ("flops"; a fused multiply-add counts 2, and the
 #: ceiling is the processor's rate of those, so an upper bound for code that mostly
 #: multiplies and adds separately), and divisions and square roots, which the vector

@@ -50,7 +50,7 @@ fn outputs<'a>(values: &'a mut [Vec<f64>], valid: &'a mut [bool]) -> Outputs<'a>
 }
 
 /// Output buffers for `n` points whose values start on a cache line (with `outputs`), as
-/// vbf.grid's chunk buffers do (python/vbf/sweep.py, `_line_aligned_empty`): Vec's own
+/// vbf.grid's chunk buffers do (python/vbf/sweep/_plans.py, `_line_aligned_empty`): Vec's own
 /// large allocations start 16 bytes past a line, like numpy's, where one AVX2 store in
 /// two spans two lines (measured through vbf.grid: the grid 1–2 % slower).
 fn line_aligned_buffers(n: usize) -> Vec<Vec<f64>> {

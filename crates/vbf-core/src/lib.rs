@@ -9,10 +9,21 @@
 //! - [`response`]: modes and steady states (§V)
 //! - [`track`]: the track ellipse and the hop check (§VI, §VII)
 //! - [`resonance`]: the frequency of maximal track motion (§VI)
-//! - [`design`], [`model`], [`analysis`]: a design file's keys, its linear model, and
-//!   the report of `vbf analyze`.
-//! - [`sweep`], [`sweep_full`]: design sweeps, the symmetric model's closed forms over
-//!   large grids, and designs with unequal stacks or a base through the general model.
+//! - [`schema`]: every key of a design file (kind, unit, default, domain, plausible
+//!   range, doc); [`design`] and [`layout`]: a design's values, checked, in SI;
+//!   [`document`]: a file's tables to a design and back; [`plausibility`]: unit slips;
+//!   [`text`]: reading a text file.
+//! - [`model`], [`analysis`]: a design's linear model (6 or 12 DOF), and everything
+//!   `vbf analyze` reports; [`circumference`]: the track around the bowl;
+//!   [`tolerance`]: Monte Carlo over manufacturing tolerances.
+//! - [`convey`]: a part's motion on the vibrating track; [`feed`]: a design's feed.
+//! - [`sweep`]: design sweeps, the symmetric model's closed forms over large grids (one
+//!   file per job: outputs, keys, the per-point and grid kernels, a grid's tables, the
+//!   model per block of lanes, its checks, the lanes, the writes, the dispatch over
+//!   threads and instruction sets), and ([`sweep::full`]) designs with unequal stacks or
+//!   a base through the general model.
+//! - [`numeric`]: small numerical tools, and ([`numeric::fastmath`]) the branch-free
+//!   elementary functions of the sweep kernels.
 
 pub mod analysis;
 pub mod bowl;
@@ -27,13 +38,12 @@ pub mod model;
 pub mod numeric;
 pub mod plausibility;
 pub mod resonance;
-pub mod schema;
 pub mod response;
+pub mod schema;
 pub mod screw;
 pub mod spring;
-pub mod text;
 pub mod sweep;
-pub mod sweep_full;
+pub mod text;
 pub mod tolerance;
 pub mod track;
 

@@ -6,13 +6,12 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 use vbf_core::design::{key_index, DesignValues, Value};
 use vbf_core::sweep::{self, Outputs, OUTPUTS};
-use vbf_core::sweep_full;
 
 use crate::{convert, design_arg, py_error};
 
 /// A sweep's fixed values: the symmetric model's, or a design with `[[springs.stack]]`
 /// or `[base]` tables (or a sweep of their keys), which the general model evaluates
-/// point by point (`vbf_core::sweep_full`).
+/// point by point (`vbf_core::sweep::full`).
 enum SweepBase {
     Symmetric(DesignValues),
     Full(Vec<(String, Value)>),
@@ -31,7 +30,7 @@ fn sweep_base(design: &Bound<'_, PyAny>, constants: Option<&Bound<'_, PyDict>>, 
         fixed.push((key, value));
     }
     let swept: Vec<&str> = keys.iter().map(String::as_str).chain(fixed.iter().map(|(k, _)| k.as_str())).collect();
-    if sweep_full::needs_full_model(design.pairs().iter().map(|p| p.0.as_str()), &swept) {
+    if sweep::full::needs_full_model(design.pairs().iter().map(|p| p.0.as_str()), &swept) {
         let mut pairs = design.pairs().to_vec();
         for (key, value) in fixed {
             match pairs.iter_mut().find(|(k, _)| *k == key) {
@@ -125,7 +124,7 @@ pub fn sweep_points_into<'py>(
         }
         SweepBase::Full(base) => {
             let cols = named(&keys, &columns, "columns")?;
-            py.detach(|| sweep_full::evaluate_full_points(&base, &cols, slots)).map_err(py_error)
+            py.detach(|| sweep::full::evaluate_full_points(&base, &cols, slots)).map_err(py_error)
         }
     }
 }
@@ -219,7 +218,7 @@ pub fn sweep_grid_into<'py>(
         }
         SweepBase::Full(base) => {
             let ax = named(&keys, &axes, "axes")?;
-            py.detach(|| sweep_full::evaluate_full_grid(&base, &ax, slots)).map_err(py_error)
+            py.detach(|| sweep::full::evaluate_full_grid(&base, &ax, slots)).map_err(py_error)
         }
     }
 }
