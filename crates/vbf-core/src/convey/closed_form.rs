@@ -18,12 +18,12 @@ const INV_FACTORIAL: [f64; 40] = [
     4.902469756513544e-47,
 ];
 
-/// The Taylor remainders of cos and sin, `E3 = x − sin x`,
-/// `E4 = x²/2 − 1 + cos x`, `E5 = x³/6 − x + sin x` (each the integral of the one
-/// before, `E2 = 1 − cos x` first). Near x = 0 they are summed as series, so a closed form whose low-order
-/// terms vanish (a part just lifting off, a slip just starting) keeps its relative
-/// accuracy instead of losing it to cancellation: that is what lets events right after
-/// an event be found to round-off.
+/// The Taylor remainders of cos and sin, `E3 = x − sin x`, `E4 = x²/2 − 1 + cos x`,
+/// `E5 = x³/6 − x + sin x` (each the integral of the one before, `E2 = 1 − cos x` first).
+/// Near x = 0 they are summed as series, so a closed form whose low-order terms vanish (a
+/// part just lifting off, a slip just starting) keeps its relative accuracy instead of
+/// losing it to cancellation: that is what lets events right after an event be found to
+/// round-off.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Remainders {
     pub(super) e3: f64,

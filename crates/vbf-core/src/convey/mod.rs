@@ -1,5 +1,5 @@
-//! Part motion on the vibrating track (issue 6): sticking, sliding, hopping, the feed
-//! rate and the regime.
+//! Part motion on the vibrating track: sticking, sliding, hopping, the feed rate and
+//! the regime.
 //!
 //! # Model
 //! A part is a point mass on the track, in the track frame: `s` along the tangent (rising

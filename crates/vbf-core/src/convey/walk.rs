@@ -220,8 +220,8 @@ fn detect_period(history: &[State], max_period: usize, tol_v: f64, tol_h: f64) -
 /// e → 1 takes ever more bounces to come to rest.
 const MAX_EVENTS_PER_CYCLE: usize = 200_000;
 
-/// Events in all beyond which a case is given up (as irregular): a few seconds of work,
-/// so that no input can keep a caller waiting for long.
+/// Events in all beyond which a case is given up (as irregular): it bounds the work of
+/// any one case, so that no input can keep a caller waiting for long.
 pub(super) const MAX_EVENTS: usize = 2_000_000;
 
 /// Simulates one checked problem to its steady state.
@@ -283,8 +283,8 @@ const RUNAWAY_SPEEDS: f64 = 10.0;
 /// than gravity's |sin θt|, and the part slides downhill relative to the track far
 /// faster than any bounded motion ([`RUNAWAY_SPEEDS`]), so friction pushes it uphill in
 /// every cycle and still loses. Downhill is −x on a rising track (θt > 0) and +x, the
-/// feed direction, on a falling one (θt < 0: a part there had been called `irregular`
-/// with a feed rate that grew with the cycle budget, 0.29 m/s at 50 cycles, 22 m/s at 4000).
+/// feed direction, on a falling one (θt < 0): there the runaway's mean velocity is
+/// positive and grows with the cycle budget, so it is no feed rate either.
 fn runs_away(p: &Problem, s: &State) -> bool {
     p.mu_k * p.cos_t < p.sin_t.abs() && s.v * p.sin_t.signum() < -RUNAWAY_SPEEDS * p.velocity_scale()
 }
