@@ -13,6 +13,8 @@
 //!   the report of `vbf analyze`.
 //! - [`sweep`], [`sweep_full`]: design sweeps, the symmetric model's closed forms over
 //!   large grids, and designs with unequal stacks or a base through the general model.
+//! - [`vary`], [`sensitivity`]: a design with one key changed, and the derivatives of the
+//!   working mode and the stroke by Ridders' extrapolation.
 
 pub mod analysis;
 pub mod bowl;
@@ -28,6 +30,7 @@ pub mod numeric;
 pub mod plausibility;
 pub mod resonance;
 pub mod schema;
+pub mod sensitivity;
 pub mod response;
 pub mod screw;
 pub mod spring;
@@ -36,6 +39,7 @@ pub mod sweep;
 pub mod sweep_full;
 pub mod tolerance;
 pub mod track;
+pub mod vary;
 
 pub use analysis::{analyze, frequency_response, Analysis};
 pub use design::{Design, DesignValues};

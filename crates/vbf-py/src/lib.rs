@@ -14,6 +14,7 @@ mod convey;
 mod design;
 mod offaxis;
 mod sweep;
+mod tune;
 
 use convert::py_error;
 use design::design_arg;
@@ -401,5 +402,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(convey::track_motion, m)?)?;
     m.add_function(wrap_pyfunction!(convey::feed, m)?)?;
     m.add_function(wrap_pyfunction!(convey::feed_around, m)?)?;
+    m.add_function(wrap_pyfunction!(tune::sensitivities, m)?)?;
     Ok(())
 }

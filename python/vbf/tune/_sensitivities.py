@@ -1,15 +1,17 @@
 """:func:`sensitivities`: the derivatives of the working-mode frequency and of the stroke
-with respect to every numeric key, by Ridders' Richardson extrapolation."""
+with respect to every numeric key, by Ridders' Richardson extrapolation — computed by
+the Rust core (``vbf._core.sensitivities``); here the arguments, the order of the rows
+and the report."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Optional, Sequence
+from typing import Optional, Sequence
 
+from .. import _core
 from ..design import Design
-from ._keys import _fmt, _scale, _unit, check_key, numeric_keys, with_mains
-from ._state import _Evaluator, _state
+from ._keys import _fmt, _unit, check_key, numeric_keys, with_mains
 
 
 @dataclass(frozen=True)
@@ -80,45 +82,6 @@ class Sensitivities:
         return self.report()
 
 
-def _richardson(f: Callable[[float], tuple[float, float]], x: float, h0: float, sided: int) -> tuple[tuple[float, float], tuple[float, float]]:
-    """Ridders' extrapolation (Numerical Recipes' dfridr) of difference quotients of
-    the two outputs of f at x — central when ``sided`` is 0 (error series in h²), else
-    one-sided in that direction (series in h) — from step h0 down by factors of 1.4;
-    returns the two derivatives and their error estimates."""
-    con, ntab, safe = 1.4, 10, 2.0
-    step_factor = con**2 if sided == 0 else con
-    fx = f(x)
-    quotients = []
-    h = h0
-    for _ in range(ntab):
-        if sided == 0:
-            up, down = f(x + h), f(x - h)
-            quotients.append(((up[0] - down[0]) / (2 * h), (up[1] - down[1]) / (2 * h)))
-        else:
-            other = f(x + sided * h)
-            quotients.append(((other[0] - fx[0]) / (sided * h), (other[1] - fx[1]) / (sided * h)))
-        h /= con
-    derivatives, errors = [], []
-    for c in range(2):
-        a = [[math.nan] * ntab for _ in range(ntab)]
-        a[0][0] = best = quotients[0][c]
-        err = math.inf
-        for i in range(1, ntab):
-            a[0][i] = quotients[i][c]
-            fac = step_factor
-            for j in range(1, i + 1):
-                a[j][i] = (a[j - 1][i] * fac - a[j - 1][i - 1]) / (fac - 1)
-                fac *= step_factor
-                errt = max(abs(a[j][i] - a[j - 1][i]), abs(a[j][i] - a[j - 1][i - 1]))
-                if errt <= err:
-                    err, best = errt, a[j][i]
-            if abs(a[i][i] - a[i - 1][i - 1]) >= safe * err:
-                break
-        derivatives.append(best)
-        errors.append(err)
-    return (derivatives[0], derivatives[1]), (errors[0], errors[1])
-
-
 def sensitivities(design: Design, *, sort: str = "frequency", mains: Optional[float] = None, rectified: bool = False, keys: Optional[Sequence[str]] = None) -> Sensitivities:
     """Derivatives of the working-mode frequency (Hz) and of the stroke (m, 2 × the
     semi-major axis of the track ellipse at the drive frequency) with respect to every
@@ -147,92 +110,10 @@ def sensitivities(design: Design, *, sort: str = "frequency", mains: Optional[fl
     names = numeric_keys(design) if keys is None else tuple(dict.fromkeys([keys] if isinstance(keys, str) else keys))
     for k in names:
         check_key(design, k, "differentiated")
-    base = _state(design)
-    rows: list[Sensitivity] = []
-    skipped: list[tuple[str, str]] = []
-    for key in names:
-        raw = design[key]
-        if isinstance(raw, str) or not math.isfinite(float(raw)):
-            skipped.append((key, "infinite pitch"))
-            continue
-        x = float(raw)
-        evaluate = _Evaluator(design, key)
-        cache: dict[float, tuple[float, float]] = {x: (base.mode_hz, base.stroke)}
-
-        def f(t: float, evaluate: _Evaluator = evaluate, cache: dict[float, tuple[float, float]] = cache) -> tuple[float, float]:
-            if t not in cache:
-                s = evaluate(t)
-                cache[t] = (s.mode_hz, s.stroke)
-            return cache[t]
-
-        def valid(t: float) -> bool:
-            try:
-                f(t)
-                return True
-            except ValueError:
-                return False
-
-        if evaluate.count:
-            n = int(x)
-            up, down = valid(n + 1), valid(n - 1)
-            if up and down:
-                d = tuple((f(n + 1)[c] - f(n - 1)[c]) / 2 for c in range(2))
-                method = "difference ±1"
-            elif up or down:
-                step = 1 if up else -1
-                d = tuple((f(n + step)[c] - f(n)[c]) / step for c in range(2))
-                method = f"difference {'+' if up else '-'}1"
-            else:
-                skipped.append((key, "no valid neighbouring count"))
-                continue
-            derivs, errors = (d[0], d[1]), (math.nan, math.nan)
-        else:
-            h0 = 0.02 * _scale(key, x)
-            sided = None
-            for _ in range(30):
-                up, down = valid(x + h0), valid(x - h0)
-                if up and down:
-                    sided = 0
-                    break
-                if up != down:
-                    # At (or near) a bound: one-sided if the near side is invalid at every step.
-                    side = 1 if up else -1
-                    if not valid(x - side * h0 * 1e-6):
-                        sided = side
-                        break
-                h0 /= 4
-            if sided is None:
-                skipped.append((key, "no valid neighbouring values"))
-                continue
-            derivs, errors = _richardson(f, x, h0, sided)
-            # Again from a start 100 times nearer: a feature narrower than h0 (a sharp
-            # resonance) can mislead the first extrapolation into a wrong value with a
-            # small error (stroke by leaf length at a max-area design: 3.894e-3 ± 6.3e-5
-            # against 3.646e-3). Where the two disagree beyond their errors, a third start
-            # 100 times nearer still decides: if it agrees with the second, the first was
-            # misled and the second stands with the pair's own errors (the disagreement
-            # with the first as its error had made a value right to 1e-9 read
-            # −7.889e-3 ± 1.7e-2); if not, the nearest stands with the disagreement.
-            near, near_errors = _richardson(f, x, h0 / 100, sided)
-            nearest = None  # the third start, for both outputs, when either needs it
-            chosen = []
-            for c, (d, e, dn, en) in enumerate(zip(derivs, errors, near, near_errors)):
-                if not abs(dn - d) > 2 * (e + en):
-                    chosen.append((d, e))
-                    continue
-                nearest = nearest or _richardson(f, x, h0 / 10_000, sided)
-                dnn, enn = nearest[0][c], nearest[1][c]
-                if abs(dnn - dn) <= 2 * (en + enn):
-                    chosen.append((dn, max(en, enn, abs(dnn - dn))))
-                else:
-                    chosen.append((dnn, max(enn, abs(dnn - dn))))
-            derivs, errors = (chosen[0][0], chosen[1][0]), (chosen[0][1], chosen[1][1])
-            method = "Richardson central" if sided == 0 else f"Richardson one-sided ({'+' if sided > 0 else '-'})"
-        # NaN where the key's value, or the working mode or stroke itself, is 0 (to
-        # round-off: a drive amplitude of 5e-324 gives a stroke of 0); the report says so.
-        e_f = x / base.mode_hz * derivs[0] if x != 0 and base.mode_hz != 0 else math.nan
-        e_s = x / base.stroke * derivs[1] if x != 0 and base.stroke != 0 else math.nan
-        rows.append(Sensitivity(key, x, _unit(key), derivs[0], errors[0], derivs[1], errors[1], e_f, e_s, method))
+    # The derivatives, and every evaluation of the design they take, are the core's
+    # (vbf_core::sensitivity: Ridders' extrapolation, one-sided at a bound of the key).
+    mode_hz, stroke, drive_hz, found, skipped = _core.sensitivities(design, list(names))
+    rows = [Sensitivity(key, x, _unit(key), df, ef, ds, es, e_f, e_s, method) for key, x, df, ef, ds, es, e_f, e_s, method in found]
 
     def order(r: Sensitivity) -> tuple[float, float]:
         primary, secondary = (r.mode_elasticity, r.stroke_elasticity) if sort == "frequency" else (r.stroke_elasticity, r.mode_elasticity)
@@ -241,4 +122,4 @@ def sensitivities(design: Design, *, sort: str = "frequency", mains: Optional[fl
         return (-p, -s)
 
     rows.sort(key=order)
-    return Sensitivities(base.mode_hz, base.stroke, base.drive_hz, tuple(rows), tuple(skipped), sort)
+    return Sensitivities(mode_hz, stroke, drive_hz, tuple(rows), tuple(skipped), sort)
