@@ -13,8 +13,9 @@
 //!   the report of `vbf analyze`.
 //! - [`sweep`], [`sweep_full`]: design sweeps, the symmetric model's closed forms over
 //!   large grids, and designs with unequal stacks or a base through the general model.
-//! - [`vary`], [`sensitivity`]: a design with one key changed, and the derivatives of the
-//!   working mode and the stroke by Ridders' extrapolation.
+//! - [`vary`], [`sensitivity`], [`tune`]: a design with one key changed, the derivatives
+//!   of the working mode and the stroke by Ridders' extrapolation, and the search for the
+//!   value of one key that tunes the working mode to the drive.
 
 pub mod analysis;
 pub mod bowl;
@@ -39,6 +40,7 @@ pub mod sweep;
 pub mod sweep_full;
 pub mod tolerance;
 pub mod track;
+pub mod tune;
 pub mod vary;
 
 pub use analysis::{analyze, frequency_response, Analysis};

@@ -1,5 +1,5 @@
-//! Small numerical tools: a bracketed root finder, the nearest of some values, scaling
-//! by a power of two.
+//! Small numerical tools: a bracketed root finder and maximiser (Brent's), the nearest
+//! of some values, scaling by a power of two.
 
 /// (2⁻ᵏ, 2ᵏ) with 2ᵏ ≤ m < 2ᵏ⁺¹ (k clamped to ±1022, where both are normal numbers).
 /// Values up to m scaled by 2⁻ᵏ lie below 4 (below 2 but for m ≥ 2¹⁰²³), so their squares and fourth powers neither
@@ -18,17 +18,28 @@ pub fn power_of_two_scale(m: f64) -> (f64, f64) {
 /// (R. P. Brent, *Algorithms for Minimization without Derivatives*, 1973, ch. 4).
 /// Converges to `xtol + 4ε|x|`; never leaves the bracket.
 pub fn brent_root(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, fa: f64, fb: f64, xtol: f64) -> f64 {
+    match try_brent_root(|x| Ok::<f64, std::convert::Infallible>(f(x)), a, b, fa, fb, xtol) {
+        Ok((root, _)) => root,
+        Err(never) => match never {},
+    }
+}
+
+/// [`brent_root`] of a function that may fail: the first error ends the search and is
+/// returned. Gives the root and the number of iterations: steps of the bracket, each
+/// evaluating `f` but the last, which finds it narrow enough (0 when `a` or `b` is a
+/// root; 200 at most).
+pub fn try_brent_root<E>(mut f: impl FnMut(f64) -> std::result::Result<f64, E>, a: f64, b: f64, fa: f64, fb: f64, xtol: f64) -> std::result::Result<(f64, usize), E> {
     let (mut a, mut b, mut fa, mut fb) = (a, b, fa, fb);
     if fa == 0.0 {
-        return a;
+        return Ok((a, 0));
     }
     if fb == 0.0 {
-        return b;
+        return Ok((b, 0));
     }
     let (mut c, mut fc) = (a, fa);
     let mut d = b - a;
     let mut e = d;
-    for _ in 0..200 {
+    for iteration in 1..=200 {
         if (fb > 0.0) == (fc > 0.0) {
             c = a;
             fc = fa;
@@ -46,7 +57,7 @@ pub fn brent_root(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, fa: f64, fb: f6
         let tol = 2.0 * f64::EPSILON * b.abs() + 0.5 * xtol;
         let m = 0.5 * (c - b);
         if m.abs() <= tol || fb == 0.0 {
-            return b;
+            return Ok((b, iteration));
         }
         if e.abs() >= tol && fa.abs() > fb.abs() {
             // Inverse quadratic interpolation, or the secant step when a == c.
@@ -80,9 +91,109 @@ pub fn brent_root(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, fa: f64, fb: f6
         a = b;
         fa = fb;
         b += if d.abs() > tol { d } else { tol.copysign(m) };
-        fb = f(b);
+        fb = f(b)?;
     }
-    b
+    Ok((b, 200))
+}
+
+/// A maximum of `f` on `[a, b]` near the interior point `x` (given `f(x)`, which is at
+/// least `f` at the ends), by Brent's method: golden-section steps, and parabolic steps
+/// through the best three points where they fall inside the bracket and shrink it fast
+/// enough (R. P. Brent, *Algorithms for Minimization without Derivatives*, 1973, ch. 5,
+/// procedure `localmin`, as Numerical Recipes' `brent`; here on −f). Stops when `x` is
+/// within `2·tol·|x|` of the bracket's middle, the bracket then no wider than
+/// `4·tol·|x|`: for a smooth maximum `tol` should not be below √ε (the function is flat
+/// there to round-off). Gives `(x, f(x), iterations)`; the first error of `f` ends the
+/// search and is returned.
+pub fn try_brent_max<E>(
+    mut f: impl FnMut(f64) -> std::result::Result<f64, E>,
+    a: f64,
+    b: f64,
+    x: f64,
+    fx: f64,
+    tol: f64,
+) -> std::result::Result<(f64, f64, usize), E> {
+    // 1 − 1/φ: the golden section's step as a fraction of the larger part.
+    const CGOLD: f64 = 0.3819660112501051;
+    let (mut a, mut b, mut x) = (a, b, x);
+    let (mut v, mut w) = (x, x);
+    let (mut gx, mut gv, mut gw) = (-fx, -fx, -fx);
+    let (mut d, mut e) = (0.0f64, 0.0f64);
+    let mut iterations = 0;
+    for it in 1..=200 {
+        iterations = it;
+        let xm = 0.5 * (a + b);
+        let tol1 = tol * x.abs() + 1e-300;
+        let tol2 = 2.0 * tol1;
+        if (x - xm).abs() <= tol2 - 0.5 * (b - a) {
+            break;
+        }
+        if e.abs() > tol1 {
+            // The parabola through (v, gv), (w, gw), (x, gx): its vertex at x + p/q.
+            let r = (x - w) * (gx - gv);
+            let mut q = (x - v) * (gx - gw);
+            let mut p = (x - v) * q - (x - w) * r;
+            q = 2.0 * (q - r);
+            if q > 0.0 {
+                p = -p;
+            }
+            q = q.abs();
+            let etemp = e;
+            e = d;
+            if p.abs() >= (0.5 * q * etemp).abs() || p <= q * (a - x) || p >= q * (b - x) {
+                e = if x >= xm { a - x } else { b - x };
+                d = CGOLD * e;
+            } else {
+                d = p / q;
+                let u = x + d;
+                if u - a < tol2 || b - u < tol2 {
+                    d = if xm - x >= 0.0 { tol1 } else { -tol1 };
+                }
+            }
+        } else {
+            e = if x >= xm { a - x } else { b - x };
+            d = CGOLD * e;
+        }
+        let u = if d.abs() >= tol1 { x + d } else { x + if d >= 0.0 { tol1 } else { -tol1 } };
+        let gu = -f(u)?;
+        if gu <= gx {
+            if u >= x {
+                a = x;
+            } else {
+                b = x;
+            }
+            v = w;
+            w = x;
+            x = u;
+            gv = gw;
+            gw = gx;
+            gx = gu;
+        } else {
+            if u < x {
+                a = u;
+            } else {
+                b = u;
+            }
+            if gu <= gw || w == x {
+                v = w;
+                w = u;
+                gv = gw;
+                gw = gu;
+            } else if gu <= gv || v == x || v == w {
+                v = u;
+                gv = gu;
+            }
+        }
+    }
+    Ok((x, -gx, iterations))
+}
+
+/// [`try_brent_max`] of a function that cannot fail.
+pub fn brent_max(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, x: f64, fx: f64, tol: f64) -> (f64, f64, usize) {
+    match try_brent_max(|t| Ok::<f64, std::convert::Infallible>(f(t)), a, b, x, fx, tol) {
+        Ok(found) => found,
+        Err(never) => match never {},
+    }
 }
 
 /// The value nearest `target` (NaN for none).
@@ -118,5 +229,34 @@ mod tests {
         assert!((r - 1.0).abs() < 1e-5);
         let r = brent_root(f64::cos, 1.0, 2.0, 1f64.cos(), 2f64.cos(), 0.0);
         assert!((r - std::f64::consts::FRAC_PI_2).abs() < 4.0 * f64::EPSILON);
+    }
+
+    #[test]
+    fn counts_the_iterations_and_stops_at_the_first_error() {
+        let mut calls = 0;
+        let (r, n) = try_brent_root(|x| { calls += 1; Ok::<f64, ()>(x * x - 2.0) }, 0.0, 2.0, -2.0, 2.0, 0.0).unwrap();
+        assert!((r - 2f64.sqrt()).abs() < 4.0 * f64::EPSILON && n == calls + 1 && calls > 0);
+        assert_eq!(try_brent_root(|_| Err::<f64, &str>("refused"), 0.0, 2.0, -2.0, 2.0, 0.0), Err("refused"));
+        assert_eq!(try_brent_root(|_| Err::<f64, &str>("not called"), 1.0, 2.0, 0.0, 2.0, 0.0), Ok((1.0, 0)));
+    }
+
+    #[test]
+    fn finds_maxima_of_known_functions() {
+        // A parabola: the parabolic step lands on the vertex; the bracket then closes to
+        // ~tol·|x| around it.
+        let (x, fx, it) = brent_max(|x| 3.0 - (x - 2.0) * (x - 2.0), 0.0, 5.0, 1.0, 2.0, 1.5e-8);
+        assert!((x - 2.0).abs() < 1e-7 && (fx - 3.0).abs() < 1e-14 && it > 0, "{x} {fx} {it}");
+        // sin on [0, π] from an off-centre start: its maximum at π/2, flat to O(δ²) there,
+        // so x to ~√ε.
+        let (x, fx, _) = brent_max(f64::sin, 0.0, std::f64::consts::PI, 0.3, 0.3f64.sin(), 1.5e-8);
+        assert!((x - std::f64::consts::FRAC_PI_2).abs() < 1e-7 && (fx - 1.0).abs() < 1e-14, "{x}");
+        // A kink, where parabolas do not help: golden sections close in on it.
+        let (x, _, _) = brent_max(|x| -(x - 1.0 / 3.0).abs(), 0.0, 1.0, 0.5, -1.0 / 6.0, 1e-10);
+        assert!((x - 1.0 / 3.0).abs() < 1e-9, "{x}");
+        // The largest of several local maxima is not sought: the one in the bracket is.
+        let (x, _, _) = brent_max(|x| (3.0 * x).cos(), -1.0, 1.0, 0.2, 0.6f64.cos(), 1.5e-8);
+        assert!(x.abs() < 1e-7, "{x}");
+        // Errors end the search.
+        assert_eq!(try_brent_max(|_| Err::<f64, &str>("refused"), 0.0, 1.0, 0.5, 0.0, 1e-8), Err("refused"));
     }
 }

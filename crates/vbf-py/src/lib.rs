@@ -403,5 +403,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(convey::feed, m)?)?;
     m.add_function(wrap_pyfunction!(convey::feed_around, m)?)?;
     m.add_function(wrap_pyfunction!(tune::sensitivities, m)?)?;
+    m.add_function(wrap_pyfunction!(tune::tune_search, m)?)?;
+    m.add_function(wrap_pyfunction!(tune::tune_past, m)?)?;
     Ok(())
 }

@@ -18,9 +18,12 @@ margin of +0.08 puts the mode 8 % above the drive.
   stroke with respect to every numeric key, by Richardson-extrapolated differences.
 
 Every number is computed by the Rust core: :func:`vbf.analyze`'s working mode, margin
-and track ellipse (``vbf._core.working_state``, without the analysis's search of the
-resonance peak, which tuning does not use; equal to the analysis's, tested). Values are in
-the units of the design file (SI; degrees and Hz only where the key's name says so).
+and track ellipse (without the analysis's search of the resonance peak, which tuning does
+not use; equal to the analysis's, tested), and the search and the derivatives themselves
+(``vbf._core.tune_search``, ``vbf._core.sensitivities``: ``vbf_core::tune`` and
+``vbf_core::sensitivity``); this package checks the arguments and says the results.
+Values are in the units of the design file (SI; degrees and Hz only where the key's name
+says so).
 
 Note: ``vbf.tune`` is this module's function; import the module's other names with
 ``from vbf.tune import ...``.

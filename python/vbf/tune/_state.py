@@ -1,16 +1,13 @@
-"""What tuning needs from one design: its working mode, margin, track area and stroke,
-from the Rust core (:func:`_state`), and the analyses of a design with one key changed,
-counted (:class:`_Evaluator`)."""
+"""What the leaf table needs from one design: its working mode, margin, track area and
+stroke, from the Rust core (:func:`_state`). (:func:`tune` and :func:`sensitivities`
+evaluate their designs in the core itself: ``vbf_core::vary``.)"""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
-
 from .. import _core
 from ..design import Design
-from ._keys import checked_key_info
 
 
 @dataclass(frozen=True)
@@ -32,30 +29,6 @@ class _State:
 
     def mode_margin(self, i: int) -> float:
         return self.axial_hz[i] / self.drive_hz - 1.0
-
-
-class _Evaluator:
-    """Analyses of ``design`` with one key changed, counted; invalid values (the
-    design's checks, or a model that overflows) raise ValueError."""
-
-    def __init__(self, design: Design, key: str, keep_gap: bool = False) -> None:
-        self.design = design
-        self.key = key
-        self.count = checked_key_info(key)["kind"] == "count"
-        self.keep_gap = keep_gap and key == "springs.leaf.thickness"
-        self.gap = float(design["springs.leaf.spacing"]) - float(design["springs.leaf.thickness"])
-        self.evaluations = 0
-
-    def changes(self, value: float) -> dict[str, Any]:
-        changes: dict[str, Any] = {self.key: int(value) if self.count else float(value)}
-        if self.keep_gap:
-            changes["springs.leaf.spacing"] = float(value) + self.gap
-        return changes
-
-    def __call__(self, value: float) -> _State:
-        self.evaluations += 1
-        design = self.design.replace(**self.changes(value))
-        return _state(design, value)
 
 
 def _state(design: Design, value: float = math.nan) -> _State:

@@ -1,5 +1,6 @@
 """:func:`tune`, solving for one numeric design key (a margin above the drive, or the
-largest track area), its outcomes for real and count keys, and its result,
+largest track area): its arguments, what the core's search (``vbf._core.tune_search``,
+``vbf_core::tune``) finds or why it finds nothing, in words, and its result,
 :class:`TuneResult`."""
 
 from __future__ import annotations
@@ -9,11 +10,11 @@ import warnings
 from dataclasses import dataclass, field
 from typing import Any, Optional
 
+from .. import _core
 from ..design import Design
 from ..model import _finite_number
 from ._keys import _fmt, check_key, with_mains
-from ._search import _brent_max, _brent_root, _check_bounds, _distance, _polish_max, _range_text, _scan, _Scan
-from ._state import _Evaluator, _state, _State
+from ._search import _check_bounds, _edge_reasons, _range_text
 
 
 @dataclass(frozen=True)
@@ -133,10 +134,6 @@ class TuneResult:
         return self.report()
 
 
-def _neighbour(s: _State) -> Neighbour:
-    return Neighbour(int(s.value), s.margin, s.mode_hz, s.stroke, s.area)
-
-
 def tune(
     design: Design,
     parameter: str,
@@ -205,193 +202,79 @@ def tune(
     start = float(start_raw)
     if bounds is not None:
         bounds = _check_bounds(parameter, bounds)
-    evaluate = _Evaluator(design, parameter, keep_gap)
-    start_state = _state(design, start)
-    scan = _scan(evaluate, start, bounds)
-    if objective == "margin":
-        assert margin is not None
-        if info["kind"] == "count":
-            result = _margin_count(evaluate, scan, start, margin)
-        else:
-            result = _margin_real(evaluate, scan, start, margin)
-    else:
-        if info["kind"] == "count":
-            result = _area_count(evaluate, scan, start)
-        else:
-            result = _area_real(evaluate, scan, start)
-    best, bracket, iterations, exact, neighbours, others, notes = result
-    final = _state(best.design, best.value)  # the reported numbers, from the analysis
-    value: float = int(best.value) if info["kind"] == "count" else best.value
+    count = info["kind"] == "count"
+    # The scan, the edges of the valid range, Brent's root or maximum, and every model
+    # evaluation are the core's (vbf_core::tune); here what its outcome says.
+    found = _core.tune_search(design, parameter, margin if objective == "margin" else None, bounds, bool(keep_gap))
+    outcome = found["outcome"]
+    if outcome == "no-valid-value":
+        # Every value refused, each for its own value: the first reason, and how many more.
+        n = found["refused"]
+        more = f"; and {n - 1} more values, up to {parameter} = {_fmt(found['last'], parameter)}" if n > 1 else ""
+        raise ValueError(f"{parameter}: no valid value in the search range ({found['first_reason']}{more})")
+    if outcome != "tuned":
+        reasons = _edge_reasons(parameter, start, bounds, (found["low"], found["high"]))
+        where = _range_text(parameter, found["low"]["value"], found["high"]["value"], reasons)
+        if outcome == "unreachable":
+            assert margin is not None
+            raise _unreachable(parameter, where, reasons, found["reach"], margin)
+        edge = found["edge"]
+        raise ValueError(
+            f"{parameter}: the track area at {edge['drive_hz']:g} Hz has no maximum inside {where}: "
+            f"it is largest at the edge, {parameter} = {_fmt(edge['value'], parameter)} (πab = {edge['area'] * 1e12:.4g} µm²)"
+        )
+    best, start_state = found["best"], found["start"]
+    value: float = int(best["value"]) if count else best["value"]
+    notes = []
+    edge = found["larger_at_edge"]
+    if edge is not None:
+        larger = f"the area is larger still at the edge of the range, {parameter} = {_fmt(edge['value'], parameter)}"
+        notes.append(larger if count else f"{larger} (πab = {edge['area'] * 1e12:.4g} µm²)")
+    neighbours: Optional[tuple[Neighbour, Neighbour]] = None
+    if found["neighbours"] is not None:
+        left, right = found["neighbours"]
+        neighbours = (_neighbour(left), _neighbour(right))
     return TuneResult(
         parameter=parameter,
         objective=objective,
         target=margin if objective == "margin" else None,
         value=value,
-        design=best.design,
-        margin=final.margin,
-        mode_hz=final.mode_hz,
-        drive_hz=final.drive_hz,
-        stroke=final.stroke,
-        area=final.area,
+        design=found["design"],
+        margin=best["margin"],
+        mode_hz=best["mode_hz"],
+        drive_hz=best["drive_hz"],
+        stroke=best["stroke"],
+        area=best["area"],
         start_value=start,
-        start_margin=start_state.margin,
-        start_area=start_state.area,
-        bracket=bracket,
-        iterations=iterations,
-        evaluations=evaluate.evaluations,
-        exact=exact,
+        start_margin=start_state["margin"],
+        start_area=start_state["area"],
+        bracket=tuple(found["bracket"]),
+        iterations=found["iterations"],
+        evaluations=found["evaluations"],
+        exact=found["exact"],
         neighbours=neighbours,
-        other_solutions=tuple(others),
-        changes=evaluate.changes(value),
+        other_solutions=tuple(found["others"]),
+        changes={k: int(v) if k == parameter and count else v for k, v in found["changes"]},
         notes=tuple(notes),
     )
 
 
-_Outcome = tuple[_State, tuple[float, float], int, bool, Optional[tuple[Neighbour, Neighbour]], list[float], list[str]]
+def _neighbour(s: dict[str, Any]) -> Neighbour:
+    return Neighbour(int(s["value"]), s["margin"], s["mode_hz"], s["stroke"], s["area"])
 
 
-def _unreachable(key: str, scan: _Scan, target: float) -> ValueError:
-    margins = [s.margin for s in scan.states]
-    lo, hi = min(margins), max(margins)
+def _unreachable(key: str, where: str, reasons: tuple[str, str], reach: dict[str, Any], target: float) -> ValueError:
+    lo, hi = reach["lowest"], reach["highest"]
     moves = hi - lo > 1e-12 * max(1.0, abs(hi))
-    if len(margins) == 1:
-        reach = f"the range holds one value, {key} = {_fmt(scan.states[0].value, key)}, with margin {100 * lo:+.4g} %"
+    if reach["samples"] == 1:
+        said = f"the range holds one value, {key} = {_fmt(reach['first'], key)}, with margin {100 * lo:+.4g} %"
     elif not moves:
-        reach = f"{key} does not move the working mode (margin {100 * lo:+.4g} % throughout)"
+        said = f"{key} does not move the working mode (margin {100 * lo:+.4g} % throughout)"
     else:
-        reach = f"the working-mode margin ranges from {100 * lo:+.4g} % to {100 * hi:+.4g} %"
+        said = f"the working-mode margin ranges from {100 * lo:+.4g} % to {100 * hi:+.4g} %"
     hint = ""
-    if key == "springs.leaf.thickness" and "springs.leaf.spacing" in scan.high.reason:
+    if key == "springs.leaf.thickness" and "springs.leaf.spacing" in reasons[1]:
         hint += "; keep_gap (--keep-gap) moves the spacing with the thickness"
-    if moves and any(e.reason.startswith("the end of the search range") for e in (scan.low, scan.high)):
+    if moves and any(r.startswith("the end of the search range") for r in reasons):
         hint += "; search wider with bounds=(low, high) (--range LOW:HIGH)"  # not for a key that moves nothing
-    return ValueError(f"{key}: no value in {_range_text(key, scan)} gives margin {100 * target:+g} %: {reach}{hint}")
-
-
-def _margin_real(evaluate: _Evaluator, scan: _Scan, start: float, target: float) -> _Outcome:
-    key = evaluate.key
-    roots: list[tuple[_State, tuple[float, float], int]] = []
-    for run in scan.runs:
-        for s in run:
-            if s.margin == target:
-                roots.append((s, (s.value, s.value), 0))
-        for a, b in zip(run, run[1:]):
-            if len(a.axial_hz) != len(b.axial_hz):
-                continue
-            for i in range(len(a.axial_hz)):
-                ga, gb = a.mode_margin(i) - target, b.mode_margin(i) - target
-                if ga == 0.0 or gb == 0.0 or (ga < 0.0) == (gb < 0.0):
-                    continue
-                cache: dict[float, _State] = {}
-
-                def g(x: float, i: int = i, cache: dict[float, _State] = cache) -> float:
-                    cache[x] = evaluate(x)
-                    return cache[x].mode_margin(i) - target
-
-                try:
-                    x, iterations = _brent_root(g, a.value, b.value, ga, gb)
-                    s = cache.get(x) or evaluate(x)
-                except ValueError:
-                    continue
-                if s.mode_index == i:  # that mode is the working one there
-                    roots.append((s, (a.value, b.value), iterations))
-    if not roots:
-        raise _unreachable(key, scan, target)
-    roots.sort(key=lambda r: _distance(key, start, r[0].value))
-    best, bracket, iterations = roots[0]
-    others = sorted({r[0].value for r in roots[1:] if r[0].value != best.value})
-    return best, bracket, iterations, True, None, others, []
-
-
-def _margin_count(evaluate: _Evaluator, scan: _Scan, start: float, target: float) -> _Outcome:
-    key = evaluate.key
-    # A whole number whose margin is the target to 1e-9 (as one tuned before by a
-    # continuous key is, to the root finder's tolerance) gives it: not two either side.
-    def hits(s: _State) -> bool:
-        return abs(s.margin - target) <= 1e-9
-
-    pairs = []
-    for run in scan.runs:
-        for s in run:
-            if hits(s):
-                pairs.append((s, s))
-        for a, b in zip(run, run[1:]):
-            ga, gb = a.margin - target, b.margin - target
-            # The same mode either side: where the working mode jumps to another (on a
-            # base, from the springs' mode to one of the feet's), its margin jumps too,
-            # across the target without reaching it.
-            if not (hits(a) or hits(b)) and (ga < 0.0) != (gb < 0.0) and a.mode_index == b.mode_index:
-                pairs.append((a, b))
-    if not pairs:
-        raise _unreachable(key, scan, target)
-    pairs.sort(key=lambda p: min(_distance(key, start, p[0].value), _distance(key, start, p[1].value)))
-    a, b = pairs[0]
-    best = a if abs(a.margin - target) <= abs(b.margin - target) else b
-    others = sorted({float(p[0].value) for p in pairs[1:]})
-    exact = a is b
-    return best, (a.value, b.value), 0, exact, (_neighbour(a), _neighbour(b)), others, []
-
-
-def _largest_at_an_edge(scan: _Scan) -> _State:
-    """The state of largest area among the ends of the scan's runs."""
-    return max((end for run in scan.runs for end in (run[0], run[-1])), key=lambda s: s.area)
-
-
-def _no_interior_maximum(key: str, scan: _Scan, edge: _State) -> ValueError:
-    return ValueError(
-        f"{key}: the track area at {edge.drive_hz:g} Hz has no maximum inside {_range_text(key, scan)}: "
-        f"it is largest at the edge, {key} = {_fmt(edge.value, key)} (πab = {edge.area * 1e12:.4g} µm²)"
-    )
-
-
-def _area_real(evaluate: _Evaluator, scan: _Scan, start: float) -> _Outcome:
-    key = evaluate.key
-    candidates: list[tuple[_State, tuple[float, float], int]] = []
-    edge_best = _largest_at_an_edge(scan)
-    for run in scan.runs:
-        for j in range(1, len(run) - 1):
-            left, mid, right = run[j - 1], run[j], run[j + 1]
-            if not (mid.area >= left.area and mid.area >= right.area and (mid.area > left.area or mid.area > right.area)):
-                continue
-            cache: dict[float, _State] = {mid.value: mid}
-
-            def area(x: float, cache: dict[float, _State] = cache) -> float:
-                if x not in cache:
-                    cache[x] = evaluate(x)
-                return cache[x].area
-
-            try:
-                x, _, iterations = _brent_max(area, left.value, right.value, mid.value, mid.area)
-                x, polish = _polish_max(area, x, left.value, right.value)
-                s = cache.get(x) or evaluate(x)
-            except ValueError:
-                continue
-            candidates.append((s, (left.value, right.value), iterations + polish))
-    if not candidates:
-        raise _no_interior_maximum(key, scan, edge_best)
-    candidates.sort(key=lambda c: -c[0].area)
-    best, bracket, iterations = candidates[0]
-    notes = []
-    if edge_best.area > best.area:
-        notes.append(f"the area is larger still at the edge of the range, {key} = {_fmt(edge_best.value, key)} (πab = {edge_best.area * 1e12:.4g} µm²)")
-    others = [c[0].value for c in candidates[1:]]
-    return best, bracket, iterations, True, None, others, notes
-
-
-def _area_count(evaluate: _Evaluator, scan: _Scan, start: float) -> _Outcome:
-    key = evaluate.key
-    best_pair = None
-    edge_best = _largest_at_an_edge(scan)
-    for run in scan.runs:
-        for j in range(1, len(run) - 1):
-            left, mid, right = run[j - 1], run[j], run[j + 1]
-            if mid.area >= left.area and mid.area >= right.area:
-                if best_pair is None or mid.area > best_pair[1].area:
-                    best_pair = (left, mid, right)
-    if best_pair is None:
-        raise _no_interior_maximum(key, scan, edge_best)
-    left, mid, right = best_pair
-    notes = []
-    if edge_best.area > mid.area:
-        notes.append(f"the area is larger still at the edge of the range, {key} = {_fmt(edge_best.value, key)}")
-    return mid, (left.value, right.value), 0, False, (_neighbour(left), _neighbour(right)), [], notes
+    return ValueError(f"{key}: no value in {where} gives margin {100 * target:+g} %: {said}{hint}")
