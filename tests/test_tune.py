@@ -664,3 +664,11 @@ def test_margin_checked_alike_in_tune_and_leaf_table(call):
         call(-1.5)
     a, b = call(np.float64(0.08)), call(0.08)
     assert a == b
+
+
+def test_sensitivities_skip_a_value_too_small_to_step_from() -> None:
+    # 2 % of a pitch of 5e-324 is 0: the differences had divided by it (ZeroDivisionError).
+    s = vbf.sensitivities(DEFAULT.replace(**{"drive.pitch": 5e-324}), keys=["drive.pitch", "bowl.mass"])
+    assert [r.key for r in s.rows] == ["bowl.mass"]
+    assert s.skipped == (("drive.pitch", "the value is too small to step from (its steps underflow to 0)"),)
+    assert "drive.pitch: skipped (the value is too small to step from" in s.report()

@@ -110,8 +110,9 @@ impl Probe {
 /// factor 1.4²), else one-sided in that direction (series in h, factor 1.4), from step
 /// `h0` down by factors of 1.4 over 10 steps. The tableau stops when its diagonal grows
 /// by more than twice the best error: round-off then dominates. Gives the derivatives
-/// and their error estimates.
-fn richardson(probe: &mut Probe, x: f64, h0: f64, sided: i8) -> Result<(Pair, Pair)> {
+/// and their error estimates, or None when a step underflows to 0 (from a subnormal
+/// value: there is no difference to take).
+fn richardson(probe: &mut Probe, x: f64, h0: f64, sided: i8) -> Result<Option<(Pair, Pair)>> {
     const CON: f64 = 1.4;
     const NTAB: usize = 10;
     const SAFE: f64 = 2.0;
@@ -120,6 +121,9 @@ fn richardson(probe: &mut Probe, x: f64, h0: f64, sided: i8) -> Result<(Pair, Pa
     let mut quotients: Vec<[f64; 2]> = Vec::with_capacity(NTAB);
     let mut h = h0;
     for _ in 0..NTAB {
+        if h == 0.0 {
+            return Ok(None);
+        }
         if sided == 0 {
             let (up, down) = (probe.at(x + h)?, probe.at(x - h)?);
             quotients.push([(up.0 - down.0) / (2.0 * h), (up.1 - down.1) / (2.0 * h)]);
@@ -157,7 +161,7 @@ fn richardson(probe: &mut Probe, x: f64, h0: f64, sided: i8) -> Result<(Pair, Pa
         derivatives[c] = best;
         errors[c] = err;
     }
-    Ok((derivatives, errors))
+    Ok(Some((derivatives, errors)))
 }
 
 /// The larger of two numbers, the first when they are equal or either is NaN (as
@@ -187,9 +191,13 @@ fn count_row(probe: &mut Probe, x: f64) -> Option<(Pair, Method)> {
     }
 }
 
-/// The derivatives of a real key at `x` and their errors, or None when the design
-/// refuses the values either side at every step tried.
-fn real_row(probe: &mut Probe, x: f64) -> Result<Option<(Pair, Pair, Method)>> {
+/// Why a key has no row.
+const NO_NEIGHBOURS: &str = "no valid neighbouring values";
+const UNDERFLOW: &str = "the value is too small to step from (its steps underflow to 0)";
+
+/// The derivatives of a real key at `x` and their errors, or why there are none: the
+/// design refuses the values either side at every step tried, or the steps underflow.
+fn real_row(probe: &mut Probe, x: f64) -> Result<std::result::Result<(Pair, Pair, Method), &'static str>> {
     let mut h0 = 0.02 * scale(probe.varied.unit, x);
     let mut sided = None;
     for _ in 0..30 {
@@ -208,8 +216,8 @@ fn real_row(probe: &mut Probe, x: f64) -> Result<Option<(Pair, Pair, Method)>> {
         }
         h0 /= 4.0;
     }
-    let Some(sided) = sided else { return Ok(None) };
-    let (far, far_errors) = richardson(probe, x, h0, sided)?;
+    let Some(sided) = sided else { return Ok(Err(NO_NEIGHBOURS)) };
+    let Some((far, far_errors)) = richardson(probe, x, h0, sided)? else { return Ok(Err(UNDERFLOW)) };
     // Again from a start 100 times nearer: a feature narrower than h0 (a sharp
     // resonance) can mislead the first extrapolation into a wrong value with a small
     // error (the stroke by leaf length at a max-area design: 3.894e-3 ± 6.3e-5 against
@@ -218,7 +226,7 @@ fn real_row(probe: &mut Probe, x: f64) -> Result<Option<(Pair, Pair, Method)>> {
     // second stands with the pair's own errors (the disagreement with the first as its
     // error had made a value right to 1e-9 read −7.889e-3 ± 1.7e-2); if not, the nearest
     // stands with the disagreement.
-    let (near, near_errors) = richardson(probe, x, h0 / 100.0, sided)?;
+    let Some((near, near_errors)) = richardson(probe, x, h0 / 100.0, sided)? else { return Ok(Err(UNDERFLOW)) };
     let mut nearest: Option<(Pair, Pair)> = None; // the third start, for both outputs
     let mut derivatives = [0.0; 2];
     let mut errors = [0.0; 2];
@@ -232,9 +240,10 @@ fn real_row(probe: &mut Probe, x: f64) -> Result<Option<(Pair, Pair, Method)>> {
             continue;
         }
         if nearest.is_none() {
-            nearest = Some(richardson(probe, x, h0 / 10_000.0, sided)?);
+            let Some(third) = richardson(probe, x, h0 / 10_000.0, sided)? else { return Ok(Err(UNDERFLOW)) };
+            nearest = Some(third);
         }
-        let (dnn, enn) = nearest.map(|(d, e)| (d[c], e[c])).unwrap_or((f64::NAN, f64::NAN));
+        let (dnn, enn) = nearest.map_or((f64::NAN, f64::NAN), |(d, e)| (d[c], e[c]));
         if (dnn - dn).abs() <= 2.0 * (en + enn) {
             derivatives[c] = dn;
             errors[c] = first_max(first_max(en, enn), (dnn - dn).abs());
@@ -244,7 +253,7 @@ fn real_row(probe: &mut Probe, x: f64) -> Result<Option<(Pair, Pair, Method)>> {
         }
     }
     let method = if sided == 0 { Method::Central } else { Method::OneSided(sided) };
-    Ok(Some((derivatives, errors, method)))
+    Ok(Ok((derivatives, errors, method)))
 }
 
 /// The sensitivities of `full` to each of `keys` (numeric keys the design has, checked
@@ -274,9 +283,9 @@ pub fn sensitivities(full: &FullDesign, keys: &[String]) -> Result<Sensitivities
             }
         } else {
             match real_row(&mut probe, x)? {
-                Some(row) => row,
-                None => {
-                    skipped.push((key.clone(), "no valid neighbouring values".to_string()));
+                Ok(row) => row,
+                Err(why) => {
+                    skipped.push((key.clone(), why.to_string()));
                     continue;
                 }
             }
@@ -378,5 +387,19 @@ mod tests {
         let s = sensitivities(&FullDesign::from_pairs(pairs).unwrap(), &keys(&["drive.pitch", "bowl.mass"])).unwrap();
         assert_eq!(s.skipped, vec![("drive.pitch".to_string(), "infinite pitch".to_string())]);
         assert_eq!(s.rows.len(), 1);
+    }
+
+    #[test]
+    fn a_subnormal_value_whose_steps_underflow_is_skipped() {
+        // 2 % of 5e-324 is 0: no difference to take (not 0/0 = NaN ± inf).
+        let mut pairs = DEFAULT_VALUES.to_pairs();
+        for (k, v) in pairs.iter_mut() {
+            if *k == "drive.pitch" {
+                *v = Value::Number(5e-324);
+            }
+        }
+        let s = sensitivities(&FullDesign::from_pairs(pairs).unwrap(), &keys(&["drive.pitch"])).unwrap();
+        assert_eq!(s.skipped, vec![("drive.pitch".to_string(), UNDERFLOW.to_string())]);
+        assert!(s.rows.is_empty());
     }
 }
