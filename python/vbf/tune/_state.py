@@ -33,8 +33,8 @@ class _State:
 
 def _state(design: Design, value: float = math.nan) -> _State:
     # The analysis's numbers, without its search of the resonance peak over frequency,
-    # which tuning does not use: 0.01 ms a design instead of 4 (0.03 instead of 9.5 on
-    # feet), for the hundreds a tune or a table of sensitivities evaluates.
+    # which the table does not use (the core's working state: an eigenproblem and one
+    # complex solve, not the analysis's sweep around the peak).
     a = _core.working_state(design)
     state = _State(
         value=value,
