@@ -24,6 +24,9 @@
 //!   a base through the general model.
 //! - [`numeric`]: small numerical tools, and ([`numeric::fastmath`]) the branch-free
 //!   elementary functions of the sweep kernels.
+//! - [`vary`], [`sensitivity`], [`tune`]: a design with one key changed, the derivatives
+//!   of the working mode and the stroke by Ridders' extrapolation, and the search for the
+//!   value of one key that tunes the working mode to the drive.
 
 pub mod analysis;
 pub mod bowl;
@@ -40,12 +43,15 @@ pub mod plausibility;
 pub mod resonance;
 pub mod response;
 pub mod schema;
+pub mod sensitivity;
 pub mod screw;
 pub mod spring;
 pub mod sweep;
 pub mod text;
 pub mod tolerance;
 pub mod track;
+pub mod tune;
+pub mod vary;
 
 pub use analysis::{analyze, frequency_response, Analysis};
 pub use design::{Design, DesignValues};

@@ -27,7 +27,7 @@ fn options(cycles: &Bound<'_, PyAny>, initial_phase_deg: f64, max_period: &Bound
 }
 
 /// The steady state of every case: 1-D arrays in, a dict of 1-D arrays out. The regime
-/// comes as `regime_code` (0 stick, 1 slide, 2 hop, 3 irregular) with `period`.
+/// comes as `regime_code` (0 stick, 1 slide, 2 hop, 3 irregular, 4 runaway) with `period`.
 #[pyfunction]
 #[pyo3(signature = (tangential_amplitude, normal_amplitude, phase_deg, frequency_hz, track_angle_deg, mu_static, mu_kinetic, restitution, cycles, initial_phase_deg, max_period, tolerance))]
 #[allow(clippy::too_many_arguments)]
