@@ -181,3 +181,60 @@ impl Varied {
         State::of(&self.design(value)?, value)
     }
 }
+
+/// The range a fit searches one key over: from `lower` to `upper` (in the key's unit),
+/// in `log` scale when the key is positive and its negative is refused (a mass, a
+/// length), else linearly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SearchRange {
+    pub lower: f64,
+    pub upper: f64,
+    pub log: bool,
+}
+
+/// Whether the design with `key` at `value` is one the model takes: its checks pass and
+/// its steady state at the drive frequency exists (as `vbf.frequency_response` would
+/// compute it).
+fn takes(varied: &Varied, value: f64) -> bool {
+    let Ok(full) = varied.design(value) else { return false };
+    let Ok(model) = crate::model::Model::from_full(&full) else { return false };
+    let drive_hz = full.values.0[crate::design::index::FREQUENCY_HZ];
+    crate::analysis::model_frequency_response(&model, &[drive_hz]).is_ok()
+}
+
+/// The range a fit of `key` searches, from the design's value `x`: 10⁻³ to 10³ times
+/// it in log scale, or ±10³ of its scale linearly, each end pulled in to where the
+/// design's checks stop taking the value (found by bisection, geometric in log scale,
+/// to 10⁻⁹ of the value). The edges are results: a value past them is never returned.
+pub fn search_range(full: &FullDesign, key: &str) -> Result<SearchRange> {
+    let varied = Varied::new(full, key, false)?;
+    let x = match value_of(full, key) {
+        Some(Value::Number(x)) if x.is_finite() => x,
+        other => return Err(VbfError::model(format!("{key} = {other:?}: a fit starts from a finite number"))),
+    };
+    let log = x > 0.0 && !takes(&varied, -x);
+    let (lo, hi) = if log {
+        (x * 1e-3, x * 1e3)
+    } else {
+        let s = if x != 0.0 { x.abs() } else { zero_scale(varied.unit) };
+        (x - 1e3 * s, x + 1e3 * s)
+    };
+    let edge = |mut good: f64, mut bad: f64| -> f64 {
+        if takes(&varied, bad) {
+            return bad;
+        }
+        for _ in 0..200 {
+            let mid = if log { (good * bad).sqrt().copysign(good) } else { 0.5 * (good + bad) };
+            if (mid - good).abs() <= 1e-9 * good.abs().max(1e-300) {
+                break;
+            }
+            if takes(&varied, mid) {
+                good = mid;
+            } else {
+                bad = mid;
+            }
+        }
+        good
+    };
+    Ok(SearchRange { lower: edge(x, lo), upper: edge(x, hi), log })
+}

@@ -401,5 +401,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(tune::sensitivities, m)?)?;
     m.add_function(wrap_pyfunction!(tune::tune_search, m)?)?;
     m.add_function(wrap_pyfunction!(tune::tune_past, m)?)?;
+    m.add_function(wrap_pyfunction!(tune::search_range, m)?)?;
     Ok(())
 }

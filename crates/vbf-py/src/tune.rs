@@ -130,3 +130,12 @@ pub fn tune_search<'py>(
 pub fn tune_past(x: f64, good: f64, digits: usize) -> f64 {
     vbf_core::tune::past(x, good, digits)
 }
+
+/// The range a fit of `key` searches from the design's value: `(lower, upper, log)`
+/// (`vbf_core::vary::search_range`).
+#[pyfunction]
+pub fn search_range(py: Python<'_>, design: &Bound<'_, PyAny>, key: &str) -> PyResult<(f64, f64, bool)> {
+    let full = &design_arg(design)?.full;
+    let r = py.detach(|| vbf_core::vary::search_range(full, key)).map_err(py_error)?;
+    Ok((r.lower, r.upper, r.log))
+}

@@ -12,8 +12,9 @@ from typing import Any, Mapping, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..design import Design
+from .. import _core
 from .._args import finite_number, real
+from ..design import Design
 from ..model import frequency_response
 from ..tune import ZERO_SCALE, check_key, checked_key_info
 from ._data import DATA_COLUMNS, Sweep, _wrap, load_sweep, model_columns
@@ -45,15 +46,6 @@ class _Parameter:
         return ZERO_SCALE.get(checked_key_info(self.key)["unit"], 1.0)
 
 
-def _valid(design: Design, key: str, value: float) -> bool:
-    try:
-        d = design.replace(**{key: value})
-        frequency_response(d, np.array([float(d["drive.frequency_hz"])]))
-        return True
-    except ValueError:
-        return False
-
-
 def _parameter(design: Design, key: str) -> _Parameter:
     info = check_key(design, key, "fitted")
     if info["kind"] == "count":
@@ -62,30 +54,9 @@ def _parameter(design: Design, key: str) -> _Parameter:
     if isinstance(raw, str) or not math.isfinite(float(raw)):
         raise ValueError(f"{key} = {raw!r}: an infinite pitch cannot be fitted; start from a finite value")
     x = float(raw)
-    log = x > 0 and not _valid(design, key, -x)
     # The searched range: 10⁻³ to 10³ times the start (log), or ±10³ of its scale (linear),
-    # ending where the design's checks do (found by bisection).
-    if log:
-        lo_x, hi_x = x * 1e-3, x * 1e3
-    else:
-        s = abs(x) if x != 0 else ZERO_SCALE.get(info["unit"], 1.0)
-        lo_x, hi_x = x - 1e3 * s, x + 1e3 * s
-
-    def edge(good: float, bad: float) -> float:
-        if _valid(design, key, bad):
-            return bad
-        for _ in range(200):
-            mid = math.copysign(math.sqrt(good * bad), good) if log else 0.5 * (good + bad)
-            if abs(mid - good) <= 1e-9 * max(abs(good), 1e-300):
-                break
-            if _valid(design, key, mid):
-                good = mid
-            else:
-                bad = mid
-        return good
-
-    lo = edge(x, lo_x)
-    hi = edge(x, hi_x)
+    # ending where the design's checks do (found by the core, by bisection).
+    lo, hi, log = _core.search_range(design, key)
     # Stay a hair inside the range, where every value is valid.
     p = _Parameter(key, x, log, 0.0, 0.0)
     ul, uh, u0 = p.variable(lo), p.variable(hi), p.variable(x)
