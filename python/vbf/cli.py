@@ -430,7 +430,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         counts = None
         if args.leaves:
             lo, hi = _span(args.leaves, "--leaves", integer=True)
-            # A row is an analysis (2 ms): as for --range, a count range is kept to seconds.
+            # A row is an analysis: as for --range, a count range is kept to seconds.
             if hi - lo + 1 > MAX_COUNTS:
                 raise UsageError(f"--leaves {args.leaves!r}: more than {MAX_COUNTS} whole numbers: narrow them")
             counts = range(int(lo), int(hi) + 1)

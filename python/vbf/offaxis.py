@@ -132,8 +132,8 @@ def tolerance(design: Design, samples: int = 1000, seed: int = 0, points: int = 
         raise ValueError(f"seed = {seed!r}: must be an integer in [0, 2**64)")
     if not 1 <= samples <= 100_000_000:
         raise ValueError(f"samples = {samples}: must be an integer in [1, 100000000]")
-    # Every sample's results are kept, about 660 bytes each at their peak (measured at
-    # 10⁶ samples of the six-mode model: 660 MB), more with the base's twelve modes.
+    # Every sample's results are kept until the study returns: about 300 bytes a sample
+    # and 60 a mode, at their peak (docs/off-axis.md).
     modes = 12 if has_base(design) else 6
     require_memory(samples * (300 + 60 * modes), f"{samples} samples", "fewer samples (the spread of a mean shrinks as 1/√samples)")
     r = _core.tolerance(design_arg(design), int(samples), int(seed), azimuth_count(points))

@@ -231,11 +231,10 @@ pub fn spring_energy_share(model: &Model, modes: &Modes) -> Vec<f64> {
 /// The working modes, the modes a drive is tuned against: on a fixed base every axial
 /// mode; on feet the half of the axial modes (rounded up) with the largest share of
 /// their potential energy in the springs, the other half being bowl and base bouncing
-/// together on the feet. (At 60 Hz on examples/designs/on-feet.toml such a bounce,
-/// 21.95 Hz, was nearer the drive than the springs' 127.35 Hz and had been reported as
-/// the working mode, the drive above it by −63 %.) By rank, not by a threshold: with
-/// feet stiffer than the springs the modes mix, and a threshold of ½ had passed over
-/// every mode near the drive (spring shares up to 0.47) for one at 3 kHz.
+/// together on the feet, which can lie nearer the drive than the springs' mode and is
+/// not the one a drive is tuned against. By rank, not by a threshold: with feet stiffer
+/// than the springs the modes mix, and every mode near the drive can have less than
+/// half its potential energy in the springs.
 pub fn working_modes_hz(model: &Model, modes: &Modes) -> Vec<f64> {
     let participation = axial_participation(model, modes);
     let mut axial: Vec<usize> = (0..modes.frequencies_hz.len()).filter(|&m| participation[m] >= 0.5).collect();
@@ -275,8 +274,7 @@ fn full_model(full: &FullDesign) -> Result<(Model, Modes, Vec<f64>, Vec<f64>)> {
 /// at the drive (the bowl's motion, the track ellipse, the throw number). The same
 /// numbers as [`analyze_full`]'s `axial_hz`, `resonance` (`nearest_mode_hz`, `margin`),
 /// `response`, `track` and `hop` (tested), without its search of the peak of ab over
-/// frequency, which is most of an analysis's time (4 ms of 4.2 on the default design,
-/// 9.5 on one on feet).
+/// frequency, which is most of an analysis's work.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WorkingState {
     /// ξ = K₃₃, γ = K₃₆, u = K₆₆ of the springs (1-based).

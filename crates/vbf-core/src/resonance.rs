@@ -212,8 +212,8 @@ mod tests {
 
     /// A best sample beside its twin (two modes equal to round-off give their clusters'
     /// samples in pairs, 1e-8 apart): both slope toward the peak, and the root is
-    /// bracketed by the next sample past the twin. Looking only at the neighbours, the
-    /// sample itself had been returned.
+    /// bracketed by the next sample past the twin, which a look at the neighbours alone
+    /// would miss (it would return the sample itself).
     #[test]
     fn a_best_sample_beside_its_twin_is_refined_past_it() {
         let model = Model::from_design(&Design::default_design()).unwrap();

@@ -137,9 +137,9 @@ pub fn sweep_points_into<'py>(
 /// false, having computed nothing, for any other call; `vbf.sweep` then takes its general
 /// path, whose checks name what is wrong. The design's errors are raised as there.
 ///
-/// Why: converting each array here costs ~0.2 µs, where checking it in Python first cost
-/// ~0.6 µs; a call of 20 parameters and 14 outputs spent 24 µs in those checks, as long
-/// as the kernel takes for 1300 points (docs/sweeps.md).
+/// Why: one pass over the arguments here, where checking them in Python first and
+/// converting them again here costs as long as the kernel takes for a thousand points
+/// (docs/sweeps.md).
 #[pyfunction]
 pub fn sweep_points_common<'py>(
     py: Python<'py>,

@@ -140,13 +140,9 @@ def _line_aligned_empty(shape: int | tuple[int, ...], dtype: Any = np.float64) -
 
     Why: numpy aligns its memory on 16 bytes, and the grid kernel writes each output 32
     bytes at a time (AVX2; 64 with AVX-512), so that from 16 bytes past a line one store
-    in two (every store) spans two lines, which costs the processor two. Measured on the
-    development VM (AMD EPYC, AVX2; the benchmark's 10⁷-point grid in its default chunks
-    into reused buffers, two threads, alternated runs, best of 15): 9.7–9.8e7 points/s
-    into buffers 16 bytes past a line, 9.95–10.0e7 into aligned ones. A grid in memory
-    gets aligned arrays too, so that its chunks' views are (when a chunk starts at a
-    multiple of 8 points, as the default chunks do); there the first touch of its new
-    pages weighs more and the difference is within the noise.
+    in two (every store) spans two lines, which costs the processor two (benches/HISTORY.md:
+    the grid's buffers aligned on a cache line). A grid in memory gets aligned arrays too, so that its chunks'
+    views are (when a chunk starts at a multiple of 8 points, as the default chunks do).
     """
     dtype = np.dtype(dtype)
     shape = (int(shape),) if isinstance(shape, (int, np.integer)) else tuple(shape)

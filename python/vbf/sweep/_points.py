@@ -31,8 +31,8 @@ def _output_block(rows: int, n: int) -> NDArray[np.float64]:
 
     One block, not an array per output: freed, the C allocator keeps a block of up to
     32 MB for the next call, where it hands fourteen smaller arrays back to the
-    operating system, which zeroes them again on first touch (at 10⁵ points 0.4 ms
-    instead of 2.3 ms on the development VM). Past 32 MB it hands every block back, so
+    operating system, which zeroes them again on first touch, at a cost larger than the
+    kernel's for small sweeps. Past 32 MB it hands every block back, so
     the blocks of the last two calls (together up to 256 MiB) are kept here, and one of
     the same size is used again once nothing else references it (its reference count
     is that of an unreferenced block, :data:`_UNREFERENCED`): every array of that
@@ -100,9 +100,9 @@ def sweep(
 
     Values equal :func:`vbf.analyze` of the same design to 1e-10 relative. A design
     with ``[[springs.stack]]`` or ``[base]`` tables, or a sweep of their keys, is
-    evaluated point by point through the general model (~10⁵ points a second instead of
-    ~10⁷; ``axial_low_hz`` and ``axial_high_hz`` are then the lowest and highest working
-    mode): docs/sweeps.md.
+    evaluated point by point through the general model (a hundred times slower than the
+    closed forms: benches/README.md; ``axial_low_hz`` and ``axial_high_hz`` are then the
+    lowest and highest working mode): docs/sweeps.md.
 
     >>> from vbf import Design
     >>> r = sweep(Design.default(), {"springs.leaf.count": [3, 4, 5]}, outputs=["axial_low_hz"])
@@ -180,8 +180,8 @@ def _common_call(design: Design, params: dict[str, Any], outputs: Sequence[str] 
                  out: Mapping[str, NDArray[Any]] | None) -> dict[str, NDArray[Any]] | None:
     """:func:`sweep` for the common call, every parameter a 1-D float64 array of one
     length and ``out`` (if given) of such arrays, checked and converted by the binding in
-    one pass (a call of 20 parameters and 14 outputs: 24 µs of checks in Python, ~5 µs
-    here and in the binding). None, having computed nothing, for any other call, which
+    one pass (checked in Python first, a call costs several times more). None, having
+    computed nothing, for any other call, which
     the general path then checks and explains."""
     first = next(iter(params.values()), None)
     if type(first) is not np.ndarray or first.ndim != 1 or first.shape[0] == 0:

@@ -29,7 +29,7 @@ def _as_typed(values: NDArray[np.float64]) -> NDArray[np.float64]:
     ``{start = 0.003, stop = 0.005, num = 5}``. numpy's steps are a unit in the last
     place off them (0.0045000000000000005), and at a bound (a spacing of 0.0045 must be
     ≥ the thickness) that rounding alone would make a point invalid. (A Python loop:
-    ~0.6 µs a value, seconds only for axes of millions of values.)"""
+    seconds only for axes of millions of values.)"""
     return np.array([float(f"{x:.15g}") for x in values], dtype=np.float64)
 
 

@@ -186,7 +186,7 @@ class _ZarrWriter:
 
     def read(self, slices: tuple[slice, ...]) -> dict[str, NDArray[Any]]:
         """A finished chunk, read back for the summary of a resumed run: the store opened
-        once (opening it took 54 ms a chunk, more than computing one) and without dask,
+        once (opening it costs more than computing a chunk) and without dask,
         so that only the chunk's region is read."""
         import xarray as xr
 
