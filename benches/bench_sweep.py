@@ -465,7 +465,7 @@ def measure(sizes_points, grid_sizes, numpy_max, threads, check):
         err = math.nan
         if check and n <= 1e6:
             full = {name: np.empty(n) for name in OUTPUTS} | {"valid": np.empty(n, dtype=bool)}
-            a = _grid._evaluate(flat, plan.keys, list(axes.values()), plan.outputs, full)
+            a = _grid._evaluate(base, plan.keys, list(axes.values()), plan.outputs, full)
             out, valid = np.empty((14, n)), np.empty(n, dtype=np.bool_)
             g6(bvec, *axes.values(), out, valid)
             b = {name: out[o] for o, name in enumerate(OUTPUTS)} | {"valid": valid}
