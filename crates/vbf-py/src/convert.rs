@@ -3,7 +3,7 @@
 //! type, a `ValueError` for the rest, each with the offending name and value).
 
 use numpy::ndarray::{ArrayD, IxDyn};
-use numpy::{IntoPyArray, PyArrayDyn, PyReadonlyArrayDyn};
+use numpy::{IntoPyArray, PyArrayDyn, PyReadonlyArray1, PyReadonlyArrayDyn};
 use pyo3::exceptions::{PyOverflowError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyFloat, PyInt, PyList, PyMapping, PyString};
@@ -105,6 +105,16 @@ pub fn array(name: &str, a: &Bound<'_, PyAny>) -> PyResult<(Vec<f64>, Vec<usize>
     let view = arr.as_array();
     let shape = view.shape().to_vec();
     Ok((view.iter().copied().collect(), shape))
+}
+
+/// A 1-D float64 numpy array argument, borrowed.
+pub fn array1<'py>(name: &str, a: &Bound<'py, PyAny>) -> PyResult<PyReadonlyArray1<'py, f64>> {
+    a.extract().map_err(|_| PyTypeError::new_err(format!("{name}: expected a 1-D float64 array")))
+}
+
+/// A borrowed 1-D array's values, which must be contiguous (the caller makes them so).
+pub fn contiguous<'a>(name: &str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a [f64]> {
+    a.as_slice().map_err(|_| PyValueError::new_err(format!("{name}: expected a contiguous float64 array")))
 }
 
 /// A numpy array of `shape` holding `data` (C order).

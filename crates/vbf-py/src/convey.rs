@@ -1,22 +1,13 @@
 //! Bindings of `vbf_core::convey`: array and error conversion only. The Python side
 //! (`vbf.convey`) broadcasts the arguments and passes contiguous 1-D float64 arrays.
 
-use numpy::{IntoPyArray, PyReadonlyArray1};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use vbf_core::convey::{self, ConveyInput, ConveySlices, Conveyance, Options};
 use vbf_core::error::require_count;
 
 use crate::{convert, design_arg, py_error};
-
-fn slice<'a>(name: &str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a [f64]> {
-    a.as_slice().map_err(|_| PyValueError::new_err(format!("{name}: expected a contiguous float64 array")))
-}
-
-fn array1<'py>(name: &str, a: &Bound<'py, PyAny>) -> PyResult<PyReadonlyArray1<'py, f64>> {
-    a.extract().map_err(|_| PyTypeError::new_err(format!("{name}: expected a 1-D float64 array")))
-}
 
 fn options(cycles: &Bound<'_, PyAny>, initial_phase_deg: f64, max_period: &Bound<'_, PyAny>, tolerance: f64) -> PyResult<Options> {
     let cycles = require_count("cycles", convert::number("cycles", cycles)?, 1).map_err(py_error)?;
@@ -48,16 +39,16 @@ pub fn convey_batch<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let opts = options(cycles, initial_phase_deg, max_period, tolerance)?;
     let arrays = [
-        ("tangential_amplitude", array1("tangential_amplitude", tangential_amplitude)?),
-        ("normal_amplitude", array1("normal_amplitude", normal_amplitude)?),
-        ("phase_deg", array1("phase_deg", phase_deg)?),
-        ("frequency_hz", array1("frequency_hz", frequency_hz)?),
-        ("track_angle_deg", array1("track_angle_deg", track_angle_deg)?),
-        ("mu_static", array1("mu_static", mu_static)?),
-        ("mu_kinetic", array1("mu_kinetic", mu_kinetic)?),
-        ("restitution", array1("restitution", restitution)?),
+        ("tangential_amplitude", convert::array1("tangential_amplitude", tangential_amplitude)?),
+        ("normal_amplitude", convert::array1("normal_amplitude", normal_amplitude)?),
+        ("phase_deg", convert::array1("phase_deg", phase_deg)?),
+        ("frequency_hz", convert::array1("frequency_hz", frequency_hz)?),
+        ("track_angle_deg", convert::array1("track_angle_deg", track_angle_deg)?),
+        ("mu_static", convert::array1("mu_static", mu_static)?),
+        ("mu_kinetic", convert::array1("mu_kinetic", mu_kinetic)?),
+        ("restitution", convert::array1("restitution", restitution)?),
     ];
-    let s: Vec<&[f64]> = arrays.iter().map(|(n, a)| slice(n, a)).collect::<PyResult<_>>()?;
+    let s: Vec<&[f64]> = arrays.iter().map(|(n, a)| convert::contiguous(n, a)).collect::<PyResult<_>>()?;
     let inputs = ConveySlices {
         tangential_amplitude: s[0],
         normal_amplitude: s[1],

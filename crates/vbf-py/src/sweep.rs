@@ -52,7 +52,7 @@ fn named<'a>(keys: &'a [String], arrays: &'a [PyReadonlyArray1<'_, f64>], what: 
     if keys.len() != arrays.len() {
         return Err(PyValueError::new_err(format!("{} keys but {} {what}", keys.len(), arrays.len())));
     }
-    keys.iter().zip(arrays.iter()).map(|(k, a)| Ok((k.as_str(), contiguous(k, a)?))).collect()
+    keys.iter().zip(arrays.iter()).map(|(k, a)| Ok((k.as_str(), convert::contiguous(k, a)?))).collect()
 }
 
 fn key_indices(keys: &[String]) -> PyResult<Vec<usize>> {
@@ -65,12 +65,9 @@ fn keyed<'a>(keys: &[String], arrays: &'a [PyReadonlyArray1<'_, f64>], what: &st
     if keys.len() != arrays.len() {
         return Err(PyValueError::new_err(format!("{} keys but {} {what}", keys.len(), arrays.len())));
     }
-    key_indices(keys)?.into_iter().zip(keys.iter().zip(arrays.iter())).map(|(i, (k, a))| Ok((i, contiguous(k, a)?))).collect()
+    key_indices(keys)?.into_iter().zip(keys.iter().zip(arrays.iter())).map(|(i, (k, a))| Ok((i, convert::contiguous(k, a)?))).collect()
 }
 
-fn contiguous<'a>(name: &str, a: &'a PyReadonlyArray1<'_, f64>) -> PyResult<&'a [f64]> {
-    a.as_slice().map_err(|_| PyValueError::new_err(format!("{name}: expected a contiguous array")))
-}
 
 /// The outputs a sweep computes: a list of dicts (name, unit, description).
 #[pyfunction]
