@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 
@@ -156,3 +157,22 @@ def test_an_output_that_cannot_be_written_is_refused_before_the_work(tmp_path, c
         assert main([*argv, "-o", str(output)]) == 2
         captured = capsys.readouterr()
         assert captured.err == f"vbf: error: -o {output}: {message}\n" and captured.out == ""
+
+
+@pytest.mark.parametrize("count", [36, 8])
+def test_feed_around_lists_every_azimuth_it_simulated(capsys, count: int) -> None:
+    # --around 36 had listed every third azimuth (every 30°) under "36 azimuths, every 10°".
+    assert main(["feed", "examples/designs/puzzles.toml", "--around", str(count)]) == 0
+    out = capsys.readouterr().out
+    step = 360 / count
+    assert f"around the track ({count} azimuths, every {step:g}°)" in out
+    rows = re.findall(r"^ +(\d+\.\d)° +-?\d", out, flags=re.M)
+    assert rows == [f"{i * step:.1f}" for i in range(count)]
+
+
+@pytest.mark.parametrize("count", ["0", "-3"])
+def test_feed_around_refuses_a_count_below_4(capsys, count: str) -> None:
+    # --around 0 had simulated 180 azimuths without a word.
+    assert main(["feed", "examples/designs/puzzles.toml", "--around", count]) == 2
+    captured = capsys.readouterr()
+    assert captured.err == f"vbf: error: --around {count}: must be an integer in [4, 1000000]\n" and captured.out == ""

@@ -296,7 +296,8 @@ def _cmd_feed(args: argparse.Namespace) -> int:
         from .convey import feed_around
 
         with _options(points="--around", cycles="--cycles"):
-            around = feed_around(design, args.around or 180, cycles=args.cycles)
+            # 0 is a count too, refused as the others out of range (it had meant 180).
+            around = feed_around(design, 180 if args.around is None else args.around, cycles=args.cycles)
     if args.json:
         print(_json(r if args.around is None else {**r, "around": around}))
     else:
@@ -343,7 +344,8 @@ def _cmd_feed(args: argparse.Namespace) -> int:
 
 
 def _around_lines(a: dict) -> list[str]:
-    """The ``vbf feed --around`` section: the circumference's summary, then every 30°."""
+    """The ``vbf feed --around`` section: the circumference's summary, then every azimuth
+    simulated (N of them, every 360/N°, as the heading says)."""
     from .report import stalls_note
 
     n = len(a["azimuth_deg"])
@@ -358,8 +360,7 @@ def _around_lines(a: dict) -> list[str]:
         f"  parts per minute   {a['parts_per_minute']:10.1f}  (what the slowest section passes, parts nose to tail with their gap)",
         "  azimuth   velocity mm/s   throw number  regime",
     ]
-    step = max(1, round(n / 12))
-    for i in range(0, n, step):
+    for i in range(n):
         lines.append(f"  {a['azimuth_deg'][i]:6.1f}°  {v[i]:14.3f}  {a['throw_number'][i]:13.3f}  {a['regime'][i]}")
     return lines
 
