@@ -203,7 +203,7 @@ def test_cli_fit_prints_writes_and_plots(tmp_path, capsys) -> None:
     design, data, png, out = tmp_path / "d.toml", tmp_path / "sweep.csv", tmp_path / "fit.png", tmp_path / "fitted.toml"
     design.write_text(DEFAULT.to_toml())
     save_sweep(synthesize_sweep(TRUE, SWEEP, noise=0.02, seed=11), data)
-    assert main(["fit", str(design), str(data), "--param", "drive.damping", "bowl.radius_of_gyration", "--plot", str(png), "-o", str(out)]) == 0
+    assert main(["fit", str(design), str(data), "--param", "drive.damping", "--param", "bowl.radius_of_gyration", "--plot", str(png), "-o", str(out)]) == 0
     text = capsys.readouterr().out
     assert "vbf fit: 30 frequencies (95 to 130 Hz)" in text and "correlation" in text and "χ² =" in text
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -213,6 +213,23 @@ def test_cli_fit_prints_writes_and_plots(tmp_path, capsys) -> None:
     save_sweep(synthesize_sweep(TRUE, np.linspace(10, 40, 30), noise=0.02, seed=3), data)
     assert main(["fit", str(design), str(data)]) == 0
     assert "! drive.damping: undetermined by these data" in capsys.readouterr().out
+
+
+def test_cli_fit_param_takes_one_key_and_is_repeatable(tmp_path, capsys) -> None:
+    # --param was nargs="+": `--param KEY DESIGN.toml DATA.csv` took both files for keys.
+    design, data = tmp_path / "d.toml", tmp_path / "sweep.csv"
+    design.write_text(DEFAULT.to_toml())
+    save_sweep(synthesize_sweep(TRUE, SWEEP, noise=0.02, seed=11), data)
+    assert main(["fit", "--param", "drive.damping", str(design), str(data)]) == 0
+    text = capsys.readouterr().out
+    assert "drive.damping" in text and "bowl.radius_of_gyration" not in text
+    assert main(["fit", "--param", "drive.damping", "--param", "bowl.radius_of_gyration", str(design), str(data)]) == 0
+    text = capsys.readouterr().out
+    assert "drive.damping" in text and "bowl.radius_of_gyration" in text and "correlation" in text
+    # Two keys after one --param: the second is not a key of --param (nor a third file).
+    with pytest.raises(SystemExit) as e:
+        main(["fit", str(design), str(data), "--param", "drive.damping", "bowl.radius_of_gyration"])
+    assert e.value.code == 2 and "unrecognized arguments: bowl.radius_of_gyration" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(

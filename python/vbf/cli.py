@@ -577,7 +577,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("fit", help="fit design keys (default: drive.damping, bowl.radius_of_gyration) to a measured frequency sweep")
     p.add_argument("design", metavar="DESIGN.toml", help="design file: the starting values")
     p.add_argument("data", metavar="DATA.csv", help="columns frequency_hz and any of theta_amplitude, z_amplitude, track_amplitude, phase_difference (optional <column>_std)")
-    p.add_argument("--param", action="extend", nargs="+", metavar="KEY", help="keys to fit (repeatable; default drive.damping bowl.radius_of_gyration)")
+    # One key per --param: with nargs="+" the data file after it was taken for a key.
+    p.add_argument("--param", action="append", metavar="KEY", help="a key to fit (repeat for more: --param drive.damping --param drive.amplitude; default drive.damping and bowl.radius_of_gyration)")
     p.add_argument("--plot", metavar="FILE.png", help="draw the fitted curves against the data")
     p.add_argument("-o", "--output", metavar="FITTED.toml", help="write the fitted design")
     p.set_defaults(run=_cmd_fit)
