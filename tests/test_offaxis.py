@@ -595,3 +595,21 @@ def test_the_working_state_tuning_uses_is_the_analysis_s(design: vbf.Design) -> 
     assert s["axial_hz"] == list(a.modes["axial_hz"])
     assert (s["nearest_mode_hz"], s["margin"]) == (a.resonance["_nearest_mode_hz"], a.resonance["margin"])
     assert (s["semi_major"], s["semi_minor"], s["area"]) == (a.track["semi_major"], a.track["semi_minor"], a.track["area"])
+
+
+def test_tolerance_is_top_level_and_its_study_has_a_short_repr() -> None:
+    # Only vbf.offaxis.tolerance existed, and a study's repr printed every sample.
+    assert vbf.tolerance is vbf.offaxis.tolerance and vbf.ToleranceStudy is vbf.offaxis.ToleranceStudy
+    assert {"tolerance", "ToleranceStudy"} <= set(vbf.__all__)
+    d = vbf.Design.default().replace(**{"tolerances.leaf_thickness.normal": 2e-5})
+    t = vbf.tolerance(d, samples=500, seed=3)
+    text = repr(t)
+    s = t.summary()
+    assert len(text) < 400 and text.count("\n") == 3
+    assert text.startswith("<vbf.ToleranceStudy: 500 samples, seed 3, 0 invalid\n") and text.endswith(">")
+    assert f"working mode  {s['working_hz']['mean']:.6g} ± {s['working_hz']['std']:.3g} Hz" in text
+    assert f"margin        {100 * s['margin']['mean']:+.4g} ± {100 * s['margin']['std']:.3g} %" in text
+    assert "frequencies_hz (500, 6)" in text and "pair_splits (500, 2)" in text and "valid (500,)" in text
+    # No valid sample: no statistics, and still a short repr.
+    bad = vbf.tolerance(vbf.Design.default().replace(**{"tolerances.leaf_thickness.uniform": 1.0}), samples=5)
+    assert "5 invalid" in repr(bad) and "working mode  nan ± nan Hz" in repr(bad)

@@ -10,6 +10,7 @@ from . import _core, offaxis  # offaxis: vbf.offaxis.tolerance(...) after `impor
 from .convey import convey, convey_design, feed_around
 from .design import KEYS, Design, PlausibilityWarning, schema
 from .fit import FitResult, fit, synthesize_sweep
+from .offaxis import ToleranceStudy, tolerance
 from .model import (
     Analysis,
     analyze,
@@ -39,6 +40,7 @@ __all__ = [
     "FitResult",
     "LeafTable",
     "Sensitivities",
+    "ToleranceStudy",
     "TuneResult",
     "__version__",
     "adjoint",
@@ -68,6 +70,7 @@ __all__ = [
     "stiffness",
     "synthesize_sweep",
     "sweep",
+    "tolerance",
     "torsion_constant",
     "transform_stiffness",
     "tune",

@@ -99,6 +99,26 @@ class ToleranceStudy:
             "throw_spread": stats(self.throw_max - self.throw_min),
         }
 
+    def __repr__(self) -> str:
+        """A summary, as xarray shows a dataset: the dataclass's own repr printed every
+        sample of every array (thousands of numbers)."""
+        ok = self.valid
+
+        def spread(x: NDArray[np.float64], scale: float, fmt: str) -> str:
+            x = x[ok] * scale
+            mean = f"{x.mean():{fmt}}" if x.size else "nan"
+            std = f"{x.std(ddof=1):.3g}" if x.size > 1 else "nan"
+            return f"{mean} ± {std}"
+
+        arrays = ("frequencies_hz", "pair_splits", "working_hz", "margin", "worst_dead_spot", "throw_min", "throw_max", "valid")
+        shapes = ", ".join(f"{name} {getattr(self, name).shape}" for name in arrays)
+        return (
+            f"<vbf.ToleranceStudy: {self.samples} samples, seed {self.seed}, {int((~ok).sum())} invalid\n"
+            f"  working mode  {spread(self.working_hz, 1.0, '.6g')} Hz\n"
+            f"  margin        {spread(self.margin, 100.0, '+.4g')} %\n"
+            f"  arrays        {shapes}>"
+        )
+
     def report(self) -> str:
         s = self.summary()
         row = lambda name, d, scale=1.0, unit="": (  # noqa: E731
