@@ -176,3 +176,21 @@ def test_feed_around_refuses_a_count_below_4(capsys, count: str) -> None:
     assert main(["feed", "examples/designs/puzzles.toml", "--around", count]) == 2
     captured = capsys.readouterr()
     assert captured.err == f"vbf: error: --around {count}: must be an integer in [4, 1000000]\n" and captured.out == ""
+
+
+@pytest.mark.parametrize("form", ["space", "equals"])
+def test_a_range_starting_with_a_minus_needs_no_equals_sign(capsys, form: str) -> None:
+    # `--range -30:-5` had stopped with "argument --range: expected one argument".
+    def option(name: str, value: str) -> list[str]:
+        return [name, value] if form == "space" else [f"{name}={value}"]
+
+    assert main(["tune", "--param", "springs.incline_deg", *option("--range", "-30:-5")]) == 0
+    out = capsys.readouterr().out
+    assert "tuned   springs.incline_deg = -18.63" in out
+    assert main(["tune", "--param", "bowl.mass", *option("--range", "-inf:5")]) == 2
+    assert capsys.readouterr().err.startswith("vbf: error: --range '-inf:5': must be finite with low < high")
+    assert main(["tune", "--param", "springs.incline_deg", *option("--range", "-1e1:-.5")]) == 2
+    assert "springs.incline_deg: no value in [-10 deg, -0.5 deg]" in capsys.readouterr().err  # read as typed
+    assert main(["tune", *option("--leaves", "-1:3")]) == 0
+    out = capsys.readouterr().out
+    assert "    -1  invalid: springs.leaf.count = -1: must be an integer ≥ 1" in out and "     3        94.801" in out

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 import warnings
 from collections.abc import Iterator, Sequence
@@ -412,8 +413,6 @@ def _margin(margin: float | None) -> float | None:
 
 
 def _cmd_tune(args: argparse.Namespace) -> int:
-    import re
-
     from .tune import MAX_COUNTS, leaf_table, sensitivities, tune
 
     if args.param is None and args.leaves is None and not args.sensitivities:
@@ -594,9 +593,35 @@ def _show_warning(message: Warning | str, category: type[Warning], filename: str
 _EXTRAS = {"matplotlib": "plot", "scipy": "fit", "xarray": "sweep", "zarr": "sweep", "netCDF4": "sweep", "dask": "sweep", "distributed": "sweep"}
 
 
+#: Options whose value is a range LOW:HIGH, which may start with a minus.
+_RANGE_OPTIONS = frozenset({"--range", "--leaves"})
+#: A value that starts as a negative number does: -1:1, -.5:2, -1e-3:0, -inf:5.
+_NEGATIVE = re.compile(r"-(\d|\.\d|inf|nan)", re.IGNORECASE)
+
+
+def _join_negative_ranges(argv: Sequence[str]) -> list[str]:
+    """``--range -1:1`` as ``--range=-1:1``: argparse takes a value starting with "-"
+    for an option unless it is a plain negative number (``-1``, ``-0.5``), and stops
+    with "expected one argument". Arguments after ``--`` are left as they are."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a == "--":
+            out.extend(argv[i:])
+            break
+        if a in _RANGE_OPTIONS and i + 1 < len(argv) and _NEGATIVE.match(argv[i + 1]):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_join_negative_ranges(sys.argv[1:] if argv is None else argv))
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
