@@ -194,3 +194,23 @@ def test_a_range_starting_with_a_minus_needs_no_equals_sign(capsys, form: str) -
     assert main(["tune", *option("--leaves", "-1:3")]) == 0
     out = capsys.readouterr().out
     assert "    -1  invalid: springs.leaf.count = -1: must be an integer ≥ 1" in out and "     3        94.801" in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "option"),
+    [
+        (["analyze", "--plot"], "--plot"),
+        (["around", "--plot"], "--plot"),
+        (["feed", "examples/designs/puzzles.toml", "--map"], "--map"),
+        (["feed", "examples/designs/puzzles.toml", "--around-plot"], "--around-plot"),
+    ],
+)
+def test_a_figure_path_that_is_a_directory_is_refused(tmp_path, capsys, argv: list[str], option: str) -> None:
+    # --plot DIR had written DIR.png beside the directory; -o DIR was already refused.
+    pytest.importorskip("matplotlib")
+    folder = tmp_path / "figures"
+    folder.mkdir()
+    assert main([*argv, str(folder)]) == 2
+    captured = capsys.readouterr()
+    assert captured.err == f"vbf: error: {option} {folder}: is a directory, not a file name\n" and captured.out == ""
+    assert not (tmp_path / "figures.png").exists() and list(folder.iterdir()) == []

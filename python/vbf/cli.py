@@ -63,6 +63,8 @@ def _figure_path(path: str | None, option: str = "--plot") -> str | None:
     if path is None:
         return None
     p = Path(path)
+    if p.is_dir():  # before the ".png": a directory had been written as DIR.png beside it
+        raise UsageError(f"{option} {path}: is a directory, not a file name")
     if not p.suffix:
         p = p.with_name(p.name + ".png")
     from matplotlib.figure import Figure
