@@ -1,5 +1,6 @@
-"""Tune a feeder to 60 Hz mains with a rectifier (a 120 Hz drive), by leaf thickness and
-by leaf count, keeping the working mode 8 % above the drive.
+"""Tune a feeder to 60 Hz AC mains (the magnet straight on them, an `ac` supply: a
+120 Hz drive), by leaf thickness and by leaf count, keeping the working mode 8 % above
+the drive.
 
     python examples/tune_to_mains.py figures/
 """
@@ -12,16 +13,16 @@ from vbf.tune import with_mains
 args = arguments(__doc__)
 design = vbf.Design.default()
 
-by_thickness = vbf.tune(design, "springs.leaf.thickness", margin=0.08, mains=60, rectified=True, keep_gap=True)
+by_thickness = vbf.tune(design, "springs.leaf.thickness", margin=0.08, mains=60, supply="ac", keep_gap=True)
 print(by_thickness)
 print(f"\nleaf thickness {by_thickness.value * 1e3:.3f} mm puts the working mode at {100 * by_thickness.margin:.2f} % above 120 Hz")
 
-by_count = vbf.tune(design, "springs.leaf.count", margin=0.08, mains=60, rectified=True)
+by_count = vbf.tune(design, "springs.leaf.count", margin=0.08, mains=60, supply="ac")
 print()
 print(by_count)
 
 # The technician's way: the same feeder with every leaf count, at 120 Hz.
-table = vbf.leaf_table(with_mains(design, 60, rectified=True), range(2, 9) if not args.small else range(3, 6))
+table = vbf.leaf_table(with_mains(design, 60, supply="ac"), range(2, 9) if not args.small else range(3, 6))
 print()
 print(table)
 
@@ -36,7 +37,7 @@ ax.plot([r.count for r in rows], [100 * r.margin for r in rows], "o-")
 ax.axhline(8.0, color="k", ls="--", lw=1, label="target +8 %")
 ax.set_xlabel("leaves per stack")
 ax.set_ylabel("working mode above the 120 Hz drive, %")
-ax.set_title("Tuning by leaf count (60 Hz mains, rectified)")
+ax.set_title("Tuning by leaf count (60 Hz AC mains, 120 Hz)")
 ax.grid(True, alpha=0.3)
 ax.legend()
 fig.tight_layout()

@@ -365,6 +365,55 @@ def test_cli_tune_writes_the_tuned_design(tmp_path, capsys) -> None:
     assert abs(analysed(tuned)[0] - 0.08) < 1e-9
 
 
+RECTIFIED_WARNING = ("vbf: warning: --rectified is deprecated: give --supply ac (the magnet straight on the mains, "
+                     "pulling at 2 x the mains frequency), which is what --rectified does\n")
+
+
+@pytest.mark.parametrize("mains", ["50", "60"])
+def test_cli_supply_gives_the_designs_rectified_and_plain_mains_gave(tmp_path, capsys, mains: str) -> None:
+    # Vendors' names: ac (full-wave, the magnet straight on the mains) pulls at 2 x the
+    # mains, half-wave (a diode) at 1 x. --rectified was the paper's name for 2 x.
+    tune = ["tune", "--param", "springs.leaf.thickness", "--keep-gap", "--mains", mains]
+    designs = {}
+    for name, extra in {"rectified": ["--rectified"], "ac": ["--supply", "ac"], "plain": [], "half-wave": ["--supply", "half-wave"]}.items():
+        out = tmp_path / f"{name}.toml"
+        assert main(tune + extra + ["-o", str(out)]) == 0
+        captured = capsys.readouterr()
+        assert captured.err == (RECTIFIED_WARNING if name == "rectified" else "")
+        designs[name] = vbf.Design.from_toml(out)
+    assert designs["ac"] == designs["rectified"] and designs["ac"]["drive.frequency_hz"] == 2 * int(mains)
+    assert designs["half-wave"] == designs["plain"] and designs["plain"]["drive.frequency_hz"] == int(mains)
+    # vbf sensitivities: the same report, and the warning once.
+    assert main(["sensitivities", "--mains", mains, "--rectified"]) == 0
+    rectified = capsys.readouterr()
+    assert rectified.err == RECTIFIED_WARNING and rectified.out.startswith(f"Sensitivities at the drive {2 * int(mains)} Hz")
+    assert main(["sensitivities", "--mains", mains, "--supply", "ac"]) == 0
+    assert capsys.readouterr() == (rectified.out, "")
+    assert main(["sensitivities", "--mains", mains, "--supply", "half-wave"]) == 0
+    assert capsys.readouterr().out.startswith(f"Sensitivities at the drive {mains} Hz")
+
+
+def test_cli_rectified_warns_in_one_line_in_a_subprocess() -> None:
+    # Python's default shows a warning's file, line and source line after it.
+    r = subprocess.run([sys.executable, "-m", "vbf.cli", "sensitivities", "--mains", "50", "--rectified"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stderr == RECTIFIED_WARNING
+
+
+def test_supply_in_python() -> None:
+    assert with_mains(DEFAULT, 50, supply="ac")["drive.frequency_hz"] == 100.0
+    assert with_mains(DEFAULT, 60, supply="half-wave")["drive.frequency_hz"] == 60.0
+    assert vbf.tune(DEFAULT, "springs.leaf.length", mains=60, supply="ac").design == vbf.tune(DEFAULT, "springs.leaf.length", mains=60, rectified=True).design
+    assert vbf.sensitivities(DEFAULT, mains=50, supply="ac", keys=["bowl.mass"]).report().startswith("Sensitivities at the drive 100 Hz")
+    with pytest.raises(ValueError, match="supply = 'dc': must be one of 'ac', 'half-wave'"):
+        with_mains(DEFAULT, 50, supply="dc")
+    with pytest.raises(ValueError, match="contradicts supply = 'half-wave'"):
+        with_mains(DEFAULT, 50, rectified=True, supply="half-wave")
+    with pytest.raises(ValueError, match="supply needs the mains"):
+        vbf.tune(DEFAULT, "springs.leaf.length", supply="ac")
+    with pytest.raises(ValueError, match="supply needs the mains"):
+        vbf.sensitivities(DEFAULT, supply="ac")
+
+
 def test_cli_leaves_max_area_and_sensitivities(tmp_path, capsys) -> None:
     design = tmp_path / "d.toml"
     design.write_text(DEFAULT.to_toml())
@@ -387,6 +436,9 @@ def test_cli_leaves_max_area_and_sensitivities(tmp_path, capsys) -> None:
         (["tune", "--param", "springs.leaf.torsion"], "vbf: error: springs.leaf.torsion is not numeric"),
         (["tune", "--param", "springs.leaf.thickness", "--margin", "0.5"], "vbf: error: springs.leaf.thickness: no value in"),
         (["tune", "--param", "bowl.mass", "--rectified"], "vbf: error: --rectified needs --mains"),
+        (["tune", "--param", "bowl.mass", "--supply", "ac"], "vbf: error: --supply needs --mains 50 or --mains 60"),
+        (["sensitivities", "--supply", "half-wave"], "vbf: error: --supply needs --mains 50 or --mains 60"),
+        (["tune", "--param", "bowl.mass", "--mains", "50", "--supply", "half-wave", "--rectified"], "vbf: error: --rectified (the drive at 2 x the mains) contradicts --supply half-wave"),
         (["tune"], "vbf: error: give --param KEY"),
         (["tune", "--param", "bowl.mass", "--range", "3"], "vbf: error: --range '3': expected LOW:HIGH"),
         (["tune", "--leaves", "5:x"], "vbf: error: --leaves '5:x': expected LOW:HIGH with whole numbers"),

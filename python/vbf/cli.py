@@ -370,19 +370,30 @@ def _around_lines(a: dict) -> list[str]:
 
 def _add_mains_arguments(p: argparse.ArgumentParser) -> None:
     """The options :func:`_mains` reads."""
-    p.add_argument("--mains", type=int, choices=[50, 60], help="drive from the mains: drive.frequency_hz = 50 or 60 Hz")
-    p.add_argument("--rectified", action="store_true", help="with --mains: the drive at twice the mains frequency (the paper's 'rectified'; a magnet straight on AC mains pulls at twice their frequency too: see docs/tuning.md)")
+    p.add_argument("--mains", type=int, choices=[50, 60], help="drive from the mains: drive.frequency_hz = 50 or 60 Hz, times the --supply's factor")
+    p.add_argument("--supply", choices=["ac", "half-wave"],
+                   help="with --mains, how the magnet is fed: ac (full-wave, straight on the mains) pulls at 2 x the mains frequency, "
+                        "half-wave (through a diode) at 1 x (the default when --supply is not given); see docs/tuning.md")
+    p.add_argument("--rectified", action="store_true", help="deprecated: the paper's name for --supply ac (the drive at 2 x the mains frequency)")
 
 
 def _mains(args: argparse.Namespace, design: Design) -> Design:
-    """--mains 50|60 [--rectified]: the drive frequency from the mains."""
-    if args.rectified and args.mains is None:
-        raise UsageError("--rectified needs --mains 50 or --mains 60")
+    """--mains 50|60 [--supply ac|half-wave]: the drive frequency from the mains
+    (--rectified: the deprecated --supply ac)."""
+    for flag, given in (("--supply", args.supply is not None), ("--rectified", args.rectified)):
+        if given and args.mains is None:
+            raise UsageError(f"{flag} needs --mains 50 or --mains 60")
+    if args.rectified:
+        if args.supply == "half-wave":
+            raise UsageError("--rectified (the drive at 2 x the mains) contradicts --supply half-wave: give --supply only")
+        # One line, as the command line shows every warning (FutureWarning: shown by default).
+        warnings.warn("--rectified is deprecated: give --supply ac (the magnet straight on the mains, pulling at 2 x the mains frequency), "
+                      "which is what --rectified does", FutureWarning, stacklevel=2)
     if args.mains is None:
         return design
     from .tune import with_mains
 
-    return with_mains(design, args.mains, args.rectified)
+    return with_mains(design, args.mains, supply="ac" if args.rectified else args.supply)
 
 
 def _span(text: str, option: str, integer: bool = False) -> tuple[float, float]:

@@ -1,8 +1,8 @@
 """Tuning a design to the drive: margin above the mains, maximal track motion, leaf
 counts and sensitivities.
 
-The drive frequency of a feeder is fixed by the mains (50 or 60 Hz, or twice that
-through a rectifier, in the paper's convention); what a designer chooses is where the
+The drive frequency of a feeder is fixed by the mains: twice their 50 or 60 Hz for a
+magnet straight on them (``supply="ac"``), once through a diode (``"half-wave"``); what a designer chooses is where the
 *working axial mode* sits relative to it. Here the working mode is the axial mode
 nearest the drive, ``analysis.resonance["_nearest_mode_hz"]`` of :func:`vbf.analyze`,
 and the margin is ``f_mode / f_drive − 1`` (``analysis.resonance["margin"]``): a

@@ -88,14 +88,38 @@ def _fmt(value: float, key: Optional[str] = None, digits: int = 6) -> str:
     return f"{text} {unit}".rstrip()
 
 
-def with_mains(design: Design, mains_hz: float, rectified: bool = False) -> Design:
+#: The supplies :func:`with_mains` knows, as feeder vendors name them, and the drive
+#: frequency of each as a multiple of the mains frequency: ``"ac"`` (full-wave) is the
+#: magnet straight on the mains, pulling on both half-cycles (2×); ``"half-wave"`` is
+#: the magnet behind a diode, pulling once per cycle (1×).
+SUPPLIES = {"ac": 2.0, "half-wave": 1.0}
+
+
+def supply_factor(supply: Optional[str], rectified: bool = False) -> float:
+    """The drive frequency over the mains frequency for ``supply`` ("ac": 2,
+    "half-wave": 1), or for the deprecated ``rectified`` flag (True: 2, as "ac"; the
+    paper's name, which says the opposite of what a feeder person means). Neither
+    given: 1, as "half-wave" (the default since ``--mains`` was added)."""
+    if supply is not None:
+        if supply not in SUPPLIES:
+            raise ValueError(f"supply = {supply!r}: must be one of {', '.join(map(repr, SUPPLIES))} (ac: the drive at 2 x the mains, half-wave: 1 x)")
+        if rectified and supply != "ac":
+            raise ValueError(f"rectified=True (the drive at 2 x the mains) contradicts supply = {supply!r}: give supply only")
+        return SUPPLIES[supply]
+    return 2.0 if rectified else 1.0
+
+
+def with_mains(design: Design, mains_hz: float, rectified: bool = False, *, supply: Optional[str] = None) -> Design:
     """The design driven from the mains: ``drive.frequency_hz`` = ``mains_hz`` (50 or
-    60 Hz), doubled when ``rectified`` (the paper's convention, §VI; check which your
-    drive does: an electromagnet on plain AC pulls twice per cycle, and a half-wave
-    rectifier brings that back to the mains frequency)."""
+    60 Hz) times the supply's factor: ``supply="ac"`` (full-wave: the magnet straight
+    on the mains, pulling on both half-cycles) doubles it, ``supply="half-wave"`` (a
+    diode in series) keeps it, and so does no supply (the default). ``rectified=True``
+    is the older name of ``supply="ac"`` (the paper's "rectifier to double this
+    frequency", §VI, which has the physics backwards: see docs/errata.md)."""
+    factor = supply_factor(supply, rectified)
     if isinstance(mains_hz, bool) or not isinstance(mains_hz, (int, float)) or not (math.isfinite(mains_hz) and mains_hz > 0):
         raise ValueError(f"mains = {mains_hz!r}: must be a frequency > 0 Hz (50 or 60)")
-    return design.replace(**{"drive.frequency_hz": float(mains_hz) * (2.0 if rectified else 1.0)})
+    return design.replace(**{"drive.frequency_hz": float(mains_hz) * factor})
 
 
 def _scale(key: str, value: float) -> float:

@@ -82,7 +82,7 @@ class Sensitivities:
         return self.report()
 
 
-def sensitivities(design: Design, *, sort: str = "frequency", mains: Optional[float] = None, rectified: bool = False, keys: Optional[Sequence[str]] = None) -> Sensitivities:
+def sensitivities(design: Design, *, sort: str = "frequency", mains: Optional[float] = None, rectified: bool = False, keys: Optional[Sequence[str]] = None, supply: Optional[str] = None) -> Sensitivities:
     """Derivatives of the working-mode frequency (Hz) and of the stroke (m, 2 × the
     semi-major axis of the track ellipse at the drive frequency) with respect to every
     numeric key (or ``keys``), sorted by the size of the elasticity (x/f)·df/dx of the
@@ -92,7 +92,8 @@ def sensitivities(design: Design, *, sort: str = "frequency", mains: Optional[fl
     bound of the key's range, e.g. a thickness equal to the spacing), with an error
     estimate; counts: the central (else one-sided) difference over ±1 whole step.
     Partial derivatives: every other key held (the spacing does not follow the
-    thickness). An infinite pitch is skipped.
+    thickness). An infinite pitch is skipped. ``mains``/``supply`` set the drive
+    frequency first, as in :func:`with_mains`.
 
     >>> s = sensitivities(Design.default(), keys=["bowl.mass"])
     >>> round(s.rows[0].mode_elasticity, 3)   # f ∝ m^(−1/2)
@@ -103,9 +104,9 @@ def sensitivities(design: Design, *, sort: str = "frequency", mains: Optional[fl
     if sort not in ("frequency", "stroke"):
         raise ValueError(f'sort = {sort!r}: must be "frequency" or "stroke"')
     if mains is not None:
-        design = with_mains(design, mains, rectified)
-    elif rectified:
-        raise ValueError("rectified needs the mains frequency (mains=50 or 60)")
+        design = with_mains(design, mains, rectified, supply=supply)
+    elif rectified or supply is not None:
+        raise ValueError(f"{'supply' if supply is not None else 'rectified'} needs the mains frequency (mains=50 or 60)")
     # One key as a string, not its letters; a key given twice, one row.
     names = numeric_keys(design) if keys is None else tuple(dict.fromkeys([keys] if isinstance(keys, str) else keys))
     for k in names:

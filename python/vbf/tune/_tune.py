@@ -144,6 +144,7 @@ def tune(
     keep_gap: bool = False,
     mains: Optional[float] = None,
     rectified: bool = False,
+    supply: Optional[str] = None,
 ) -> TuneResult:
     """Solve for one numeric design key.
 
@@ -164,8 +165,9 @@ def tune(
 
     ``keep_gap`` (thickness only): move ``springs.leaf.spacing`` with the thickness, so
     the gap between leaves (spacers) stays as it is; otherwise the spacing is fixed and
-    bounds the thickness. ``mains``/``rectified``: set the drive frequency first (see
-    :func:`with_mains`).
+    bounds the thickness. ``mains``/``supply`` (``"ac"``: 2 × the mains, ``"half-wave"``:
+    1 ×; ``rectified=True`` is the older name of ``"ac"``): set the drive frequency
+    first (see :func:`with_mains`).
 
     Raises ValueError (naming the key) for a key that is not numeric, and when no value
     in the range reaches the target, giving the range of margins it does reach.
@@ -189,9 +191,9 @@ def tune(
     if mains is not None:
         if parameter == "drive.frequency_hz":
             raise ValueError("drive.frequency_hz is set by the mains: tune another key")
-        design = with_mains(design, mains, rectified)
-    elif rectified:
-        raise ValueError("rectified needs the mains frequency (mains=50 or 60)")
+        design = with_mains(design, mains, rectified, supply=supply)
+    elif rectified or supply is not None:
+        raise ValueError(f"{'supply' if supply is not None else 'rectified'} needs the mains frequency (mains=50 or 60)")
     if keep_gap and parameter != "springs.leaf.thickness":
         raise ValueError("keep_gap applies to springs.leaf.thickness only")
     start_raw = design[parameter]
