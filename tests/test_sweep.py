@@ -614,6 +614,37 @@ def cluster():
             yield client
 
 
+def test_the_local_cluster_serves_no_http(tmp_path, in_memory):
+    """engine="dask" without a client starts a LocalCluster: on loopback, and with no HTTP
+    server. dashboard_address=None had left one on 127.0.0.1:8787 (dashboard_link set),
+    whose /json/identity.json and /info pages gave every local user the address of a
+    scheduler that runs any code sent to it."""
+    import socket
+    import urllib.error
+    import urllib.request
+
+    pytest.importorskip("distributed")
+    from vbf.sweep._grid import _client
+
+    c, close = _client("dask", None)
+    try:
+        cluster = c.cluster
+        scheduler = cluster.scheduler
+        assert scheduler.address.startswith("tcp://127.0.0.1:")
+        assert "dashboard" not in scheduler.services and "dashboard" not in c.scheduler_info()["services"]
+        assert cluster.dashboard_link == "" and c.dashboard_link == ""
+        port = scheduler.http_server.port
+        with pytest.raises(OSError):  # nothing listens where the HTTP server was
+            socket.create_connection(("127.0.0.1", port), timeout=5).close()
+        for path in ("/status", "/json/identity.json", "/info/main/workers.html", "/health"):
+            with pytest.raises(urllib.error.URLError):
+                urllib.request.urlopen(f"http://127.0.0.1:{port}{path}", timeout=5)
+        # And it runs a sweep.
+        assert_same(vbf.grid(BASE, AXES, chunk=30, engine="dask", client=c, store=tmp_path / "d.zarr"), in_memory)
+    finally:
+        close()
+
+
 def test_dask_engine_equals_local(tmp_path, in_memory, cluster):
     ds = vbf.grid(BASE, AXES, chunk=30, engine="dask", client=cluster, store=tmp_path / "d.zarr")
     assert_same(ds, in_memory)

@@ -97,6 +97,41 @@ def _dask_task(design, base, keys, sub_axes, outputs, store, slices, cid, object
     return cid, part
 
 
+def _local_cluster(LocalCluster: Any) -> Any:
+    """A local cluster of processes on 127.0.0.1 with no HTTP server.
+
+    The scheduler runs whatever code a client sends it, so it listens on loopback only
+    (any local user can still reach it: see docs/sweeps.md). ``dashboard_address=None``,
+    which distributed documents as disabling the dashboard, only leaves out its Bokeh
+    pages: the scheduler still serves HTTP (on 8787, else a free port), with pages that
+    give its address (/json/identity.json, /info), and ``dashboard_link`` points there.
+    distributed has no switch for that server, so it is started with no routes (it
+    serves nothing but 404s), on a random port (it takes no one's 8787), and is then
+    stopped. To watch a run, start a cluster with ``dashboard_address="127.0.0.1:0"``
+    yourself and pass its client (``client=``, or ``vbf sweep --scheduler``)."""
+    import dask
+
+    with dask.config.set({"distributed.scheduler.http.routes": []}):
+        cluster = LocalCluster(processes=True, n_workers=os.cpu_count() or 1, threads_per_worker=1, host="127.0.0.1",
+                               dashboard_address="127.0.0.1:0", scheduler_kwargs={"dashboard": False})
+    try:
+        scheduler = cluster.scheduler
+
+        async def stop_http() -> None:
+            server = getattr(scheduler, "http_server", None)
+            if server is not None:
+                server.stop()
+            scheduler.services.pop("dashboard", None)
+
+        cluster.sync(stop_http)
+        # The cluster's copy of the scheduler's identity, which dashboard_link reads.
+        cluster.scheduler_info.get("services", {}).pop("dashboard", None)
+    except BaseException:
+        cluster.close()
+        raise
+    return cluster
+
+
 def _client(engine: Any, client: Any) -> tuple[Any, Callable[[], None]]:
     """A dask.distributed client (the given one, the current one, or a new local
     cluster of processes) and how to close what was started here."""
@@ -110,7 +145,7 @@ def _client(engine: Any, client: Any) -> tuple[Any, Callable[[], None]]:
         return get_client(), lambda: None
     except ValueError:
         pass
-    cluster = LocalCluster(processes=True, n_workers=os.cpu_count() or 1, threads_per_worker=1, host="127.0.0.1", dashboard_address=None)
+    cluster = _local_cluster(LocalCluster)
     c = Client(cluster)
 
     def close() -> None:
