@@ -288,6 +288,26 @@ def test_bad_options_and_arrays():
         vbf.convey(5e-5, 2e-5, 0.0, F, 3.0, 0.4, 0.3, part_length=0.0)
 
 
+
+@pytest.mark.parametrize(
+    "value",
+    [np.array([5e-5 + 1e-5j, 6e-5 + 0j]), np.array(5e-5 + 0j), [5e-5 + 1e-5j], 5e-5 + 1e-5j, np.complex64(5e-5), np.array([5e-5, 1j], dtype=object)],
+    ids=["array", "0d-array", "list", "python-complex", "numpy-complex", "object-array"],
+)
+def test_complex_input_is_refused_naming_the_argument(value):
+    # np.asarray(value, dtype=np.float64) had kept only the real part of a complex array
+    # and run on it; vbf.sweep refuses complex numbers, and so does vbf.convey now.
+    args = [5e-5, 2e-5, 0.0, F, 3.0, 0.4, 0.3, 0.0]
+    for i, name in enumerate(["tangential_amplitude", "restitution"]):
+        bad = list(args)
+        bad[0 if i == 0 else 7] = value
+        with pytest.raises(TypeError, match=rf"^{name}: expected a number or an array of numbers, got complex numbers \(dtype (complex|object)"):
+            vbf.convey(*bad)
+    with pytest.raises(TypeError, match=r"^gap: expected a number or an array of numbers, got complex numbers"):
+        vbf.convey(*args, part_length=0.01, gap=value)
+    with pytest.raises(TypeError, match=r"^normal_amplitude: expected a number or an array of numbers, got complex numbers"):
+        convey_trace(5e-5, value, 0.0, F, 3.0, 0.4, 0.3)
+
 wild = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.sampled_from([0.0, 1e-300, 1e300, -1e300, 5e-324]))
 
 

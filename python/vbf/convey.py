@@ -53,10 +53,31 @@ def _floats(name: str, value: ArrayLike) -> NDArray[np.float64]:
         raise TypeError(f"{name}: must be a number or an array of numbers, got None")
     if isinstance(value, (bool, np.bool_)) or (isinstance(value, np.ndarray) and value.dtype == bool):
         raise TypeError(f"{name}: must be numbers, not bools")
+    # np.asarray(..., dtype=np.float64) keeps only the real part of a complex array (with
+    # a ComplexWarning at most): refused, as vbf.sweep refuses it (sweep/_checks.py).
+    dtype = _complex_dtype(value)
+    if dtype is not None:
+        raise TypeError(f"{name}: expected a number or an array of numbers, got complex numbers (dtype {dtype})")
     try:
         return np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
         raise TypeError(f"{name}: must be a number or an array of numbers, got {value!r:.60}") from None
+
+
+def _complex_dtype(value: Any) -> np.dtype[Any] | None:
+    """The complex dtype ``value`` holds (an array, a list or a scalar of complex
+    numbers, numpy's or Python's, or an object array holding one), else None."""
+    if isinstance(value, (complex, np.complexfloating)):
+        return np.asarray(value).dtype
+    try:
+        a = value if isinstance(value, np.ndarray) else np.asarray(value)
+    except (TypeError, ValueError):
+        return None  # not an array of anything: the float conversion names it
+    if a.dtype.kind == "c":
+        return a.dtype
+    if a.dtype.kind == "O" and any(isinstance(x, (complex, np.complexfloating)) for x in a.flat):
+        return a.dtype
+    return None
 
 
 def _scalar(name: str, value: Any) -> float:
