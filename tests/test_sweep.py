@@ -376,10 +376,11 @@ def test_keys_no_output_depends_on_decide_validity_only():
             assert np.array_equal(points[name][i, j, m], want, equal_nan=True), name
             assert np.array_equal(grid[name].values[i, j, m], want, equal_nan=True), name
     assert points["valid"].sum() == 2 * 2  # μk 0.2 (0.45 > μs; −0.1; NaN) at two finite heights
-    # A [part] key alone is an incomplete table: every point invalid, given as a constant too.
+    # A [part] key alone would be an incomplete table, every point invalid: refused before
+    # any work, given as a constant too (as a [base] key without the table is).
     for given in ({"part.mu_static": 0.3}, {"part.mu_static": [0.3], "bowl.mass": [10.0, 12.0]}):
-        r = vbf.sweep(BASE, given)
-        assert not r["valid"].any() and np.isnan(r["semi_major"]).all()
+        with pytest.raises(ValueError, match=r"^part\.mu_static: the design has no \[part\] table"):
+            vbf.sweep(BASE, given)
     assert vbf.why_invalid(BASE, {"part.mu_static": 0.3}) == "part.mu_kinetic is required but missing"
 
 
@@ -496,6 +497,28 @@ def test_bad_input_is_refused_before_any_work(tmp_path):
 
 
 AXES = {"springs.leaf.thickness": np.linspace(0.003, 0.0055, 6), "springs.leaf.count": [2.0, 3.0, 4.0], "drive.frequency_hz": np.linspace(80, 120, 9)}
+
+
+@pytest.mark.parametrize(("key", "value"), [("part.mu_static", 0.4), ("part.gap", 0.002)])
+@pytest.mark.parametrize("as_array", [True, False], ids=["float64-array", "list"])
+def test_a_part_key_without_a_part_table_is_refused_as_a_base_key_is(key, value, as_array):
+    # A part.* axis on a design without [part] had run with every point invalid, where
+    # a base.* axis without [base] is refused before any work.
+    values = np.array([value, 2 * value]) if as_array else [value, 2 * value]  # the first a float64 array: the binding's fast path
+    message = rf"^{re.escape(key)}: the design has no \[part\] table"
+    assert not any(k.startswith("part.") for k in BASE)
+    with pytest.raises(ValueError, match=message):
+        vbf.sweep(BASE, {key: values})
+    with pytest.raises(ValueError, match=message):
+        vbf.sweep(BASE, {"drive.frequency_hz": np.array([90.0, 100.0]), key: values})
+    with pytest.raises(ValueError, match=message):
+        vbf.grid(BASE, {key: values})
+    with pytest.raises(ValueError, match=message):
+        vbf.grid(BASE, {"drive.frequency_hz": [90.0, 100.0], key: values})
+    # With the table, the same axis runs (and is valid).
+    part = vbf.Design.from_toml("examples/designs/puzzles.toml")
+    assert vbf.sweep(part, {key: values})["valid"].all()
+    assert vbf.grid(part, {key: values})["valid"].values.all()
 
 
 @pytest.fixture(scope="module")

@@ -67,9 +67,12 @@ def _check_parameter(name: Any) -> str:
 def _check_tables(flat: Mapping[str, Any], keys: Sequence[str]) -> None:
     """Refuses, before any work, a swept table key that would make every point invalid:
     a ``[base]`` key of a design without that table or that its table does not give
-    (``base.feet.damping`` where it gives the loss factor), a stack past
-    ``springs.count`` (unless the count is swept too: then per point)."""
+    (``base.feet.damping`` where it gives the loss factor), a ``[part]`` key of a design
+    without that table (a table has all its keys, the optional ones at their defaults),
+    a stack past ``springs.count`` (unless the count is swept too: then per point)."""
     for key in keys:
+        if key.startswith("part.") and key not in flat:
+            raise ValueError(f"{key}: the design has no [part] table: give one, with its required keys, in the design")
         if key.startswith("base.") and key not in flat:
             why = ("the design's [base] table does not give it (a table gives base.feet.loss_factor or base.feet.damping, not both)"
                    if has_base(flat) else "the design has no [base] table: give one, with all its keys, in the design")

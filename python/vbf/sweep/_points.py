@@ -188,6 +188,8 @@ def _common_call(design: Design, params: dict[str, Any], outputs: Sequence[str] 
         return None
     n = first.shape[0]
     _flat_design(design)  # its TypeError first, as in the general path
+    if any(type(k) is str and k.startswith("part.") and k not in design for k in params):
+        return None  # a [part] key of a design without the table: the general path refuses it
     if out is None:
         names = _check_outputs(outputs)
         if n * 8 * (len(params) + len(names) + 1) >= 2**30:  # the general path checks the memory
