@@ -196,6 +196,32 @@ def test_a_range_starting_with_a_minus_needs_no_equals_sign(capsys, form: str) -
     assert "    -1  invalid: springs.leaf.count = -1: must be an integer ≥ 1" in out and "     3        94.801" in out
 
 
+
+def test_a_negative_number_in_exponent_form_needs_no_equals_sign(capsys) -> None:
+    # `vbf tune --margin -1e-2` had stopped with "argument --margin: expected one argument":
+    # argparse reads only -1 and -0.5 as negative numbers, not -1e-2 or -inf.
+    argv = ["tune", "--param", "springs.leaf.thickness"]
+    assert main([*argv, "--margin=-1e-2"]) == 0
+    equals = capsys.readouterr()
+    assert main([*argv, "--margin", "-1e-2"]) == 0
+    space = capsys.readouterr()
+    assert space.out == equals.out and "margin -1.000000 %" in space.out and space.err == equals.err
+    # Every option that takes a number, as read from the parser; each is then its own check's.
+    assert main(["around", "--fraction", "-1e-1"]) == 2
+    assert capsys.readouterr().err == "vbf: error: --fraction -0.1: must be in [0, 1]\n"
+    for command, option, value in (("tune", "--mains", "-5e1"), ("tolerance", "--samples", "-1e1")):
+        with pytest.raises(SystemExit) as e:
+            main([command, *(["examples/designs/puzzles.toml"] if command == "tolerance" else []), option, value])
+        assert e.value.code == 2
+        assert f"argument {option}: invalid int value: '{value}'" in capsys.readouterr().err
+    from vbf.cli import _join_negative_ranges, _value_options, build_parser
+
+    options = _value_options(build_parser())
+    assert {"--margin", "--fraction", "--mains", "--samples", "--seed", "--points", "--top", "--chunk", "--resolution", "--cycles", "--around", "--range", "--leaves"} <= options
+    assert not options & {"--param", "--output", "-o", "--objective", "--where", "--plot"}
+    # After "--" the arguments are left as they are.
+    assert _join_negative_ranges(["tune", "--", "--margin", "-1e-2"], options) == ["tune", "--", "--margin", "-1e-2"]
+    assert _join_negative_ranges(["tune", "--margin", "-1e-2", "--"], options) == ["tune", "--margin=-1e-2", "--"]
 @pytest.mark.parametrize(
     ("argv", "option"),
     [

@@ -612,10 +612,27 @@ _RANGE_OPTIONS = frozenset({"--range", "--leaves"})
 _NEGATIVE = re.compile(r"-(\d|\.\d|inf|nan)", re.IGNORECASE)
 
 
-def _join_negative_ranges(argv: Sequence[str]) -> list[str]:
-    """``--range -1:1`` as ``--range=-1:1``: argparse takes a value starting with "-"
-    for an option unless it is a plain negative number (``-1``, ``-0.5``), and stops
-    with "expected one argument". Arguments after ``--`` are left as they are."""
+def _value_options(parser: argparse.ArgumentParser) -> frozenset[str]:
+    """The options whose value may start with a minus: the ranges, and every option of
+    any command that takes a number (``type=int`` or ``float``: --margin, --fraction,
+    --mains, --samples, …), read from the parser so that a new one is not forgotten."""
+    options = set(_RANGE_OPTIONS)
+    parsers = [parser]
+    while parsers:
+        p = parsers.pop()
+        for action in p._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                parsers.extend(action.choices.values())
+            elif action.type in (int, float):
+                options.update(o for o in action.option_strings if o.startswith("--"))
+    return frozenset(options)
+
+
+def _join_negative_ranges(argv: Sequence[str], options: frozenset[str] = _RANGE_OPTIONS) -> list[str]:
+    """``--range -1:1`` as ``--range=-1:1``, ``--margin -1e-2`` as ``--margin=-1e-2``
+    (for each of ``options``): argparse takes a value starting with "-" for an option
+    unless it is a plain negative number (``-1``, ``-0.5``), and stops with "expected one
+    argument". Arguments after ``--`` are left as they are."""
     out: list[str] = []
     i = 0
     while i < len(argv):
@@ -623,7 +640,7 @@ def _join_negative_ranges(argv: Sequence[str]) -> list[str]:
         if a == "--":
             out.extend(argv[i:])
             break
-        if a in _RANGE_OPTIONS and i + 1 < len(argv) and _NEGATIVE.match(argv[i + 1]):
+        if a in options and i + 1 < len(argv) and _NEGATIVE.match(argv[i + 1]):
             out.append(f"{a}={argv[i + 1]}")
             i += 2
             continue
@@ -634,7 +651,7 @@ def _join_negative_ranges(argv: Sequence[str]) -> list[str]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(_join_negative_ranges(sys.argv[1:] if argv is None else argv))
+    args = parser.parse_args(_join_negative_ranges(sys.argv[1:] if argv is None else argv, _value_options(parser)))
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
