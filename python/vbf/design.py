@@ -50,15 +50,17 @@ def schema() -> list[dict[str, Any]]:
     return _core.schema()
 
 
+#: Every key's schema entry, by key, read once when vbf is imported.
+_SCHEMA: dict[str, dict[str, Any]] = {e["key"]: e for e in _core.schema()}
+
 #: The design proper's keys (``[bowl]``, ``[springs]``, ``[springs.leaf]``, ``[drive]``,
 #: ``[part]``) as :func:`schema` gives them, each also under its older names ``name``
 #: and ``description``.
 KEYS: tuple[dict[str, Any], ...] = tuple(
-    {**e, "name": e["key"], "description": e["doc"]} for e in _core.schema() if e["table"] in ("bowl", "springs", "springs.leaf", "drive", "part")
+    {**e, "name": e["key"], "description": e["doc"]} for e in _SCHEMA.values() if e["table"] in ("bowl", "springs", "springs.leaf", "drive", "part")
 )
 KEY_NAMES: tuple[str, ...] = tuple(k["name"] for k in KEYS)
 
-_SCHEMA: dict[str, dict[str, Any]] = {e["key"]: e for e in _core.schema()}
 
 #: The optional tables whose keys a design may carry beyond the design proper's (the
 #: key helpers below are for the modules of vbf: the sweeps, tune and fit).

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import _core
-from .._args import did_you_mean
+from .._args import design_arg, did_you_mean
 from ..design import Design, has_base, key_info, KEYS, stack_past_count, TABLE_PREFIXES
 
 
@@ -33,9 +33,8 @@ _FLOAT64, _BOOL = np.dtype(np.float64), np.dtype(bool)
 
 
 def _flat_design(design: Design) -> dict[str, Any]:
-    if not isinstance(design, Design):
-        raise TypeError(f"design: expected a vbf.Design, got {type(design).__name__}")
-    return design.to_flat()
+    """The design's keys and values, after the check that it is a Design."""
+    return design_arg(design).to_flat()
 
 
 def _is_full(flat: Mapping[str, Any], keys: Iterable[str]) -> bool:
